@@ -1,0 +1,308 @@
+"""Data model: pieces, sides, placements and solutions, with JSON read/write.
+
+The same versioned JSON format (``jigsolve-solution/1``) holds a solver's
+answer and a generator's ground truth, so that :mod:`jigsolve.score` can
+compare the two directly.
+
+Conventions
+-----------
+* Image coordinates: pixels, x to the right, y down, origin at the centre of
+  the top-left pixel.
+* A piece's ``corners`` are its four breakpoints (Burdea & Wolfson, II-B 4)
+  in counter-clockwise order *as seen on screen*; side ``k`` runs from corner
+  ``k`` to corner ``k + 1``.  For an upright piece in the assembled puzzle the
+  order is: corner 0 top-left, 1 bottom-left, 2 bottom-right, 3 top-right, so
+  that sides 0..3 are left, bottom, right, top.
+* A placement's ``transform`` is a 2 x 3 affine matrix ``[[a, b, tx], [c, d,
+  ty]]`` mapping the piece's *source* pixels into the assembled picture.  It is
+  a rotation (a mirror too, for scans of piece backs) plus a translation.
+  ``rotation_deg`` is the angle of that rotation, in degrees in [0, 360),
+  clockwise as seen on screen (positive from +x towards +y).
+* Row 0, column 0 is the top-left cell of the assembled puzzle.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+FORMAT = "jigsolve-solution/1"
+
+SIDE_KINDS = ("flat", "tab", "blank")
+PIECE_KINDS = ("corner", "edge", "interior")
+
+
+def _frozen_array(values: Any, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
+    """Return ``values`` as a read-only float array whose trailing shape is fixed."""
+    arr = np.array(values, dtype=float)
+    if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
+        raise ValueError(f"{name} must have shape (n, {', '.join(map(str, shape_tail))}), got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+def piece_kind_from_sides(side_kinds: Iterable[str]) -> str:
+    """Classify a piece by its number of flat (frame) sides.
+
+    Two flat sides make a corner piece, one an edge piece, none an interior
+    piece (Burdea & Wolfson, II-B 6: frame pieces are marked by their straight
+    sides).
+    """
+    flats = sum(1 for k in side_kinds if k == "flat")
+    if flats >= 2:
+        return "corner"
+    return "edge" if flats == 1 else "interior"
+
+
+@dataclass(frozen=True, eq=False)
+class Side:
+    """One of a piece's four sides.
+
+    Parameters
+    ----------
+    kind : {'flat', 'tab', 'blank'}
+        Class of the side: straight frame side, outward tab or inward blank.
+    points : ndarray of shape (n, 2), optional
+        Sample points at equal arclength, in the piece-local frame (pixels).
+    arclength : float, optional
+        Length of the side along the boundary, in pixels.
+    """
+
+    kind: str
+    points: np.ndarray | None = None
+    arclength: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in SIDE_KINDS:
+            raise ValueError(f"side kind must be one of {SIDE_KINDS}, got {self.kind!r}")
+        if self.points is not None:
+            object.__setattr__(self, "points", _frozen_array(self.points, (2,), "side points"))
+
+
+@dataclass(frozen=True, eq=False)
+class Piece:
+    """A piece found in (or generated for) a source image.
+
+    Parameters
+    ----------
+    id : int
+        Identifier, unique within one solution.
+    source : str
+        The image path as the user gave it.
+    centroid : tuple of float
+        Centroid of the piece's area in source pixels (x, y).
+    corners : ndarray of shape (4, 2)
+        The four breakpoints in source pixels, counter-clockwise on screen.
+    sides : tuple of Side
+        The four sides; side k runs from corner k to corner k + 1.
+    outline : ndarray of shape (n, 2), optional
+        Closed boundary polygon in source pixels (first point not repeated).
+    """
+
+    id: int
+    source: str
+    centroid: tuple[float, float]
+    corners: np.ndarray
+    sides: tuple[Side, ...]
+    outline: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centroid", (float(self.centroid[0]), float(self.centroid[1])))
+        object.__setattr__(self, "corners", _frozen_array(self.corners, (2,), "corners"))
+        if len(self.corners) != 4:
+            raise ValueError(f"piece {self.id}: need 4 corners, got {len(self.corners)}")
+        sides = tuple(s if isinstance(s, Side) else Side(s) for s in self.sides)
+        if len(sides) != 4:
+            raise ValueError(f"piece {self.id}: need 4 sides, got {len(sides)}")
+        object.__setattr__(self, "sides", sides)
+        if self.outline is not None:
+            object.__setattr__(self, "outline", _frozen_array(self.outline, (2,), "outline"))
+
+    @property
+    def kind(self) -> str:
+        """'corner', 'edge' or 'interior', from the number of flat sides."""
+        return piece_kind_from_sides(s.kind for s in self.sides)
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """Where a piece goes: its cell and its rigid transform into the picture."""
+
+    piece: int
+    row: int
+    col: int
+    transform: np.ndarray  # 2 x 3, source pixels -> assembled picture
+
+    def __post_init__(self) -> None:
+        t = np.array(self.transform, dtype=float)
+        if t.shape != (2, 3):
+            raise ValueError(f"placement of piece {self.piece}: transform must be 2 x 3, got {t.shape}")
+        t.setflags(write=False)
+        object.__setattr__(self, "transform", t)
+
+    @property
+    def rotation_deg(self) -> float:
+        """Rotation angle of the transform, degrees in [0, 360), clockwise on screen."""
+        a, c = self.transform[0, 0], self.transform[1, 0]
+        return math.degrees(math.atan2(c, a)) % 360.0
+
+    @property
+    def mirrored(self) -> bool:
+        """True when the transform reflects (the piece was scanned from its back)."""
+        return float(np.linalg.det(self.transform[:, :2])) < 0
+
+
+@dataclass(frozen=True, eq=False)
+class PuzzleSolution:
+    """One assembled (or true) puzzle: its grid size and placements."""
+
+    rows: int
+    cols: int
+    placements: tuple[Placement, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "placements", tuple(self.placements))
+        for p in self.placements:
+            if not (0 <= p.row < self.rows and 0 <= p.col < self.cols):
+                raise ValueError(
+                    f"piece {p.piece} placed at row {p.row}, col {p.col}, outside the {self.rows} x {self.cols} grid"
+                )
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A full answer (or ground truth): puzzles, pieces, and what was left out."""
+
+    puzzles: tuple[PuzzleSolution, ...]
+    pieces: tuple[Piece, ...]
+    unplaced: tuple[dict, ...] = ()
+    rejected: tuple[dict, ...] = ()
+    stats: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("puzzles", "pieces", "unplaced", "rejected"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        ids = [p.id for p in self.pieces]
+        if len(set(ids)) != len(ids):
+            raise ValueError("piece ids must be unique")
+
+    def piece_by_id(self) -> dict[int, Piece]:
+        return {p.id: p for p in self.pieces}
+
+
+# ---------------------------------------------------------------- JSON -----
+
+def _round(a: np.ndarray, nd: int = 3) -> list:
+    return np.round(np.asarray(a, dtype=float), nd).tolist()
+
+
+def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
+    d: dict[str, Any] = {
+        "id": p.id,
+        "source": p.source,
+        "centroid": _round(p.centroid),
+        "kind": p.kind,
+        "corners": _round(p.corners),
+        "sides": [s.kind for s in p.sides],
+    }
+    if with_outline and p.outline is not None:
+        d["outline"] = _round(p.outline, 2)
+    if any(s.points is not None for s in p.sides):
+        d["side_points"] = [None if s.points is None else _round(s.points) for s in p.sides]
+        d["side_arclength"] = [s.arclength for s in p.sides]
+    return d
+
+
+def piece_from_dict(d: dict) -> Piece:
+    pts = d.get("side_points") or [None] * 4
+    arcs = d.get("side_arclength") or [None] * 4
+    sides = tuple(Side(k, points=pt, arclength=a) for k, pt, a in zip(d["sides"], pts, arcs))
+    piece = Piece(
+        id=int(d["id"]),
+        source=str(d["source"]),
+        centroid=tuple(d["centroid"]),
+        corners=d["corners"],
+        sides=sides,
+        outline=d.get("outline"),
+    )
+    if "kind" in d and d["kind"] != piece.kind:
+        raise ValueError(f"piece {piece.id}: kind {d['kind']!r} disagrees with its sides {d['sides']}")
+    return piece
+
+
+def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
+    """Serialise ``sol`` to the ``jigsolve-solution/1`` dictionary."""
+    return {
+        "format": FORMAT,
+        "puzzles": [
+            {
+                "rows": pz.rows,
+                "cols": pz.cols,
+                "placements": [
+                    {
+                        "piece": pl.piece,
+                        "row": pl.row,
+                        "col": pl.col,
+                        "rotation_deg": round(pl.rotation_deg, 4),
+                        "transform": _round(pl.transform, 6),
+                    }
+                    for pl in pz.placements
+                ],
+            }
+            for pz in sol.puzzles
+        ],
+        "pieces": [piece_to_dict(p, with_outline) for p in sol.pieces],
+        "unplaced": list(sol.unplaced),
+        "rejected": list(sol.rejected),
+        "stats": sol.stats,
+    }
+
+
+def solution_from_dict(d: dict) -> Solution:
+    """Build a :class:`Solution` from a ``jigsolve-solution/1`` dictionary."""
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        got = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise ValueError(f"not a {FORMAT} document (format: {got!r})")
+    puzzles = tuple(
+        PuzzleSolution(
+            rows=int(pz["rows"]),
+            cols=int(pz["cols"]),
+            placements=tuple(
+                Placement(piece=int(pl["piece"]), row=int(pl["row"]), col=int(pl["col"]), transform=pl["transform"])
+                for pl in pz["placements"]
+            ),
+        )
+        for pz in d.get("puzzles", [])
+    )
+    return Solution(
+        puzzles=puzzles,
+        pieces=tuple(piece_from_dict(p) for p in d.get("pieces", [])),
+        unplaced=tuple(d.get("unplaced", [])),
+        rejected=tuple(d.get("rejected", [])),
+        stats=dict(d.get("stats", {})),
+    )
+
+
+def write_solution(sol: Solution, path: str | Path, with_outline: bool = True) -> None:
+    """Write ``sol`` as JSON to ``path``."""
+    Path(path).write_text(json.dumps(solution_to_dict(sol, with_outline), separators=(",", ":")) + "\n")
+
+
+def read_solution(path: str | Path) -> Solution:
+    """Read a solution or ground-truth JSON file; errors name the file."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not readable JSON ({e})") from None
+    try:
+        return solution_from_dict(data)
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{path}: {e}") from None

@@ -1,0 +1,230 @@
+"""Synthetic puzzles with ground truth: cut, lay out on sheets, scan, write.
+
+``make_synth`` is pure and cheap (geometry and layout only); sheets are
+rendered one at a time by :meth:`SynthSet.render_sheet`, so that a
+thousand-piece set never has to sit in memory at once.  Everything is
+reproducible from the seed: the cut of puzzle k uses the stream
+``(seed, k)`` and the scan of sheet i the stream ``(seed, "sheet", i)``, so
+changing scan options never changes the cut.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+from shapely.geometry import Polygon
+
+from ..model import Piece, Placement, PuzzleSolution, Side, Solution, write_solution
+from .cut import Cut, CutConfig
+from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, degrade, invert_pose, load_picture, parse_colour,
+                   render_piece, rigid_pose, shelf_layout)
+
+TRUTH_NAME = "ground_truth.json"
+SVG_NAME = "cut.svg"
+_SHEET_STREAM = 1_000_003  # spawn key that separates scan randomness from the cuts
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    """Everything that defines a synthetic data set."""
+
+    cut: CutConfig = field(default_factory=CutConfig)
+    scan: ScanConfig = field(default_factory=ScanConfig)
+    puzzles: int = 1
+    seed: int = 0
+    cell_mm: float = 25.0  # size of a cell in cut.svg, millimetres
+
+    def __post_init__(self) -> None:
+        if self.puzzles < 1:
+            raise ValueError(f"puzzles must be at least 1, got {self.puzzles}")
+        if self.cell_mm <= 0:
+            raise ValueError(f"cell-mm must be positive, got {self.cell_mm:g}")
+
+
+@dataclass(frozen=True, eq=False)
+class PieceOnSheet:
+    """A piece's identity in the truth and its pose on its sheet."""
+
+    id: int
+    puzzle: int
+    row: int
+    col: int
+    pose: np.ndarray  # 2 x 3: puzzle pixels -> sheet pixels
+
+
+@dataclass(frozen=True, eq=False)
+class Sheet:
+    name: str
+    size: tuple[int, int]  # (width, height) in pixels
+    pieces: tuple[PieceOnSheet, ...]
+
+
+@dataclass(eq=False)
+class SynthSet:
+    """A generated data set: the cuts, the sheets' layout and the ground truth."""
+
+    config: SynthConfig
+    cuts: list[Cut]
+    sheets: list[Sheet]
+    truth: Solution
+
+    @property
+    def samples_per_side(self) -> int:
+        # About two outline points per pixel, so the drawn polygon is smooth.
+        return max(200, int(4 * self.config.scan.px))
+
+    def outline_px(self, puzzle: int, row: int, col: int) -> np.ndarray:
+        """Outline of a piece in its puzzle's assembled picture, pixels."""
+        return self.cuts[puzzle].piece_outline(row, col, self.samples_per_side) * self.config.scan.px
+
+    def render_sheet(self, index: int) -> np.ndarray:
+        """The simulated scan of sheet ``index`` as an RGB uint8 array."""
+        cfg = self.config.scan
+        sheet = self.sheets[index]
+        rng = np.random.default_rng([self.config.seed, _SHEET_STREAM, index])
+        w, h = sheet.size
+        bg = np.array(parse_colour(cfg.background), np.float32)
+        img = np.empty((h, w, 3), np.float32)
+        img[:] = bg
+        if cfg.noise > 0:  # felt or paper texture of the background
+            grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.5)
+            img += grain[..., None] * 3.0 * cfg.noise
+        picture = None if cfg.back else load_picture(cfg.picture)
+        base = np.array(BACK_CARD if cfg.back else FRONT_CARD, np.float32)
+        for p in sheet.pieces:
+            outline_src = apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col))
+            pic_scale = 1.0
+            if picture is not None:
+                cut = self.cuts[p.puzzle].cfg
+                # Fit the picture to the puzzle: scale so it covers the whole rectangle.
+                pic_scale = max(picture.shape[1] / (cut.cols * cfg.px), picture.shape[0] / (cut.rows * cfg.px))
+            colour = base + rng.uniform(-4, 4, 3).astype(np.float32) * cfg.noise
+            render_piece(img, outline_src, invert_pose(p.pose), colour, picture, pic_scale, cfg, rng)
+        return degrade(img, cfg, rng)
+
+    def write(self, out_dir: str | Path, progress: Callable[[int, int], None] | None = None) -> list[Path]:
+        """Write the scans, ``ground_truth.json`` and ``cut.svg`` into ``out_dir``; return the scan paths."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for i, sheet in enumerate(self.sheets):
+            path = out / sheet.name
+            img = self.render_sheet(i)
+            if not cv2.imwrite(str(path), img[..., ::-1]):
+                raise OSError(f"could not write {path}")
+            paths.append(path)
+            if progress:
+                progress(i + 1, len(self.sheets))
+        write_solution(self.truth, out / TRUTH_NAME)
+        (out / SVG_NAME).write_text(cut_svg(self.cuts, self.config.cell_mm))
+        return paths
+
+
+def _pose_for(theta: float, mirror: bool, centroid: np.ndarray, outline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pose about the centroid, and the box (min xy, max xy) of the posed outline relative to it."""
+    T = rigid_pose(theta, mirror, centroid, np.zeros(2))
+    pts = apply_pose(T, outline)
+    return T, np.stack([pts.min(axis=0), pts.max(axis=0)])
+
+
+def make_synth(config: SynthConfig) -> SynthSet:
+    """Cut the puzzles, lay the pieces on sheets and build the ground truth (no rendering)."""
+    scan = config.scan
+    px = scan.px
+    cuts = [Cut(config.cut, np.random.default_rng([config.seed, k])) for k in range(config.puzzles)]
+    rng = np.random.default_rng([config.seed, _SHEET_STREAM])
+    cells = [(k, r, c) for k, cut in enumerate(cuts) for (r, c) in cut.cells]
+    order = rng.permutation(len(cells))
+    cells = [cells[i] for i in order]  # id = position in this shuffled order, so ids reveal nothing
+
+    per_row = max(1, round(math.sqrt(scan.per_sheet / 1.4)))
+    n_sheets = math.ceil(len(cells) / scan.per_sheet)
+    digits = max(3, len(str(n_sheets)))
+    tmp = SynthSet(config, cuts, [], Solution((), ()))
+    sheets: list[Sheet] = []
+    pieces: list[Piece] = []
+    placements: dict[int, list[Placement]] = {k: [] for k in range(config.puzzles)}
+    for s in range(n_sheets):
+        name = f"scan_{s + 1:0{digits}d}.png"
+        chunk = list(enumerate(cells))[s * scan.per_sheet:(s + 1) * scan.per_sheet]
+        posed = []
+        for pid, (k, r, c) in chunk:
+            outline = tmp.outline_px(k, r, c)
+            centroid = np.array(Polygon(outline).centroid.coords[0])
+            T, box = _pose_for(rng.uniform(0, 2 * np.pi), scan.back, centroid, outline)
+            posed.append((pid, k, r, c, T, box, outline))
+        sizes = np.array([box[1] - box[0] for *_, box, _ in posed])
+        corners, size = shelf_layout(sizes, scan.gap * px, rng, per_row)
+        on_sheet = []
+        for (pid, k, r, c, T, box, outline), tl in zip(posed, corners):
+            T = T.copy()
+            T[:, 2] += tl - box[0]  # move the posed piece's box to its slot
+            on_sheet.append(PieceOnSheet(pid, k, r, c, T))
+            cut = cuts[k]
+            corners_src = apply_pose(T, cut.piece_corners(r, c) * px)
+            kinds = cut.side_kinds(r, c)
+            if scan.back:  # a mirror reverses the turning sense: keep corners counter-clockwise on screen
+                corners_src = corners_src[[0, 3, 2, 1]]
+                kinds = kinds[::-1]
+            outline_src = apply_pose(T, outline)
+            pieces.append(Piece(
+                id=pid, source=name, centroid=tuple(apply_pose(T, centroid[None])[0]),
+                corners=corners_src, sides=tuple(Side(kd) for kd in kinds),
+                outline=outline_src[::8],
+            ))
+            placements[k].append(Placement(piece=pid, row=r, col=c, transform=invert_pose(T)))
+        sheets.append(Sheet(name, size, tuple(on_sheet)))
+
+    puzzles = tuple(
+        PuzzleSolution(config.cut.rows, config.cut.cols, tuple(sorted(placements[k], key=lambda p: (p.row, p.col))))
+        for k in range(config.puzzles)
+    )
+    stats = {
+        "generator": {
+            "seed": config.seed,
+            "puzzles": config.puzzles,
+            "cut": asdict(config.cut),
+            "scan": asdict(scan),
+            "cell_mm": config.cell_mm,
+        },
+        "piece_px": px,
+    }
+    truth = Solution(puzzles=puzzles, pieces=tuple(sorted(pieces, key=lambda p: p.id)), stats=stats)
+    return SynthSet(config, cuts, sheets, truth)
+
+
+def cut_svg(cuts: list[Cut], cell_mm: float) -> str:
+    """The cut lines of every puzzle as an SVG in millimetres (hairline red, as laser cutters expect)."""
+    C, R = cuts[0].cfg.cols, cuts[0].cfg.rows
+    width = C * cell_mm + 2 * cell_mm
+    height = len(cuts) * (R + 1) * cell_mm + cell_mm
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.2f}mm" height="{height:.2f}mm" '
+        f'viewBox="0 0 {width:.2f} {height:.2f}">'
+    ]
+    for k, cut in enumerate(cuts):
+        oy = cell_mm + k * (R + 1) * cell_mm
+        parts.append(f'<g id="puzzle-{k}" fill="none" stroke="#ff0000" stroke-width="0.1">')
+        parts += [f'<path d="{d}"/>' for d in cut.svg_paths(cell_mm, (cell_mm, oy))]
+        parts.append("</g>")
+    parts.append("</svg>")
+    return "\n".join(parts) + "\n"
+
+
+def describe(synth: SynthSet) -> dict:
+    """A short summary for the terminal and for tests."""
+    kinds = [p.kind for p in synth.truth.pieces]
+    return {
+        "pieces": len(kinds),
+        "puzzles": len(synth.cuts),
+        "sheets": len(synth.sheets),
+        "corner": kinds.count("corner"),
+        "edge": kinds.count("edge"),
+        "interior": kinds.count("interior"),
+    }
+

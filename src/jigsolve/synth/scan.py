@@ -1,0 +1,189 @@
+"""Simulated scans: loose pieces laid on a background and imaged like a flatbed scanner.
+
+A piece's pose on a sheet is a rigid motion (a mirror too, for scans of piece
+backs).  Rendering is anti-aliased by supersampling, then the sheet gets the
+scanner's imperfections: blur, uneven lighting, sensor noise and JPEG
+artefacts.  All amounts are in pixels or in grey levels out of 255.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+BACKGROUNDS = {
+    "black": (12, 12, 12),
+    "white": (246, 246, 244),
+    "grey": (70, 72, 74),
+    "green": (40, 170, 60),
+    "pink": (225, 150, 190),
+    "blue": (120, 190, 225),
+    "turquoise": (40, 180, 190),
+}
+PICTURES = ("plain", "astronaut", "coffee", "chelsea", "rocket", "hubble")
+FRONT_CARD = (236, 236, 230)  # plain white puzzle, RGB
+BACK_CARD = (205, 203, 196)   # grey cardboard back, RGB
+
+
+def parse_colour(text: str) -> tuple[int, int, int]:
+    """An RGB triple from a name in :data:`BACKGROUNDS` or ``#RRGGBB``."""
+    t = text.strip().lower()
+    if t in BACKGROUNDS:
+        return BACKGROUNDS[t]
+    if t.startswith("#") and len(t) == 7:
+        try:
+            return tuple(int(t[i:i + 2], 16) for i in (1, 3, 5))  # type: ignore[return-value]
+        except ValueError:
+            pass
+    raise ValueError(f"unknown colour {text!r}: use one of {', '.join(BACKGROUNDS)} or #RRGGBB")
+
+
+@dataclass(frozen=True)
+class ScanConfig:
+    """How the pieces are scanned.
+
+    ``px`` is the length of a grid cell (a piece without its tabs) in
+    pixels; ``noise`` scales every degradation at once (0 gives clean,
+    aliased-free renders; 1 the defaults below).
+    """
+
+    px: float = 250.0
+    per_sheet: int = 12
+    background: str = "black"
+    picture: str = "plain"
+    back: bool = False
+    noise: float = 1.0
+    blur_sigma: float = 0.7        # optical blur, px
+    sensor_noise: float = 2.5      # std of additive noise, grey levels
+    lighting: float = 0.06         # peak-to-peak relative gain across the sheet
+    jpeg_quality: int = 88         # JPEG round trip; 0 disables
+    rim_darkening: float = 0.25    # darker cut edge of the card (fraction of its brightness)
+    gap: float = 0.12              # least gap between pieces, in cells
+    supersample: int = 4
+
+    def __post_init__(self) -> None:
+        if not 40 <= self.px <= 2000:
+            raise ValueError(f"px must be between 40 and 2000 pixels per piece, got {self.px:g}")
+        if self.per_sheet < 1:
+            raise ValueError(f"per-sheet must be at least 1, got {self.per_sheet}")
+        if self.noise < 0:
+            raise ValueError(f"noise must be >= 0, got {self.noise:g}")
+        if self.picture not in PICTURES:
+            raise ValueError(f"unknown picture {self.picture!r}: use one of {', '.join(PICTURES)}")
+        parse_colour(self.background)
+
+
+def load_picture(name: str) -> np.ndarray | None:
+    """An RGB picture to print on the pieces, from scikit-image's bundled samples."""
+    if name == "plain":
+        return None
+    from skimage import data
+
+    img = {"hubble": data.hubble_deep_field}.get(name, getattr(data, name, None))()
+    return np.ascontiguousarray(img[..., :3])
+
+
+def rigid_pose(theta: float, mirror: bool, centre_from: np.ndarray, centre_to: np.ndarray) -> np.ndarray:
+    """2 x 3 matrix: rotate by ``theta`` (radians, clockwise on screen) about ``centre_from``,
+    mirrored left-right first when ``mirror``, and move it to ``centre_to``."""
+    c, s = np.cos(theta), np.sin(theta)
+    A = np.array([[c, -s], [s, c]])
+    if mirror:
+        A = A @ np.diag([-1.0, 1.0])
+    return np.hstack([A, (centre_to - A @ centre_from)[:, None]])
+
+
+def invert_pose(T: np.ndarray) -> np.ndarray:
+    A_inv = np.linalg.inv(T[:, :2])
+    return np.hstack([A_inv, (-A_inv @ T[:, 2])[:, None]])
+
+
+def apply_pose(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    return pts @ T[:, :2].T + T[:, 2]
+
+
+def shelf_layout(sizes: np.ndarray, gap: float, rng: np.random.Generator, per_row: int) -> tuple[np.ndarray, tuple[int, int]]:
+    """Lay boxes of (w, h) in rows with random gaps; return top-left corners and the sheet size.
+
+    Boxes never overlap: each row's height is that of its tallest box, and
+    every box is shifted only within its own slot.
+    """
+    n = len(sizes)
+    pos = np.zeros((n, 2))
+    y, width = gap, 0.0
+    for start in range(0, n, per_row):
+        idx = range(start, min(n, start + per_row))
+        row_h = max(sizes[i][1] for i in idx)
+        x = gap * rng.uniform(1.0, 2.0)
+        for i in idx:
+            pos[i] = (x, y + rng.uniform(0.0, row_h - sizes[i][1]))
+            x += sizes[i][0] + gap * rng.uniform(1.0, 2.5)
+        width = max(width, x)
+        y += row_h + gap * rng.uniform(1.0, 2.0)
+    return pos, (int(np.ceil(width + gap)), int(np.ceil(y + gap)))
+
+
+def coverage(outline: np.ndarray, shape: tuple[int, int], supersample: int) -> np.ndarray:
+    """Fraction of each pixel covered by the polygon ``outline`` (pixel coordinates), in [0, 1]."""
+    h, w = shape
+    S = supersample
+    # Pixel (x, y) spans [x - 0.5, x + 0.5]; sub-pixel m's centre sits at (m + 0.5) / S - 0.5.
+    sub = (outline + 0.5) * S - 0.5
+    big = np.zeros((h * S, w * S), np.uint8)
+    cv2.fillPoly(big, [np.round(sub * 16).astype(np.int32)], 255, lineType=cv2.LINE_8, shift=4)
+    return cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
+
+
+def _smooth_field(rng: np.random.Generator, shape: tuple[int, int], cells: int = 4) -> np.ndarray:
+    """A smooth random field in [-1, 1] (low-order variation across the sheet)."""
+    coarse = rng.uniform(-1, 1, (cells, cells)).astype(np.float32)
+    return cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC).clip(-1, 1)
+
+
+def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarray, colour: np.ndarray | None,
+                 picture: np.ndarray | None, pic_scale: float, cfg: ScanConfig, rng: np.random.Generator) -> None:
+    """Paint one piece onto ``sheet`` (float32 RGB, modified in place).
+
+    ``outline_src`` is the outline in sheet pixels, ``pose_inv`` maps sheet
+    pixels to puzzle pixels (for sampling the printed picture).
+    """
+    x0, y0 = np.floor(outline_src.min(axis=0)).astype(int) - 3
+    x1, y1 = np.ceil(outline_src.max(axis=0)).astype(int) + 4
+    x0, y0 = max(x0, 0), max(y0, 0)
+    x1, y1 = min(x1, sheet.shape[1]), min(y1, sheet.shape[0])
+    h, w = y1 - y0, x1 - x0
+    alpha = coverage(outline_src - (x0, y0), (h, w), cfg.supersample)
+    if picture is not None:
+        # Sheet pixel -> puzzle pixel -> picture pixel, sampled by OpenCV's inverse map.
+        M = pose_inv.copy()
+        M[:, 2] += M[:, :2] @ np.array([x0, y0], float)
+        M *= pic_scale
+        tex = cv2.warpAffine(picture, M, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                             borderMode=cv2.BORDER_REFLECT).astype(np.float32)
+    else:
+        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 4.0 * cfg.noise
+        tex = colour[None, None, :] + grain[..., None]
+    if cfg.rim_darkening > 0 and cfg.noise > 0:
+        inside = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)
+        tex = tex * (1.0 - cfg.rim_darkening * np.exp(-inside / 1.5))[..., None]
+    region = sheet[y0:y1, x0:x1]
+    a = alpha[..., None]
+    region[:] = region * (1 - a) + tex * a
+
+
+def degrade(sheet: np.ndarray, cfg: ScanConfig, rng: np.random.Generator) -> np.ndarray:
+    """The scanner's imperfections on a float RGB sheet; returns uint8 RGB."""
+    k = cfg.noise
+    if k > 0:
+        gain = 1.0 + 0.5 * cfg.lighting * k * _smooth_field(rng, sheet.shape[:2])
+        sheet = sheet * gain[..., None]
+        if cfg.blur_sigma > 0:
+            sheet = cv2.GaussianBlur(sheet, (0, 0), cfg.blur_sigma * k)
+        sheet = sheet + rng.normal(0, cfg.sensor_noise * k, sheet.shape).astype(np.float32)
+    out = np.clip(np.round(sheet), 0, 255).astype(np.uint8)
+    if k > 0 and cfg.jpeg_quality > 0:
+        ok, buf = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(cfg.jpeg_quality)])
+        out = cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+    return out
