@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 BACKGROUNDS = {
-    "black": (12, 12, 12),
+    "black": (8, 8, 8),
     "white": (246, 246, 244),
     "grey": (70, 72, 74),
     "green": (40, 170, 60),
@@ -56,7 +56,7 @@ class ScanConfig:
     back: bool = False
     noise: float = 1.0
     blur_sigma: float = 0.7        # optical blur, px
-    sensor_noise: float = 2.5      # std of additive noise, grey levels
+    sensor_noise: float = 3.5      # std of additive noise, grey levels
     lighting: float = 0.06         # peak-to-peak relative gain across the sheet
     jpeg_quality: int = 88         # JPEG round trip; 0 disables
     rim_darkening: float = 0.25    # darker cut edge of the card (fraction of its brightness)
@@ -163,7 +163,7 @@ def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarra
         tex = cv2.warpAffine(picture, M, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                              borderMode=cv2.BORDER_REFLECT).astype(np.float32)
     else:
-        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 4.0 * cfg.noise
+        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 7.0 * cfg.noise
         tex = colour[None, None, :] + grain[..., None]
     if cfg.rim_darkening > 0 and cfg.noise > 0:
         inside = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)

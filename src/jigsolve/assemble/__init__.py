@@ -1,0 +1,1 @@
+"""Placeholder package for the assemble stage (later issues)."""

@@ -1,0 +1,215 @@
+"""The ``jigsolve`` command: a thin layer over the library.
+
+Exit codes: 0 success, 1 a partial result, 2 unusable input or bad arguments
+(always with a one-line message naming what is wrong).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import __version__
+
+
+class UsageError(Exception):
+    """Bad arguments or unusable input: reported in one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of argparse's usage block
+        raise UsageError(f"{self.prog}: {message}")
+
+
+# ------------------------------------------------------------ generate -----
+
+GENERATED = ("ground_truth.json", "cut.svg")
+
+
+def _is_generated(path: Path) -> bool:
+    return path.name in GENERATED or (path.name.startswith("scan_") and path.suffix == ".png")
+
+
+def prepare_output_dir(out: Path, force: bool) -> None:
+    """Make sure ``out`` can take a generated set without losing anything unasked.
+
+    A folder holding only an earlier generated set is replaced with
+    ``force``; a folder with anything else in it is never touched.
+    """
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output folder {out} is a file")
+    if not out.exists():
+        return
+    entries = list(out.iterdir())
+    foreign = [p for p in entries if not _is_generated(p)]
+    if foreign:
+        raise UsageError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
+    if entries and not force:
+        raise UsageError(f"output folder {out} already holds a generated set; pass --force to replace it")
+    for p in entries:
+        p.unlink()
+
+
+def _progress(label: str):
+    """A rich progress bar on stderr; returns (callback, context manager)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    prog = Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=Console(stderr=True), transient=False)
+    task = prog.add_task(label, total=None)
+
+    def update(done: int, total: int) -> None:
+        prog.update(task, completed=done, total=total)
+
+    return update, prog
+
+
+def synth_config_from_args(args: argparse.Namespace):
+    from .synth import CutConfig, ScanConfig, SynthConfig
+
+    try:
+        return SynthConfig(
+            cut=CutConfig(rows=args.rows, cols=args.cols, similar=args.similar),
+            scan=ScanConfig(px=args.px, per_sheet=args.per_sheet, background=args.background, picture=args.picture,
+                            back=args.back, noise=args.noise),
+            puzzles=args.puzzles,
+            seed=args.seed,
+            cell_mm=args.cell_mm,
+        )
+    except ValueError as e:
+        raise UsageError(f"jigsolve generate: {e}") from None
+
+
+def run_generate(config, out: Path, force: bool, quiet: bool = False) -> dict:
+    from .synth import describe, make_synth
+
+    prepare_output_dir(out, force)
+    synth = make_synth(config)
+    if quiet:
+        synth.write(out)
+    else:
+        update, prog = _progress("scanning sheets")
+        with prog:
+            synth.write(out, progress=update)
+    info = describe(synth)
+    info["out"] = str(out)
+    return info
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    info = run_generate(synth_config_from_args(args), Path(args.out), args.force, args.quiet)
+    print(f"wrote {info['pieces']} pieces ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior) "
+          f"of {info['puzzles']} puzzle(s) on {info['sheets']} scans to {info['out']}/, "
+          f"with ground_truth.json and cut.svg")
+    return 0
+
+
+# --------------------------------------------------------------- score -----
+
+def cmd_score(args: argparse.Namespace) -> int:
+    from .model import read_solution
+    from .score import format_score, score
+
+    try:
+        sol = read_solution(args.solution)
+        truth = read_solution(args.truth)
+    except ValueError as e:
+        raise UsageError(f"jigsolve score: {e}") from None
+    sc = score(sol, truth, allow_mirror=args.allow_mirror, solution_dir=None, truth_dir=Path(args.truth).parent)
+    if args.json:
+        print(json.dumps(sc.as_dict()))
+    else:
+        print(format_score(sc))
+    return 0
+
+
+# ---------------------------------------------------------------- demo -----
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .synth import CutConfig, SynthConfig
+
+    out = Path(args.out)
+    config = SynthConfig(cut=CutConfig(rows=8, cols=13), seed=args.seed)
+    info = run_generate(config, out, force=True, quiet=args.quiet)
+    print(f"demo: generated the paper's 8 x 13 = {info['pieces']}-piece puzzle as {info['sheets']} simulated scans "
+          f"in {out}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
+    print(f"demo: ground truth in {out}/ground_truth.json, cut lines in {out}/cut.svg")
+    print(f"demo: check the scoring with: jigsolve score {out}/ground_truth.json {out}/ground_truth.json")
+    return 0
+
+
+# ---------------------------------------------------------------- main -----
+
+def build_parser() -> argparse.ArgumentParser:
+    from .synth import BACKGROUNDS, PICTURES
+
+    p = _Parser(prog="jigsolve", description="Solve apictorial jigsaw puzzles from scans of the loose pieces "
+                "(after Burdea & Wolfson, 1989).")
+    p.add_argument("--version", action="version", version=f"jigsolve {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    g = sub.add_parser("generate", help="cut a synthetic puzzle and simulate scans of its pieces, with ground truth",
+                       description="Cut a synthetic R x C puzzle into classic pieces and write simulated scans of "
+                       "the loose pieces (scan_NNN.png), ground_truth.json and cut.svg (the cut lines, in mm).")
+    g.add_argument("--out", default="synthetic", help="output folder (default: %(default)s)")
+    g.add_argument("--rows", type=int, default=8, help="rows of pieces (default: %(default)s)")
+    g.add_argument("--cols", type=int, default=13, help="columns of pieces (default: %(default)s)")
+    g.add_argument("--seed", type=int, default=0, help="random seed; everything is reproducible from it")
+    g.add_argument("--similar", action="store_true", help="nearly identical tabs (the paper's hard case)")
+    g.add_argument("--per-sheet", type=int, default=12, help="pieces per scanned image; 1 = one image per piece "
+                   "(default: %(default)s)")
+    g.add_argument("--background", default="black", help=f"background colour: {', '.join(BACKGROUNDS)} or #RRGGBB "
+                   "(default: %(default)s)")
+    g.add_argument("--picture", default="plain", choices=PICTURES, help="plain white pieces or a printed "
+                   "scikit-image sample picture (default: %(default)s)")
+    g.add_argument("--px", type=float, default=250.0, help="pixels across a piece, i.e. a grid cell without its "
+                   "tabs (default: %(default)s)")
+    g.add_argument("--back", action="store_true", help="scan the backs: mirrored outlines, plain grey card")
+    g.add_argument("--noise", type=float, default=1.0, help="scale of blur, sensor noise, uneven lighting and JPEG "
+                   "artefacts; 0 = clean (default: %(default)s)")
+    g.add_argument("--puzzles", type=int, default=1, help="mix this many different puzzles (default: %(default)s)")
+    g.add_argument("--cell-mm", type=float, default=25.0, help="cell size in cut.svg, mm (default: %(default)s)")
+    g.add_argument("--force", action="store_true", help="replace an earlier generated set in the output folder")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+    g.set_defaults(func=cmd_generate)
+
+    s = sub.add_parser("score", help="score a solution against the ground truth",
+                       description="Compare SOLUTION with TRUTH (both jigsolve-solution/1 JSON): neighbour "
+                       "accuracy, direct accuracy, perfect, placed and unplaced counts.")
+    s.add_argument("solution", help="solution JSON (sources resolved from the current folder)")
+    s.add_argument("truth", help="ground-truth JSON (sources resolved from its own folder)")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--allow-mirror", action="store_true", help="also accept a mirrored solution")
+    s.set_defaults(func=cmd_score)
+
+    d = sub.add_parser("demo", help="the built-in default job (make demo)",
+                       description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans.")
+    d.add_argument("--out", default="demo", help="output folder, replaced on each run (default: %(default)s)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return args.func(args)
+    except UsageError as e:
+        msg = str(e)
+        print(msg if msg.startswith("jigsolve") else f"jigsolve: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("jigsolve: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Placeholder package for the match stage (later issues)."""

@@ -1,0 +1,1 @@
+"""Placeholder package for the robot stage (later issues)."""

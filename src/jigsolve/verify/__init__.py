@@ -1,0 +1,1 @@
+"""Placeholder package for the verify stage (later issues)."""

@@ -1,0 +1,1 @@
+"""Placeholder package for the vision stage (later issues)."""
