@@ -22,7 +22,7 @@ from shapely.geometry import Polygon
 from ..model import Piece, Placement, PuzzleSolution, Side, Solution, write_solution
 from .cut import Cut, CutConfig
 from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, degrade, invert_pose, load_picture, parse_colour,
-                   render_piece, rigid_pose, shelf_layout)
+                   picture_map, render_piece, rigid_pose, shelf_layout)
 
 TRUTH_NAME = "ground_truth.json"
 SVG_NAME = "cut.svg"
@@ -98,13 +98,12 @@ class SynthSet:
         base = np.array(BACK_CARD if cfg.back else FRONT_CARD, np.float32)
         for p in sheet.pieces:
             outline_src = apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col))
-            pic_scale = 1.0
+            pic_map = None
             if picture is not None:
                 cut = self.cuts[p.puzzle].cfg
-                # Fit the picture to the puzzle: scale so it covers the whole rectangle.
-                pic_scale = max(picture.shape[1] / (cut.cols * cfg.px), picture.shape[0] / (cut.rows * cfg.px))
+                pic_map = picture_map(picture.shape, cut.cols * cfg.px, cut.rows * cfg.px)
             colour = base + rng.uniform(-4, 4, 3).astype(np.float32) * cfg.noise
-            render_piece(img, outline_src, invert_pose(p.pose), colour, picture, pic_scale, cfg, rng)
+            render_piece(img, outline_src, invert_pose(p.pose), colour, picture, pic_map, cfg, rng)
         return degrade(img, cfg, rng)
 
     def write(self, out_dir: str | Path, progress: Callable[[int, int], None] | None = None) -> list[Path]:
@@ -157,11 +156,11 @@ def make_synth(config: SynthConfig) -> SynthSet:
             outline = tmp.outline_px(k, r, c)
             centroid = np.array(Polygon(outline).centroid.coords[0])
             T, box = _pose_for(rng.uniform(0, 2 * np.pi), scan.back, centroid, outline)
-            posed.append((pid, k, r, c, T, box, outline))
-        sizes = np.array([box[1] - box[0] for *_, box, _ in posed])
-        corners, size = shelf_layout(sizes, scan.gap * px, rng, per_row)
+            posed.append((pid, k, r, c, T, box, outline, centroid))
+        sizes = np.array([box[1] - box[0] for *_, box, _, _ in posed])
+        slots, size = shelf_layout(sizes, scan.gap * px, rng, per_row)
         on_sheet = []
-        for (pid, k, r, c, T, box, outline), tl in zip(posed, corners):
+        for (pid, k, r, c, T, box, outline, centroid), tl in zip(posed, slots):
             T = T.copy()
             T[:, 2] += tl - box[0]  # move the posed piece's box to its slot
             on_sheet.append(PieceOnSheet(pid, k, r, c, T))

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from shapely.geometry import Polygon
 
 BACKGROUNDS = {
     "black": (8, 8, 8),
@@ -85,6 +86,14 @@ def load_picture(name: str) -> np.ndarray | None:
     return np.ascontiguousarray(img[..., :3])
 
 
+def picture_map(picture_shape: tuple[int, ...], width: float, height: float) -> np.ndarray:
+    """2 x 3 map from puzzle pixels (a ``width`` x ``height`` picture) into a printed picture,
+    scaled to fit it and centred, so the print covers the whole puzzle."""
+    ph, pw = picture_shape[:2]
+    s = min(pw / width, ph / height)
+    return np.array([[s, 0.0, (pw - s * width) / 2], [0.0, s, (ph - s * height) / 2]])
+
+
 def rigid_pose(theta: float, mirror: bool, centre_from: np.ndarray, centre_to: np.ndarray) -> np.ndarray:
     """2 x 3 matrix: rotate by ``theta`` (radians, clockwise on screen) about ``centre_from``,
     mirrored left-right first when ``mirror``, and move it to ``centre_to``."""
@@ -131,6 +140,11 @@ def coverage(outline: np.ndarray, shape: tuple[int, int], supersample: int) -> n
     S = supersample
     # Pixel (x, y) spans [x - 0.5, x + 0.5]; sub-pixel m's centre sits at (m + 0.5) / S - 0.5.
     sub = (outline + 0.5) * S - 0.5
+    # fillPoly also paints the sub-pixels its boundary passes through, which would grow the
+    # piece by half a sub-pixel all round: draw the outline moved inward by that much.
+    shrunk = Polygon(sub).buffer(-0.5, join_style="mitre")
+    if not shrunk.is_empty:
+        sub = np.asarray(max(getattr(shrunk, "geoms", [shrunk]), key=lambda g: g.area).exterior.coords)
     big = np.zeros((h * S, w * S), np.uint8)
     cv2.fillPoly(big, [np.round(sub * 16).astype(np.int32)], 255, lineType=cv2.LINE_8, shift=4)
     return cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
@@ -143,11 +157,13 @@ def _smooth_field(rng: np.random.Generator, shape: tuple[int, int], cells: int =
 
 
 def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarray, colour: np.ndarray | None,
-                 picture: np.ndarray | None, pic_scale: float, cfg: ScanConfig, rng: np.random.Generator) -> None:
+                 picture: np.ndarray | None, pic_map: np.ndarray | None, cfg: ScanConfig,
+                 rng: np.random.Generator) -> None:
     """Paint one piece onto ``sheet`` (float32 RGB, modified in place).
 
     ``outline_src`` is the outline in sheet pixels, ``pose_inv`` maps sheet
-    pixels to puzzle pixels (for sampling the printed picture).
+    pixels to puzzle pixels and ``pic_map`` puzzle pixels to picture pixels
+    (for sampling the printed picture).
     """
     x0, y0 = np.floor(outline_src.min(axis=0)).astype(int) - 3
     x1, y1 = np.ceil(outline_src.max(axis=0)).astype(int) + 4
@@ -159,11 +175,11 @@ def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarra
         # Sheet pixel -> puzzle pixel -> picture pixel, sampled by OpenCV's inverse map.
         M = pose_inv.copy()
         M[:, 2] += M[:, :2] @ np.array([x0, y0], float)
-        M *= pic_scale
+        M = np.hstack([pic_map[:, :2] @ M[:, :2], (pic_map[:, :2] @ M[:, 2] + pic_map[:, 2])[:, None]])
         tex = cv2.warpAffine(picture, M, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                              borderMode=cv2.BORDER_REFLECT).astype(np.float32)
     else:
-        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 7.0 * cfg.noise
+        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 20.0 * cfg.noise
         tex = colour[None, None, :] + grain[..., None]
     if cfg.rim_darkening > 0 and cfg.noise > 0:
         inside = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)

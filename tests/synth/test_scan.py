@@ -1,0 +1,51 @@
+import numpy as np
+import pytest
+
+from jigsolve.synth.scan import ScanConfig, coverage, degrade, invert_pose, parse_colour, rigid_pose, shelf_layout
+
+
+def test_coverage_integrates_to_the_area():
+    sq = np.array([[10.3, 10.7], [40.3, 10.7], [40.3, 30.2], [10.3, 30.2]])
+    a = coverage(sq, (50, 60), 4)
+    assert a.sum() == pytest.approx(30.0 * 19.5, rel=0.01)
+    assert a.min() >= 0 and a.max() <= 1
+    assert 0 < a[20, 10] < 1  # the edge at x = 10.3 is anti-aliased
+
+
+def test_pose_round_trip_and_mirror():
+    T = rigid_pose(0.7, True, np.array([3.0, 4.0]), np.array([10.0, -2.0]))
+    assert np.linalg.det(T[:, :2]) == pytest.approx(-1.0)
+    Ti = invert_pose(T)
+    p = np.array([5.0, 6.0])
+    np.testing.assert_allclose(Ti[:, :2] @ (T[:, :2] @ p + T[:, 2]) + Ti[:, 2], p)
+
+
+def test_shelf_layout_never_overlaps():
+    rng = np.random.default_rng(0)
+    sizes = rng.uniform(50, 150, (23, 2))
+    pos, (w, h) = shelf_layout(sizes, 10.0, rng, per_row=5)
+    boxes = np.hstack([pos, pos + sizes])
+    assert boxes[:, 2].max() <= w and boxes[:, 3].max() <= h and boxes[:, :2].min() >= 0
+    for i in range(len(boxes)):
+        for j in range(i):
+            a, b = boxes[i], boxes[j]
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+
+
+def test_colours_and_config_errors():
+    assert parse_colour("#ff8000") == (255, 128, 0)
+    assert parse_colour("Green") == parse_colour("green")
+    with pytest.raises(ValueError, match="unknown colour 'mauve'"):
+        parse_colour("mauve")
+    with pytest.raises(ValueError, match="px must be"):
+        ScanConfig(px=10)
+    with pytest.raises(ValueError, match="per-sheet"):
+        ScanConfig(per_sheet=0)
+
+
+def test_degrade_is_exact_without_noise_and_noisy_with_it():
+    sheet = np.full((40, 50, 3), 100.4, np.float32)
+    clean = degrade(sheet, ScanConfig(noise=0), np.random.default_rng(0))
+    assert clean.dtype == np.uint8 and (clean == 100).all()
+    noisy = degrade(sheet, ScanConfig(), np.random.default_rng(0))
+    assert 1.0 < noisy.astype(float).std() < 10.0

@@ -1,0 +1,88 @@
+import json
+
+import numpy as np
+import pytest
+
+from jigsolve.model import (FORMAT, Piece, Placement, PuzzleSolution, Side, Solution, piece_kind_from_sides,
+                            read_solution, solution_from_dict, solution_to_dict, write_solution)
+
+
+def _piece(i, kinds=("flat", "tab", "blank", "flat")):
+    return Piece(id=i, source="a.png", centroid=(10.0 + i, 20.0), corners=[[0, 0], [0, 9], [9, 9], [9, 0]],
+                 sides=tuple(Side(k) for k in kinds), outline=[[0, 0], [0, 9], [9, 9], [9, 0]])
+
+
+def test_piece_kind_from_flat_sides():
+    assert piece_kind_from_sides(["flat", "flat", "tab", "blank"]) == "corner"
+    assert piece_kind_from_sides(["flat", "tab", "tab", "blank"]) == "edge"
+    assert piece_kind_from_sides(["tab", "tab", "blank", "blank"]) == "interior"
+    assert _piece(0).kind == "corner"
+
+
+def test_values_are_immutable():
+    p = _piece(0)
+    with pytest.raises(ValueError):
+        p.corners[0, 0] = 5.0
+    with pytest.raises(AttributeError):
+        p.id = 3  # type: ignore[misc]
+
+
+def test_bad_values_name_the_problem():
+    with pytest.raises(ValueError, match="side kind"):
+        Side("bump")
+    with pytest.raises(ValueError, match="4 corners"):
+        Piece(id=1, source="a", centroid=(0, 0), corners=[[0, 0]] * 3, sides=("tab",) * 4)
+    with pytest.raises(ValueError, match="outside"):
+        PuzzleSolution(2, 2, (Placement(1, 2, 0, np.eye(2, 3)),))
+
+
+def test_rotation_and_mirror_from_transform():
+    a = np.radians(30)
+    t = [[np.cos(a), -np.sin(a), 5], [np.sin(a), np.cos(a), 7]]
+    pl = Placement(piece=1, row=0, col=0, transform=t)
+    assert pl.rotation_deg == pytest.approx(30.0)
+    assert not pl.mirrored
+    m = Placement(piece=1, row=0, col=0, transform=[[-1, 0, 0], [0, 1, 0]])
+    assert m.mirrored
+
+
+def test_json_round_trip(tmp_path):
+    a = np.radians(200)
+    sol = Solution(
+        puzzles=(PuzzleSolution(1, 2, (Placement(0, 0, 0, [[np.cos(a), -np.sin(a), 1], [np.sin(a), np.cos(a), 2]]),
+                                       Placement(1, 0, 1, np.eye(2, 3)))),),
+        pieces=(_piece(0), _piece(1, ("flat", "flat", "blank", "flat"))),
+        unplaced=({"piece": 5, "reason": "no mate"},),
+        rejected=({"source": "a.png", "centroid": [1, 2], "reason": "too small"},),
+        stats={"seconds": 1.5},
+    )
+    path = tmp_path / "s.json"
+    write_solution(sol, path)
+    d = json.loads(path.read_text())
+    assert d["format"] == FORMAT
+    assert d["puzzles"][0]["placements"][0]["rotation_deg"] == pytest.approx(200.0)
+    assert d["pieces"][0]["kind"] == "corner"
+    back = read_solution(path)
+    assert solution_to_dict(back) == d
+    assert back.puzzles[0].placements[0].rotation_deg == pytest.approx(200.0)
+    assert back.unplaced[0]["reason"] == "no mate"
+
+
+def test_read_errors_name_the_file(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{nope")
+    with pytest.raises(ValueError, match="bad.json"):
+        read_solution(bad)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps({"format": "other/2"}))
+    with pytest.raises(ValueError, match="wrong.json.*not a jigsolve-solution/1"):
+        read_solution(wrong)
+    with pytest.raises(ValueError, match="no such file"):
+        read_solution(tmp_path / "missing.json")
+
+
+def test_kind_must_agree_with_sides():
+    d = solution_to_dict(Solution((), (_piece(0),)))
+    d["pieces"][0]["kind"] = "interior"
+    with pytest.raises(ValueError, match="disagrees"):
+        solution_from_dict(d)
