@@ -4,48 +4,32 @@ import xml.etree.ElementTree as ET
 import cv2
 import numpy as np
 import pytest
-import shapely
-from shapely.geometry import LineString, Polygon
-from skimage import measure
+from shapely.geometry import Polygon
 
 from jigsolve.model import read_solution
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, describe, make_synth
-from jigsolve.synth.scan import BACK_CARD, FRONT_CARD, apply_pose, load_picture, parse_colour, picture_map
-
-
-def outline_errors(synth, sheet_index):
-    """For each piece on a sheet: distances (px) from its boundary found in the image, mapped by the
-    truth transform, to its true cut outline in the assembled picture."""
-    cfg = synth.config.scan
-    img = synth.render_sheet(sheet_index).astype(float)
-    bg = np.array(parse_colour(cfg.background), float)
-    card = np.array(BACK_CARD if cfg.back else FRONT_CARD, float)
-    level = (img - bg) @ (card - bg) / np.dot(card - bg, card - bg)
-    contours = [c[:, ::-1] for c in measure.find_contours(level, 0.5) if len(c) > 100]
-    truth = {p.id: p for p in synth.truth.pieces}
-    transform = {pl.piece: pl.transform for pz in synth.truth.puzzles for pl in pz.placements}
-    errors = {}
-    for sp in synth.sheets[sheet_index].pieces:
-        cen = np.array(truth[sp.id].centroid)
-        found = min(contours, key=lambda c: np.linalg.norm(c.mean(axis=0) - cen))
-        ref = synth.outline_px(sp.puzzle, sp.row, sp.col)
-        line = LineString(np.vstack([ref, ref[:1]]))
-        mapped = apply_pose(transform[sp.id], found)
-        errors[sp.id] = shapely.distance(shapely.points(mapped), line)
-        # and the contour found is the whole piece, not a fragment
-        assert Polygon(found).area == pytest.approx(Polygon(ref).area, rel=0.02)
-    return errors
+from jigsolve.synth.check import outline_errors
+from jigsolve.synth.scan import apply_pose, load_picture, picture_map
 
 
 @pytest.mark.parametrize("back", [False, True])
 def test_truth_matches_the_images_within_one_pixel(back):
     synth = make_synth(SynthConfig(cut=CutConfig(3, 4), scan=ScanConfig(px=150, per_sheet=6, back=back), seed=11))
+    area = {p.id: Polygon(p.outline).area for p in synth.truth.pieces}
     seen = 0
     for s in range(len(synth.sheets)):
-        for pid, e in outline_errors(synth, s).items():
+        for pid, (e, found) in outline_errors(synth, s).items():
             seen += 1
             assert e.max() < 1.0, f"piece {pid}: boundary {e.max():.2f} px off its truth transform"
+            assert Polygon(found).area == pytest.approx(area[pid], rel=0.02)  # the whole piece, not a fragment
     assert seen == 12
+
+
+def test_the_outline_check_sees_a_wrong_transform():
+    synth = make_synth(SynthConfig(cut=CutConfig(2, 2), scan=ScanConfig(px=100, per_sheet=4), seed=2))
+    shifted = {pl.piece: pl.transform + [[0, 0, 1.5], [0, 0, 0]] for pl in synth.truth.puzzles[0].placements}
+    worst = max(e.max() for e, _ in outline_errors(synth, 0, transforms=shifted).values())
+    assert worst > 1.2
 
 
 def test_counts_and_sheets(small_synth):

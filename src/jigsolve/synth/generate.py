@@ -92,7 +92,7 @@ class SynthSet:
         img = np.empty((h, w, 3), np.float32)
         img[:] = bg
         if cfg.noise > 0:  # felt or paper texture of the background
-            grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.5)
+            grain = cv2.GaussianBlur(rng.standard_normal((h, w), dtype=np.float32), (0, 0), 1.5)
             img += grain[..., None] * 3.0 * cfg.noise
         picture = None if cfg.back else load_picture(cfg.picture)
         base = np.array(BACK_CARD if cfg.back else FRONT_CARD, np.float32)

@@ -14,14 +14,18 @@ import cv2
 import numpy as np
 from shapely.geometry import Polygon
 
+# Background colours (RGB) as measured on the real scans in ../shared/data (median of the image margins).
 BACKGROUNDS = {
-    "black": (8, 8, 8),
-    "white": (246, 246, 244),
-    "grey": (70, 72, 74),
-    "green": (40, 170, 60),
-    "pink": (225, 150, 190),
-    "blue": (120, 190, 225),
-    "turquoise": (40, 180, 190),
+    "black": (8, 8, 8),              # toystory-48, horses-numbered-104
+    "white": (245, 247, 242),        # blue-9-300dpi (scanner lid)
+    "darkgrey": (72, 70, 69),        # atsmon-varon-572
+    "green": (130, 245, 28),         # bluesclues-24
+    "lightgreen": (201, 248, 168),   # starwars-48-green
+    "pink": (221, 93, 156),          # pokemon-pink
+    "lightblue": (99, 185, 212),     # tart-324
+    "turquoise": (97, 182, 204),     # shining-500
+    "greyblue": (149, 176, 171),     # animals-513
+    "mint": (182, 213, 207),         # owl-300
 }
 PICTURES = ("plain", "astronaut", "coffee", "chelsea", "rocket", "hubble")
 FRONT_CARD = (236, 236, 230)  # plain white puzzle, RGB
@@ -57,7 +61,7 @@ class ScanConfig:
     back: bool = False
     noise: float = 1.0
     blur_sigma: float = 0.7        # optical blur, px
-    sensor_noise: float = 3.5      # std of additive noise, grey levels
+    sensor_noise: float = 4.5      # std of additive noise, grey levels
     lighting: float = 0.06         # peak-to-peak relative gain across the sheet
     jpeg_quality: int = 88         # JPEG round trip; 0 disables
     rim_darkening: float = 0.25    # darker cut edge of the card (fraction of its brightness)
@@ -179,7 +183,7 @@ def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarra
         tex = cv2.warpAffine(picture, M, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                              borderMode=cv2.BORDER_REFLECT).astype(np.float32)
     else:
-        grain = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.2) * 20.0 * cfg.noise
+        grain = cv2.GaussianBlur(rng.standard_normal((h, w), dtype=np.float32), (0, 0), 1.2) * 20.0 * cfg.noise
         tex = colour[None, None, :] + grain[..., None]
     if cfg.rim_darkening > 0 and cfg.noise > 0:
         inside = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)
@@ -197,7 +201,9 @@ def degrade(sheet: np.ndarray, cfg: ScanConfig, rng: np.random.Generator) -> np.
         sheet = sheet * gain[..., None]
         if cfg.blur_sigma > 0:
             sheet = cv2.GaussianBlur(sheet, (0, 0), cfg.blur_sigma * k)
-        sheet = sheet + rng.normal(0, cfg.sensor_noise * k, sheet.shape).astype(np.float32)
+        noise = rng.standard_normal(sheet.shape, dtype=np.float32)
+        noise *= cfg.sensor_noise * k
+        sheet += noise
     out = np.clip(np.round(sheet), 0, 255).astype(np.uint8)
     if k > 0 and cfg.jpeg_quality > 0:
         ok, buf = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(cfg.jpeg_quality)])

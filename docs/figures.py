@@ -1,0 +1,55 @@
+"""Make the README's figures: simulated scans beside real ones from ../shared/data.
+
+Run from the project's root:  .venv/bin/python docs/figures.py
+Writes docs/img/real_vs_synthetic.jpg (small, committed: the README shows it).
+"""
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+HEIGHT = 520
+
+
+def _panel(rgb: np.ndarray, label: str) -> np.ndarray:
+    h, w = rgb.shape[:2]
+    img = cv2.resize(rgb, (round(w * HEIGHT / h), HEIGHT), interpolation=cv2.INTER_AREA)
+    img = np.ascontiguousarray(img)
+    cv2.rectangle(img, (0, 0), (img.shape[1], 26), (255, 255, 255), -1)
+    cv2.putText(img, label, (6, 19), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+    return img
+
+
+def _real(name: str, crop_rows: float = 1.0) -> np.ndarray:
+    path = DATA / name
+    if not path.exists():
+        raise SystemExit(f"{path} is missing: the figures compare with the real scans in ../shared/data")
+    img = cv2.imread(str(path))[..., ::-1]
+    return img[: int(img.shape[0] * crop_rows)]
+
+
+def main() -> None:
+    back = make_synth(SynthConfig(cut=CutConfig(6, 8), scan=ScanConfig(px=210, per_sheet=9, back=True), seed=1))
+    front = make_synth(SynthConfig(cut=CutConfig(6, 8), scan=ScanConfig(px=300, per_sheet=6, background="lightgreen",
+                                                                        picture="coffee"), seed=2))
+    panels = [
+        _panel(_real("toystory-back-48/1.png", 0.6), "real: toystory-back-48/1.png"),
+        _panel(back.render_sheet(0), "jigsolve generate --back --px 210"),
+        _panel(_real("starwars-48-green/01.png"), "real: starwars-48-green/01.png"),
+        _panel(front.render_sheet(0), "--background lightgreen --picture coffee"),
+    ]
+    gap = np.full((HEIGHT, 8, 3), 255, np.uint8)
+    row = np.hstack([x for p in panels for x in (p, gap)][:-1])
+    out = ROOT / "docs" / "img" / "real_vs_synthetic.jpg"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(out), row[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 82])
+    print(f"wrote {out} ({out.stat().st_size // 1024} KiB)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from jigsolve.cli import main
+
+SMALL = ["--rows", "2", "--cols", "3", "--px", "60", "--quiet"]
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["generate", "--rows", "0"], "rows and cols must be at least 1"),
+    (["generate", "--px", "10"], "px must be between"),
+    (["generate", "--per-sheet", "0"], "per-sheet"),
+    (["generate", "--background", "mauve"], "unknown colour"),
+    (["generate", "--rows", "x"], "invalid int value"),
+    (["score", "missing.json", "other.json"], "missing.json: no such file"),
+    (["nonsense"], "invalid choice"),
+])
+def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, needle):
+    code, out, err = _run(capsys, *argv)
+    assert code == 2
+    assert needle in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_output_folder_that_is_a_file(capsys, tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    code, _, err = _run(capsys, "generate", "--out", str(f), *SMALL)
+    assert code == 2 and "is a file" in err and len(err.strip().splitlines()) == 1
+    assert f.read_text() == "keep me"
+
+
+def test_generate_never_overwrites_silently(capsys, tmp_path):
+    out = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(out), *SMALL)[0] == 0
+    assert sorted(p.name for p in out.iterdir()) == ["cut.svg", "ground_truth.json", "scan_001.png"]
+    code, _, err = _run(capsys, "generate", "--out", str(out), *SMALL)
+    assert code == 2 and "--force" in err
+    assert _run(capsys, "generate", "--out", str(out), "--force", *SMALL)[0] == 0
+    (out / "notes.txt").write_text("mine")
+    code, _, err = _run(capsys, "generate", "--out", str(out), "--force", *SMALL)
+    assert code == 2 and "notes.txt" in err
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_generate_then_score_json(capsys, tmp_path):
+    out = tmp_path / "set"
+    code, text, _ = _run(capsys, "generate", "--out", str(out), "--per-sheet", "4", *SMALL)
+    assert code == 0 and "6 pieces" in text and "2 scans" in text
+    truth = str(out / "ground_truth.json")
+    code, text, _ = _run(capsys, "score", truth, truth, "--json")
+    d = json.loads(text)
+    assert code == 0
+    assert {"neighbour_accuracy", "direct_accuracy", "perfect", "placed", "unplaced"} <= d.keys()
+    assert d["neighbour_accuracy"] == 1.0 and d["perfect"] is True and d["placed"] == 6
+
+
+def test_demo_writes_the_papers_104_pieces(capsys, tmp_path):
+    out = tmp_path / "demo"
+    code, text, _ = _run(capsys, "demo", "--out", str(out), "--quiet")
+    assert code == 0 and "104" in text
+    assert len(json.loads((out / "ground_truth.json").read_text())["pieces"]) == 104
+    assert _run(capsys, "demo", "--out", str(out), "--quiet")[0] == 0  # the demo replaces its own output
+
+
+def test_console_script_help():
+    res = subprocess.run([sys.executable, "-m", "jigsolve.cli", "generate", "--help"], capture_output=True, text=True)
+    assert res.returncode == 0 and "--per-sheet" in res.stdout and "--similar" in res.stdout
