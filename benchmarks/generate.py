@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import time
 from pathlib import Path
@@ -51,6 +52,7 @@ def main() -> None:
     ap.add_argument("--px", type=float, default=250)
     ap.add_argument("--per-sheet", type=int, default=30)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--check-sheets", type=int, default=3, help="sheets whose outlines are checked against truth")
     args = ap.parse_args()
 
@@ -61,7 +63,7 @@ def main() -> None:
     t0 = time.perf_counter()
     synth = make_synth(cfg)
     t1 = time.perf_counter()
-    synth.write(out)
+    synth.write(out, workers=args.workers)
     t2 = time.perf_counter()
     n = len(synth.truth.pieces)
     print(f"{n} pieces on {len(synth.sheets)} sheets: cut and layout {t1 - t0:.2f} s, "
@@ -87,7 +89,7 @@ def main() -> None:
         print(f"(real scans not found in {DATA}: no comparison)")
 
     print(json.dumps({
-        "benchmark": "generate", "pieces": n, "sheets": len(synth.sheets), "px": args.px,
+        "benchmark": "generate", "pieces": n, "workers": args.workers, "sheets": len(synth.sheets), "px": args.px,
         "seconds_layout": round(t1 - t0, 3), "seconds_render_write": round(t2 - t1, 3),
         "pieces_per_second": round(n / (t2 - t0), 2),
         "truth_error_median_px": round(float(np.median(allpts)), 4),

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -24,6 +25,15 @@ class _Parser(argparse.ArgumentParser):
 
 
 # ------------------------------------------------------------ generate -----
+
+def _workers(n: int | None) -> int:
+    """Worker processes: all cores by default."""
+    if n is None:
+        return os.cpu_count() or 1
+    if n < 1:
+        raise UsageError(f"--workers must be at least 1, got {n}")
+    return n
+
 
 GENERATED = ("ground_truth.json", "cut.svg")
 
@@ -83,24 +93,24 @@ def synth_config_from_args(args: argparse.Namespace):
         raise UsageError(f"jigsolve generate: {e}") from None
 
 
-def run_generate(config, out: Path, force: bool, quiet: bool = False) -> dict:
+def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: int = 1) -> dict:
     from .synth import describe, make_synth
 
     prepare_output_dir(out, force)
     synth = make_synth(config)
     if quiet:
-        synth.write(out)
+        synth.write(out, workers=workers)
     else:
         update, prog = _progress("scanning sheets")
         with prog:
-            synth.write(out, progress=update)
+            synth.write(out, progress=update, workers=workers)
     info = describe(synth)
     info["out"] = str(out)
     return info
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    info = run_generate(synth_config_from_args(args), Path(args.out), args.force, args.quiet)
+    info = run_generate(synth_config_from_args(args), Path(args.out), args.force, args.quiet, _workers(args.workers))
     print(f"wrote {info['pieces']} pieces ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior) "
           f"of {info['puzzles']} puzzle(s) on {info['sheets']} scans to {info['out']}/, "
           f"with ground_truth.json and cut.svg")
@@ -133,7 +143,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     config = SynthConfig(cut=CutConfig(rows=8, cols=13), seed=args.seed)
-    info = run_generate(config, out, force=True, quiet=args.quiet)
+    info = run_generate(config, out, force=True, quiet=args.quiet, workers=_workers(args.workers))
     print(f"demo: generated the paper's 8 x 13 = {info['pieces']}-piece puzzle as {info['sheets']} simulated scans "
           f"in {out}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
     print(f"demo: ground truth in {out}/ground_truth.json, cut lines in {out}/cut.svg")
@@ -173,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--puzzles", type=int, default=1, help="mix this many different puzzles (default: %(default)s)")
     g.add_argument("--cell-mm", type=float, default=25.0, help="cell size in cut.svg, mm (default: %(default)s)")
     g.add_argument("--force", action="store_true", help="replace an earlier generated set in the output folder")
+    g.add_argument("--workers", type=int, default=None, help="processes rendering sheets (default: all cores)")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
     g.set_defaults(func=cmd_generate)
 
@@ -189,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans.")
     d.add_argument("--out", default="demo", help="output folder, replaced on each run (default: %(default)s)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    d.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_demo)
     return p

@@ -122,3 +122,12 @@ def test_write_files(tmp_path, small_synth):
     inner = 3 * 5 + 4 * 4
     assert len(paths_in_svg) == inner + 1  # every inner cut once, plus the frame
     assert svg.get("width").endswith("mm")
+
+
+def test_parallel_writing_gives_the_same_images(tmp_path):
+    synth = make_synth(SynthConfig(cut=CutConfig(2, 3), scan=ScanConfig(px=60, per_sheet=2), seed=8))
+    a, b = tmp_path / "a", tmp_path / "b"
+    synth.write(a, workers=1)
+    synth.write(b, workers=2)
+    for name in ["scan_001.png", "scan_002.png", "scan_003.png", "ground_truth.json", "cut.svg"]:
+        assert (a / name).read_bytes() == (b / name).read_bytes()

@@ -11,6 +11,7 @@ changing scan options never changes the cut.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -106,19 +107,42 @@ class SynthSet:
             render_piece(img, outline_src, invert_pose(p.pose), colour, picture, pic_map, cfg, rng)
         return degrade(img, cfg, rng)
 
-    def write(self, out_dir: str | Path, progress: Callable[[int, int], None] | None = None) -> list[Path]:
-        """Write the scans, ``ground_truth.json`` and ``cut.svg`` into ``out_dir``; return the scan paths."""
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+    def write_sheets(self, out_dir: Path, indices: list[int]) -> list[Path]:
+        """Render the sheets ``indices`` and write them as PNG files into ``out_dir``."""
         paths = []
-        for i, sheet in enumerate(self.sheets):
-            path = out / sheet.name
-            img = self.render_sheet(i)
-            if not cv2.imwrite(str(path), img[..., ::-1]):
+        for i in indices:
+            path = out_dir / self.sheets[i].name
+            if not cv2.imwrite(str(path), self.render_sheet(i)[..., ::-1]):
                 raise OSError(f"could not write {path}")
             paths.append(path)
-            if progress:
-                progress(i + 1, len(self.sheets))
+        return paths
+
+    def write(self, out_dir: str | Path, progress: Callable[[int, int], None] | None = None,
+              workers: int = 1) -> list[Path]:
+        """Write the scans, ``ground_truth.json`` and ``cut.svg`` into ``out_dir``; return the scan paths.
+
+        ``workers`` > 1 renders sheets in that many processes; the images are
+        the same either way, since each sheet draws from its own stream.
+        """
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        n = len(self.sheets)
+        paths: list[Path] = []
+        if workers <= 1 or n == 1:
+            for i in range(n):
+                paths += self.write_sheets(out, [i])
+                if progress:
+                    progress(i + 1, n)
+        else:
+            # Ship only what rendering needs; the truth (with outlines) stays here.
+            light = SynthSet(self.config, self.cuts, self.sheets, Solution((), ()))
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = [pool.submit(light.write_sheets, out, [i]) for i in range(n)]
+                for done, fut in enumerate(as_completed(futures), 1):
+                    fut.result()
+                    if progress:
+                        progress(done, n)
+            paths = [out / sh.name for sh in self.sheets]
         write_solution(self.truth, out / TRUTH_NAME)
         (out / SVG_NAME).write_text(cut_svg(self.cuts, self.config.cell_mm))
         return paths
