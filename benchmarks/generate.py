@@ -18,31 +18,11 @@ import cv2
 import numpy as np
 
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
-from jigsolve.synth.check import outline_errors
+from jigsolve.synth.check import edge_stats, outline_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 REAL = ["toystory-back-48/1.png", "horses-numbered-104/1.png"]
-
-
-def edge_stats(rgb: np.ndarray) -> dict:
-    """Edge transition width (px, 20-80 % of the step) and noise (grey levels) of a scan of light pieces on
-    a dark background: the same measure for real and simulated scans."""
-    g = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(float)
-    t, _ = cv2.threshold(g.astype(np.uint8), 0, 255, cv2.THRESH_OTSU)
-    lo, hi = np.median(g[g < t]), np.median(g[g > t])
-    d = (g - lo) / (hi - lo)
-    m = cv2.morphologyEx((d > 0.5).astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
-    cs, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    per = sum(cv2.arcLength(c, True) for c in cs if cv2.contourArea(c) > 5000)
-    k = np.ones((9, 9), np.uint8)
-    band = cv2.dilate(m, k) > cv2.erode(m, k)
-    far = np.ones((15, 15), np.uint8)
-    return {
-        "edge_width_px": round(float(((d > 0.2) & (d < 0.8) & band).sum() / per), 3),
-        "background_noise": round(float(g[cv2.dilate(m, far) == 0].std()), 2),
-        "piece_texture": round(float(g[cv2.erode(m, far) > 0].std()), 2),
-    }
 
 
 def main() -> None:
