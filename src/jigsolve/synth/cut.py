@@ -87,15 +87,21 @@ def tab_control_points(t: TabParams) -> np.ndarray:
     c, n, r, h, k = t.center, t.neck, t.radius, t.height, t.skew
     head = [(c + k + r * np.cos(a), h + r * np.sin(a)) for a in np.radians([235, 180, 125, 90, 55, 0, -55])]
     # Angles run from the left neck over the top of the head to the right neck.
+    # The wave points sit halfway to the shoulders, and two more points just off each
+    # corner pin the cut's direction there, so the spline cannot overshoot and every
+    # corner stays close to a right angle, as on a real piece.
+    s0, s1 = c - n - 0.07, c + n + 0.07
     pts = [
         (0.0, 0.0),
-        (0.2, t.wave1),
-        (c - n - 0.07, 0.006),
+        (0.05, 0.2 * t.wave1),
+        (0.5 * s0, t.wave1),
+        (s0, 0.006),
         (c - n, 0.045),
         *head,
         (c + n, 0.045),
-        (c + n + 0.07, 0.006),
-        (0.8, t.wave2),
+        (s1, 0.006),
+        (0.5 * (1 + s1), t.wave2),
+        (0.95, 0.2 * t.wave2),
         (1.0, 0.0),
     ]
     pts = np.array(pts)

@@ -1,0 +1,78 @@
+"""Sub-pixel boundary of one piece (Burdea & Wolfson, II-B 2).
+
+The boundary is the iso-line of the colour distance halfway between the
+local background and the piece, found by marching squares
+(:func:`skimage.measure.find_contours`) inside a narrow band around the
+segmented blob, so holes and dark print inside the piece cannot break it.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from skimage import measure
+
+
+def signed_area(points: np.ndarray) -> float:
+    """Shoelace area in image axes (y down): negative for counter-clockwise on screen."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def resample_closed(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Resample a closed polyline at equal arclength, about ``spacing`` apart (first point kept)."""
+    p = np.vstack([points, points[:1]])
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    n = max(8, int(round(s[-1] / spacing)))
+    t = np.linspace(0.0, s[-1], n, endpoint=False)
+    return np.stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])], axis=1)
+
+
+def resample_open(points: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points at equal arclength along an open polyline, both ends included."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    t = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
+
+
+def piece_boundary(distance: np.ndarray, blob: np.ndarray, band: int = 3) -> np.ndarray:
+    """Closed sub-pixel boundary of one blob, counter-clockwise on screen.
+
+    Parameters
+    ----------
+    distance : ndarray (h, w)
+        Colour distance to the background in a crop around the blob.
+    blob : ndarray (h, w) of bool
+        The blob's filled mask in the same crop (not touching the crop's edge).
+    band : int
+        Half-width, px, of the band around the blob's edge where the
+        iso-line is sought.
+
+    Returns
+    -------
+    ndarray of shape (n, 2)
+        (x, y) in crop pixels, first point not repeated.
+    """
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band + 1,) * 2)
+    m = blob.astype(np.uint8)
+    inner = cv2.erode(m, k).astype(bool)
+    outer = cv2.dilate(m, k).astype(bool)
+    ring_out = outer & ~blob
+    bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
+    fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
+    level = 0.5 * (bg_level + fg_level)
+    img = distance.astype(float).copy()
+    hi, lo = max(fg_level, level + 1.0), min(bg_level, level - 1.0)
+    img[inner] = hi
+    img[~outer] = lo
+    contours = measure.find_contours(img, level)
+    if not contours:
+        raise ValueError("no boundary found")
+    c = max(contours, key=len)[:, ::-1]
+    if np.allclose(c[0], c[-1]):
+        c = c[:-1]
+    if signed_area(c) > 0:
+        c = c[::-1]
+    return np.ascontiguousarray(c)

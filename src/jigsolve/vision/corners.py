@@ -1,0 +1,171 @@
+"""The four breakpoints (corners) of a piece (Burdea & Wolfson, II-B 4).
+
+Candidates are the sharp convex turns of the boundary (the turning angle over
+an arc of a few percent of the piece size); every choice of four candidates
+in boundary order is scored by how well it forms a rectangle that spans the
+piece (right angles, equal opposite sides, large area) and how close each
+turn is to a right angle; the best is refined by intersecting straight-line
+fits to the boundary on either side of each corner, which also finds the
+corner of a rounded, worn one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from .contour import signed_area
+
+
+@dataclass(frozen=True)
+class CornerConfig:
+    """Parameters of breakpoint finding; lengths as fractions of the piece size sqrt(area)."""
+
+    arm: float = 0.07              # arc on either side over which a turn is measured
+    max_turn_angle: float = 140.0  # candidates turn sharper than this interior angle, degrees
+    max_candidates: int = 14
+    fit_from: float = 0.01         # straight-line fits to either side of a corner, from ...
+    fit_to: float = 0.05           # ... to this arc distance from it
+    max_refine_shift: float = 0.06  # a refined corner may move this far, else the candidate stays
+    weight_rect: float = 3.0       # weight of the quadrilateral's squared angle error (radians^2)
+    weight_turn: float = 1.0       # weight of the corners' own squared turn error (radians^2)
+    weight_sides: float = 1.0      # weight of unequal opposite sides
+    max_angle_error: float = 25.0  # worst quadrilateral angle accepted, degrees
+    max_aspect: float = 2.0        # longest over shortest pair of opposite sides
+
+
+@dataclass(frozen=True, eq=False)
+class Breakpoints:
+    """Four corners: indices into the boundary and refined positions (counter-clockwise on screen)."""
+
+    index: np.ndarray   # (4,) int, boundary samples where the sides are split
+    points: np.ndarray  # (4, 2) refined corner positions, pixels
+    score: float
+    worst_angle_error: float  # degrees, of the quadrilateral
+
+
+def interior_angles(points: np.ndarray, arm: int) -> tuple[np.ndarray, np.ndarray]:
+    """Angle (radians) between the arms to the samples ``arm`` before and after each sample of a
+    closed boundary, and whether the turn there is convex."""
+    a = np.roll(points, arm, axis=0) - points
+    b = np.roll(points, -arm, axis=0) - points
+    cos = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
+    ang = np.arccos(np.clip(cos, -1.0, 1.0))
+    cross = (points - np.roll(points, arm, axis=0))[:, 0] * b[:, 1] - (points - np.roll(points, arm, axis=0))[:, 1] * b[:, 0]
+    convex = np.sign(cross) == np.sign(signed_area(points))
+    return ang, convex
+
+
+def corner_candidates(points: np.ndarray, arm: int, max_angle: float, max_count: int) -> np.ndarray:
+    """Indices of sharp convex turns, one per neighbourhood of ``arm`` samples, sharpest first."""
+    ang, convex = interior_angles(points, arm)
+    ok = convex & (ang < np.radians(max_angle))
+    n = len(points)
+    order = np.argsort(ang)
+    taken = np.zeros(n, bool)
+    out = []
+    for i in order[ok[order]]:
+        if taken[i]:
+            continue
+        out.append(i)
+        taken[np.arange(i - arm, i + arm + 1) % n] = True
+        if len(out) >= max_count:
+            break
+    return np.sort(np.array(out, dtype=int))
+
+
+def _quad_terms(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For quadrilaterals q (m, 4, 2): interior angles (m, 4), side lengths (m, 4), |area| (m,)."""
+    e = np.roll(q, -1, axis=1) - q
+    lengths = np.linalg.norm(e, axis=2)
+    prev = -np.roll(e, 1, axis=1)
+    cos = (e * prev).sum(axis=2) / np.maximum(lengths * np.roll(lengths, 1, axis=1), 1e-12)
+    angles = np.arccos(np.clip(cos, -1, 1))
+    x, y = q[..., 0], q[..., 1]
+    area = 0.5 * np.abs((x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1))
+    return angles, lengths, area
+
+
+def _fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Total least squares line: (centroid, unit direction)."""
+    c = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
+    return c, vt[0]
+
+
+def _intersect(c1, d1, c2, d2) -> np.ndarray | None:
+    m = np.array([d1, -d2]).T
+    if abs(np.linalg.det(m)) < 1e-6:
+        return None
+    s = np.linalg.solve(m, c2 - c1)
+    return c1 + s[0] * d1
+
+
+def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: CornerConfig) -> np.ndarray:
+    """Intersection of straight-line fits to the boundary just before and just after sample ``i``."""
+    n = len(points)
+    a, b = int(round(cfg.fit_from * size / spacing)), int(round(cfg.fit_to * size / spacing))
+    if b - a < 3:
+        return points[i]
+    before = points[(i - np.arange(a, b)) % n]
+    after = points[(i + np.arange(a, b)) % n]
+    x = _intersect(*_fit_line(before), *_fit_line(after))
+    if x is None or np.linalg.norm(x - points[i]) > cfg.max_refine_shift * size:
+        return points[i]
+    return x
+
+
+def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> Breakpoints:
+    """The four corners of a piece boundary.
+
+    Parameters
+    ----------
+    points : ndarray of shape (n, 2)
+        Closed boundary, counter-clockwise on screen, samples equally spaced.
+    cfg : CornerConfig
+
+    Returns
+    -------
+    Breakpoints
+
+    Raises
+    ------
+    ValueError
+        When no four candidates form an acceptable rectangle; the message says why.
+    """
+    p = np.asarray(points, float)
+    n = len(p)
+    spacing = float(np.linalg.norm(np.diff(p, axis=0), axis=1).mean())
+    size = float(np.sqrt(abs(signed_area(p))))
+    arm = max(2, int(round(cfg.arm * size / spacing)))
+    cand = corner_candidates(p, arm, cfg.max_turn_angle, cfg.max_candidates)
+    if len(cand) < 4:
+        raise ValueError(f"only {len(cand)} sharp convex turns, need 4 corners")
+    ang, _ = interior_angles(p, arm)
+    combos = np.array(list(combinations(range(len(cand)), 4)))
+    idx = cand[combos]                      # (m, 4), in boundary order
+    angles, lengths, area = _quad_terms(p[idx])
+    rect_err = ((angles - np.pi / 2) ** 2).sum(axis=1)
+    turn_err = ((ang[idx] - np.pi / 2) ** 2).sum(axis=1)
+    opp1 = np.minimum(lengths[:, 0], lengths[:, 2]) / np.maximum(lengths[:, 0], lengths[:, 2])
+    opp2 = np.minimum(lengths[:, 1], lengths[:, 3]) / np.maximum(lengths[:, 1], lengths[:, 3])
+    aspect = (lengths[:, 0] + lengths[:, 2]) / np.maximum(lengths[:, 1] + lengths[:, 3], 1e-12)
+    score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
+             - cfg.weight_sides * (2 - opp1 - opp2))
+    score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
+    best = int(np.argmax(score))
+    if not np.isfinite(score[best]):
+        raise ValueError("no four corners with a plausible aspect ratio")
+    worst = float(np.degrees(np.abs(angles[best] - np.pi / 2).max()))
+    if worst > cfg.max_angle_error:
+        raise ValueError(f"corners do not form a rectangle (an angle is {worst:.0f} degrees off 90)")
+    chosen = idx[best]
+    refined = np.array([refine_corner(p, i, size, spacing, cfg) for i in chosen])
+    split = np.array([int(np.argmin(np.linalg.norm(p - x, axis=1))) for x in refined])
+    if len(set(split.tolist())) < 4 or not np.all(np.diff(np.sort(split)) > 0):
+        split = chosen
+    # Keep boundary order after snapping.
+    order = np.argsort(split)
+    return Breakpoints(split[order], refined[order], float(score[best]), worst)

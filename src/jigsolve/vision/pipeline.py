@@ -1,0 +1,265 @@
+"""From scans to pieces with four classified sides (Burdea & Wolfson, II-B 1-6).
+
+:func:`extract_pieces` runs the steps of this package over a list of images:
+segment each scan, take every blob's sub-pixel boundary, judge blobs against
+the typical piece size over all inputs, smooth, find the breakpoints, split
+and classify the sides.  Every blob ends up either as a piece or in
+``rejected`` with its reason; unreadable inputs are reported, not fatal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+import cv2
+import numpy as np
+from scipy.ndimage import find_objects
+
+from ..model import Piece, Side, Solution
+from .contour import piece_boundary, resample_closed, signed_area
+from .corners import CornerConfig, find_breakpoints
+from .segment import SegmentConfig, segment
+from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
+from .smooth import gaussian_smooth, shortest_path_in_strip
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
+SMOOTHINGS = ("strip", "gaussian", "none")
+
+
+@dataclass(frozen=True)
+class VisionConfig:
+    """All parameters of the vision stage, with defaults that work on the real scans in ../shared/data."""
+
+    segment: SegmentConfig = field(default_factory=SegmentConfig)
+    corners: CornerConfig = field(default_factory=CornerConfig)
+    sides: SideConfig = field(default_factory=SideConfig)
+    smoothing: str = "none"           # or "strip" (the paper's) or "gaussian": benchmarks/vision.py compares
+    epsilon: float = 0.7              # strip half-width, px
+    gaussian_sigma: float = 1.5       # for smoothing="gaussian", in samples
+    max_boundary_samples: int = 2500  # boundary resampled at 1 px, or coarser for huge pieces
+    min_area_ratio: float = 0.4       # blobs this much smaller than the typical piece are rejected
+    max_area_ratio: float = 2.2       # and this much larger
+    back: bool = False                # scans of piece backs (mirror images)
+
+    def __post_init__(self) -> None:
+        if self.smoothing not in SMOOTHINGS:
+            raise ValueError(f"smoothing must be one of {SMOOTHINGS}, got {self.smoothing!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Blob:
+    """A connected foreground region of one scan and its boundary in source pixels."""
+
+    source: str
+    image_index: int
+    area: float
+    boundary: np.ndarray | None
+    touches_border: bool
+
+    @property
+    def centroid(self) -> tuple[float, float]:
+        b = self.boundary
+        x, y = b[:, 0], b[:, 1]
+        cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+        a = 0.5 * cross.sum()
+        return (float(((x + np.roll(x, -1)) * cross).sum() / (6 * a)),
+                float(((y + np.roll(y, -1)) * cross).sum() / (6 * a)))
+
+
+@dataclass(eq=False)
+class VisionResult:
+    solution: Solution                 # pieces and rejected, no puzzles
+    blobs: list[Blob]
+    errors: list[str]                  # unreadable inputs, one line each
+    warnings: list[str]                # e.g. an image with no pieces
+    sources: list[str]                 # the images read, in order
+
+
+def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
+    """Image paths from files and folders (folders: their images, sorted; other files skipped).
+
+    Returns the paths as the user gave them (joined with the folder) and one
+    error line per input that does not exist.
+    """
+    paths, errors = [], []
+    for raw in inputs:
+        p = Path(raw)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES)
+            if not found:
+                errors.append(f"{raw}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})")
+            paths += [str(q) for q in found]
+        elif p.is_file():
+            paths.append(str(p))
+        else:
+            errors.append(f"{raw}: no such file or folder")
+    return paths, errors
+
+
+def read_image(path: str) -> np.ndarray:
+    """An RGB uint8 image; ValueError naming the file when it is not a readable image."""
+    data = np.fromfile(path, dtype=np.uint8) if Path(path).is_file() else None
+    img = cv2.imdecode(data, cv2.IMREAD_COLOR) if data is not None and data.size else None
+    if img is None:
+        raise ValueError(f"{path}: not a readable image")
+    return np.ascontiguousarray(img[..., ::-1])
+
+
+def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfig) -> tuple[list[Blob], int]:
+    """Blobs of one scan with their sub-pixel boundaries; also the number of dust specks removed."""
+    seg = segment(rgb, cfg.segment)
+    h, w = seg.labels.shape
+    n = int(seg.labels.max())
+    objects = find_objects(seg.labels)
+    blobs = []
+    pad = 6
+    for lab in range(1, n + 1):
+        sl = objects[lab - 1]
+        if sl is None:
+            continue
+        y0, y1, x0, x1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
+        touches = y0 == 0 or x0 == 0 or y1 == h or x1 == w
+        Y0, Y1, X0, X1 = max(0, y0 - pad), min(h, y1 + pad), max(0, x0 - pad), min(w, x1 + pad)
+        mask = seg.labels[Y0:Y1, X0:X1] == lab
+        area = float(mask.sum())
+        boundary = None
+        if not touches:
+            try:
+                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask) + (X0, Y0)
+            except ValueError:
+                boundary = None
+        if boundary is None:
+            cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
+        blobs.append(Blob(source, image_index, area, boundary, touches))
+    return blobs, seg.specks
+
+
+def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
+    if cfg.smoothing == "strip":
+        return shortest_path_in_strip(points, cfg.epsilon)
+    if cfg.smoothing == "gaussian":
+        return gaussian_smooth(points, cfg.gaussian_sigma)
+    return points
+
+
+def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
+    """A piece with four classified sides from a blob's boundary; ValueError with the reason otherwise."""
+    raw = blob.boundary
+    perimeter = float(np.linalg.norm(np.diff(np.vstack([raw, raw[:1]]), axis=0), axis=1).sum())
+    spacing = max(1.0, perimeter / cfg.max_boundary_samples)
+    b = resample_closed(raw, spacing)
+    if signed_area(b) > 0:
+        b = b[::-1]
+    # Breakpoints come from the unsmoothed boundary: its line fits beat every smoothing
+    # in the benchmark (smoothing rounds the corners).  The sides, for matching, come
+    # from the smoothed boundary, whose samples correspond one to one.
+    bp = find_breakpoints(b, cfg.corners)
+    s = smooth_boundary(b, cfg)
+    sides_pts = split_sides(s, bp.index)
+    corners = bp.points
+    kinds = [classify_side(sp, corners, cfg.sides) for sp in sides_pts]
+    if kinds.count("flat") > 2:
+        raise ValueError(f"{kinds.count('flat')} straight sides: not a piece of a rectangular puzzle")
+    if kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
+        raise ValueError("two opposite straight sides: not a piece of a rectangular puzzle with more than one row")
+    centroid = np.array(blob.centroid)
+    sides = []
+    for sp, kind in zip(sides_pts, kinds):
+        sides.append(Side(kind, points=resample_side(sp, cfg.sides) - centroid, arclength=side_arclength(sp)))
+    return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=corners, sides=tuple(sides),
+                 outline=s[:: max(1, int(round(2.0 / spacing)))])
+
+
+def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
+                   progress: Callable[[str, int, int], None] | None = None) -> VisionResult:
+    """Run the vision stage over image files.
+
+    Parameters
+    ----------
+    sources : list of str
+        Image paths as the user gave them.
+    cfg : VisionConfig
+    progress : callable, optional
+        Called as ``progress(stage, done, total)``.
+
+    Returns
+    -------
+    VisionResult
+    """
+    errors, warnings, blobs, read = [], [], [], []
+    specks = 0
+    for i, src in enumerate(sources):
+        try:
+            rgb = read_image(src)
+        except ValueError as e:
+            errors.append(str(e))
+            continue
+        found, sp = image_blobs(rgb, src, i, cfg)
+        specks += sp
+        if not found:
+            warnings.append(f"{src}: no pieces found")
+        blobs += found
+        read.append(src)
+        if progress:
+            progress("segmenting", i + 1, len(sources))
+    inside = [b.area for b in blobs if not b.touches_border]
+    typical = float(np.median(inside)) if inside else 0.0
+    pieces, rejected = [], []
+    for k, blob in enumerate(blobs):
+        reason = None
+        if blob.touches_border:
+            reason = "cut off by the image border"
+        elif blob.area < cfg.min_area_ratio * typical:
+            reason = f"too small for a piece ({blob.area / typical:.2f} of the typical piece area)"
+        elif blob.area > cfg.max_area_ratio * typical:
+            reason = f"too large for a piece ({blob.area / typical:.2f} times the typical piece area)"
+        if reason is None:
+            try:
+                pieces.append(piece_from_blob(blob, len(pieces), cfg))
+            except ValueError as e:
+                reason = str(e)
+        if reason is not None:
+            cx, cy = blob.centroid if blob.boundary is not None and len(blob.boundary) > 2 else (np.nan, np.nan)
+            rejected.append({"source": blob.source, "centroid": [round(cx, 2), round(cy, 2)], "reason": reason,
+                             "area": round(blob.area, 1)})
+        if progress:
+            progress("pieces", k + 1, len(blobs))
+    stats = {"vision": {"images": len(read), "blobs": len(blobs), "pieces": len(pieces), "rejected": len(rejected),
+                        "dust_specks_removed": specks, "typical_piece_area_px": round(typical, 1),
+                        "back": cfg.back, "smoothing": cfg.smoothing}}
+    sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
+    return VisionResult(sol, blobs, errors, warnings, read)
+
+
+# --------------------------------------------------------------- overlay -----
+
+SIDE_COLOURS = {"flat": (40, 120, 255), "tab": (255, 60, 60), "blank": (40, 220, 40)}  # RGB
+
+
+def draw_overlay(rgb: np.ndarray, pieces: list[Piece], rejected: list[dict], max_side: int = 2000) -> np.ndarray:
+    """The scan with each piece's sides coloured by class (flat blue, tab red, blank green), its four
+    corners, its id, and each rejected blob's reason."""
+    scale = min(1.0, max_side / max(rgb.shape[:2]))
+    img = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else rgb.copy()
+    img = np.ascontiguousarray((img * 0.7).astype(np.uint8))
+    thick = max(1, int(round(2 * scale / 0.5)) // 2 + 1)
+    font = max(0.4, 0.9 * scale)
+    for p in pieces:
+        for s in p.sides:
+            pts = (s.points + p.centroid) * scale
+            cv2.polylines(img, [np.round(pts * 16).astype(np.int32)], False, SIDE_COLOURS[s.kind], thick,
+                          cv2.LINE_AA, shift=4)
+        for k, c in enumerate(p.corners * scale):
+            cv2.circle(img, tuple(int(v) for v in np.round(c)), thick + 3, (255, 0, 255), -1, cv2.LINE_AA)
+        cx, cy = (np.array(p.centroid) * scale).astype(int)
+        label = f"{p.id} {p.kind[0].upper()}"
+        cv2.putText(img, label, (cx - 20, cy), cv2.FONT_HERSHEY_SIMPLEX, font, (255, 255, 255), 2, cv2.LINE_AA)
+    for r in rejected:
+        cx, cy = r["centroid"]
+        if np.isfinite(cx):
+            cv2.putText(img, "rejected: " + r["reason"][:40], (int(cx * scale) - 60, int(cy * scale)),
+                        cv2.FONT_HERSHEY_SIMPLEX, font * 0.6, (255, 80, 80), 1, cv2.LINE_AA)
+    return img

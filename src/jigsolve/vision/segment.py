@@ -1,0 +1,122 @@
+"""Segmentation of a scan into piece blobs (Burdea & Wolfson, II-B 1).
+
+The paper thresholds a backlit image; real scans come on any background, so
+the background colour is estimated from the image itself (its margins, then
+refined over the whole sheet as a smooth field, for uneven lighting) and
+pieces are separated by their colour distance to it, with a threshold chosen
+per image (Otsu) and hysteresis, never a fixed grey level.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy import ndimage as ndi
+from skimage.filters import apply_hysteresis_threshold, threshold_otsu
+
+
+@dataclass(frozen=True)
+class SegmentConfig:
+    """Parameters of segmentation; lengths in pixels unless stated."""
+
+    margin_fraction: float = 0.03      # width of the image margins that sample the background
+    background_cells: int = 8          # grid of the smooth background field
+    blur_sigma: float = 1.0            # denoising before the distance, px
+    low_fraction: float = 0.5          # hysteresis: low threshold as a fraction of Otsu's
+    min_speck_area: int = 400          # blobs smaller than this are dust, px^2
+    open_radius: int = 2               # opening that removes dust and thin bridges, px
+
+
+def to_lab(rgb: np.ndarray) -> np.ndarray:
+    """CIELAB (L in 0-100) of an RGB uint8 image, float32."""
+    return cv2.cvtColor(rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
+
+
+def margin_pixels(img: np.ndarray, fraction: float) -> np.ndarray:
+    h, w = img.shape[:2]
+    m = max(2, int(round(fraction * min(h, w))))
+    return np.concatenate([img[:m].reshape(-1, img.shape[2]), img[-m:].reshape(-1, img.shape[2]),
+                           img[:, :m].reshape(-1, img.shape[2]), img[:, -m:].reshape(-1, img.shape[2])])
+
+
+def estimate_background(lab: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> np.ndarray:
+    """Background colour (Lab) of a scan: the median of its margins.
+
+    Pieces touching a margin hardly move a median of thousands of pixels;
+    a dark strip along one edge (a scanner lid) does not either.
+    """
+    return np.median(margin_pixels(lab, cfg.margin_fraction), axis=0)
+
+
+def colour_distance(lab: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """Euclidean distance in Lab from each pixel to the background: (h, w) float32.
+
+    ``background`` is one colour (3,) or a field (h, w, 3).
+    """
+    return np.linalg.norm(lab - background, axis=-1).astype(np.float32)
+
+
+def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray) -> np.ndarray:
+    """A smooth background colour field: the median background colour on a coarse grid, interpolated."""
+    h, w = is_background.shape
+    grid = np.empty((cells, cells, 3), np.float32)
+    ys = np.linspace(0, h, cells + 1).astype(int)
+    xs = np.linspace(0, w, cells + 1).astype(int)
+    for i in range(cells):
+        for j in range(cells):
+            sel = is_background[ys[i]:ys[i + 1], xs[j]:xs[j + 1]]
+            block = lab[ys[i]:ys[i + 1], xs[j]:xs[j + 1]][sel]
+            grid[i, j] = np.median(block, axis=0) if len(block) > 50 else fallback
+    return cv2.resize(grid, (w, h), interpolation=cv2.INTER_LINEAR)
+
+
+@dataclass(frozen=True, eq=False)
+class Segmentation:
+    """Result of :func:`segment`: the distance image, the threshold and the labelled blobs."""
+
+    distance: np.ndarray   # (h, w) float32, colour distance to the background
+    threshold: float       # Otsu threshold on ``distance``
+    labels: np.ndarray     # (h, w) int32, 0 = background
+    background: np.ndarray  # (3,) Lab, the margins' median
+    specks: int            # blobs removed as dust
+
+
+def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentation:
+    """Separate the pieces of a scan from its background.
+
+    Parameters
+    ----------
+    rgb : ndarray of shape (h, w, 3), uint8
+    cfg : SegmentConfig
+
+    Returns
+    -------
+    Segmentation
+        Holes are filled (piece backs carry handwritten numbers), dust below
+        ``cfg.min_speck_area`` px^2 removed and counted, and pieces that touch
+        by a thin bridge separated by a small opening.
+    """
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"need an RGB image of shape (h, w, 3), got {rgb.shape}")
+    lab = to_lab(cv2.GaussianBlur(rgb, (0, 0), cfg.blur_sigma) if cfg.blur_sigma > 0 else rgb)
+    bg = estimate_background(lab, cfg)
+    dist = colour_distance(lab, bg)
+    t = float(threshold_otsu(dist))
+    # Refine: the background as a smooth field over the pixels that are surely background.
+    field = background_field(lab, dist < 0.5 * t, cfg.background_cells, bg)
+    dist = colour_distance(lab, field)
+    t = float(threshold_otsu(dist))
+    mask = apply_hysteresis_threshold(dist, cfg.low_fraction * t, t)
+    mask = ndi.binary_fill_holes(mask)
+    if cfg.open_radius > 0:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.open_radius + 1,) * 2)
+        mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k).astype(bool)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < cfg.min_speck_area)
+    small = small[small > 0]
+    if len(small):
+        labels[np.isin(labels, small)] = 0
+        _, labels = cv2.connectedComponents((labels > 0).astype(np.uint8), connectivity=8)
+    return Segmentation(dist, t, labels.astype(np.int32), bg, int(len(small)))

@@ -1,0 +1,61 @@
+"""The four sides of a piece (Burdea & Wolfson, II-B 5-6).
+
+The boundary is split at the breakpoints into four sides, counter-clockwise
+on screen; each is classified as flat (a frame side), tab or blank, and
+resampled at equal arclength for matching.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .contour import resample_open
+
+
+@dataclass(frozen=True)
+class SideConfig:
+    samples: int = 64              # points per side, at equal arclength
+    flat_deviation: float = 0.08   # a side whose farthest point is within this fraction of its chord is flat
+
+
+def split_sides(points: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
+    """The four stretches of a closed boundary between consecutive breakpoints, ends included."""
+    n = len(points)
+    out = []
+    for k in range(4):
+        a, b = int(index[k]), int(index[(k + 1) % 4])
+        idx = np.arange(a, b + 1) if b > a else np.concatenate([np.arange(a, n), np.arange(0, b + 1)])
+        out.append(points[idx])
+    return out
+
+
+def classify_side(side: np.ndarray, quad: np.ndarray, cfg: SideConfig = SideConfig()) -> str:
+    """'flat', 'tab' or 'blank' for one side, given the corner quadrilateral of the piece.
+
+    A side is flat when no point strays more than ``cfg.flat_deviation`` of
+    its chord from the chord; otherwise it is a tab when its farthest point
+    lies outside the corner quadrilateral, a blank when inside.
+    """
+    a, b = side[0], side[-1]
+    chord = b - a
+    L = float(np.linalg.norm(chord))
+    if L == 0:
+        raise ValueError("side of zero length")
+    normal = np.array([-chord[1], chord[0]]) / L
+    dev = (side - a) @ normal
+    m = int(np.argmax(np.abs(dev)))
+    if abs(dev[m]) < cfg.flat_deviation * L:
+        return "flat"
+    inside = cv2.pointPolygonTest(quad.astype(np.float32).reshape(-1, 1, 2), tuple(map(float, side[m])), False)
+    return "blank" if inside > 0 else "tab"
+
+
+def side_arclength(side: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(side, axis=0), axis=1).sum())
+
+
+def resample_side(side: np.ndarray, cfg: SideConfig = SideConfig()) -> np.ndarray:
+    return resample_open(side, cfg.samples)
