@@ -43,23 +43,7 @@ def _is_generated(path: Path) -> bool:
 
 
 def prepare_output_dir(out: Path, force: bool) -> None:
-    """Make sure ``out`` can take a generated set without losing anything unasked.
-
-    A folder holding only an earlier generated set is replaced with
-    ``force``; a folder with anything else in it is never touched.
-    """
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"output folder {out} is a file")
-    if not out.exists():
-        return
-    entries = list(out.iterdir())
-    foreign = [p for p in entries if not _is_generated(p)]
-    if foreign:
-        raise UsageError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
-    if entries and not force:
-        raise UsageError(f"output folder {out} already holds a generated set; pass --force to replace it")
-    for p in entries:
-        p.unlink()
+    prepare_folder(out, force, _is_generated)
 
 
 def _progress(label: str):
@@ -136,6 +120,121 @@ def cmd_score(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------- inspect -----
+
+INSPECT_OUTPUTS = ("pieces.json",)
+
+
+def _is_inspect_output(path: Path) -> bool:
+    return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
+
+
+def prepare_folder(out: Path, force: bool, is_ours) -> None:
+    """Make sure ``out`` can take our outputs without losing anything unasked.
+
+    A folder holding only earlier outputs of the same command is replaced
+    with ``force``; a folder with anything else in it is never touched.
+    """
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output folder {out} is a file")
+    if not out.exists():
+        return
+    entries = list(out.iterdir())
+    foreign = [p for p in entries if not is_ours(p)]
+    if foreign:
+        raise UsageError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
+    if entries and not force:
+        raise UsageError(f"output folder {out} already holds earlier results; pass --force to replace them")
+    for p in entries:
+        p.unlink()
+
+
+def vision_config_from_args(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from .vision import SideConfig, VisionConfig
+
+    try:
+        return VisionConfig(smoothing=args.smoothing, back=args.back, sides=replace(SideConfig(), samples=args.samples))
+    except ValueError as e:
+        raise UsageError(f"jigsolve: {e}") from None
+
+
+def run_vision(inputs: list[str], cfg, quiet: bool):
+    """Collect the inputs and run the vision stage with a progress bar; (result, input errors)."""
+    from .vision import collect_inputs, extract_pieces
+
+    sources, errors = collect_inputs(inputs)
+    if not sources:
+        raise UsageError("; ".join(errors) if errors else "no input images")
+    if quiet:
+        result = extract_pieces(sources, cfg)
+    else:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=Console(stderr=True)) as prog:
+            tasks: dict[str, int] = {}
+
+            def update(stage: str, done: int, total: int) -> None:
+                if stage not in tasks:
+                    tasks[stage] = prog.add_task(stage, total=total)
+                prog.update(tasks[stage], completed=done)
+
+            result = extract_pieces(sources, cfg, progress=update)
+    return result, errors + result.errors
+
+
+def write_overlays(result, out: Path) -> list[Path]:
+    from .vision import draw_overlay, read_image
+
+    paths = []
+    for i, src in enumerate(result.sources):
+        pieces = [p for p in result.solution.pieces if p.source == src]
+        rejected = [r for r in result.solution.rejected if r["source"] == src]
+        img = draw_overlay(read_image(src), pieces, rejected)
+        path = out / f"overlay_{i + 1:03d}_{Path(src).stem}.png"
+        cv2_write(path, img)
+        paths.append(path)
+    return paths
+
+
+def cv2_write(path: Path, rgb) -> None:
+    import cv2
+
+    if not cv2.imwrite(str(path), rgb[..., ::-1]):
+        raise OSError(f"could not write {path}")
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    from .model import write_solution
+
+    out = Path(args.out)
+    prepare_folder(out, args.force, _is_inspect_output)
+    cfg = vision_config_from_args(args)
+    result, errors = run_vision(args.inputs, cfg, args.quiet)
+    for line in errors:
+        print(f"error: {line}", file=sys.stderr)
+    for line in result.warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    out.mkdir(parents=True, exist_ok=True)
+    write_solution(result.solution, out / "pieces.json")
+    write_overlays(result, out)
+    sol = result.solution
+    kinds = [p.kind for p in sol.pieces]
+    print(f"{len(sol.pieces)} pieces ({kinds.count('corner')} corner, {kinds.count('edge')} edge, "
+          f"{kinds.count('interior')} interior) in {len(result.sources)} images; {len(sol.rejected)} blobs rejected")
+    reasons: dict[str, int] = {}
+    for r in sol.rejected:
+        key = r["reason"].split(" (")[0]
+        reasons[key] = reasons.get(key, 0) + 1
+    for reason, n in sorted(reasons.items(), key=lambda kv: -kv[1]):
+        print(f"  rejected {n}: {reason}")
+    print(f"wrote {out}/pieces.json and {len(result.sources)} overlays")
+    return 1 if errors else 0
+
+
 # ---------------------------------------------------------------- demo -----
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -195,6 +294,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--allow-mirror", action="store_true", help="also accept a mirrored solution")
     s.set_defaults(func=cmd_score)
+
+    i = sub.add_parser("inspect", help="find the pieces in scans: corners, sides and their classes",
+                       description="Find every piece in the scans (image files or folders of them): its outline, "
+                       "four corners and four sides classed flat/tab/blank. Writes DIR/pieces.json and an overlay "
+                       "PNG per image. Blobs that are no piece are listed in pieces.json under 'rejected' with the "
+                       "reason. Exit code 1 when some input could not be read.")
+    i.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
+    i.add_argument("--out", default="inspect", help="output folder (default: %(default)s)")
+    i.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
+    i.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"),
+                   help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
+                   "shortest path in the 2-epsilon strip) or gaussian")
+    i.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    i.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
+    i.add_argument("--quiet", action="store_true", help="no progress bar")
+    i.set_defaults(func=cmd_inspect)
 
     d = sub.add_parser("demo", help="the built-in default job (make demo)",
                        description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans.")

@@ -1,1 +1,15 @@
-"""Placeholder package for the vision stage (later issues)."""
+"""Vision (Burdea & Wolfson, II-B 1-6): segment, contour, smooth, breakpoints, sides."""
+
+from .contour import piece_boundary, resample_closed, resample_open, signed_area
+from .corners import Breakpoints, CornerConfig, find_breakpoints
+from .pipeline import (IMAGE_SUFFIXES, Blob, VisionConfig, VisionResult, collect_inputs, draw_overlay,
+                       extract_pieces, image_blobs, piece_from_blob, read_image)
+from .segment import SegmentConfig, estimate_background, segment
+from .sides import SideConfig, classify_side, split_sides
+from .smooth import gaussian_smooth, shortest_path_in_strip
+
+__all__ = ["piece_boundary", "resample_closed", "resample_open", "signed_area", "Breakpoints", "CornerConfig",
+           "find_breakpoints", "IMAGE_SUFFIXES", "Blob", "VisionConfig", "VisionResult", "collect_inputs",
+           "draw_overlay", "extract_pieces", "image_blobs", "piece_from_blob", "read_image", "SegmentConfig",
+           "estimate_background", "segment", "SideConfig", "classify_side", "split_sides", "gaussian_smooth",
+           "shortest_path_in_strip"]

@@ -37,7 +37,8 @@ def resample_open(points: np.ndarray, n: int) -> np.ndarray:
     return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
 
 
-def piece_boundary(distance: np.ndarray, blob: np.ndarray, band: int = 3) -> np.ndarray:
+def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | None = None, band: int = 3,
+                   plain_spread: float = 6.0) -> np.ndarray:
     """Closed sub-pixel boundary of one blob, counter-clockwise on screen.
 
     Parameters
@@ -46,9 +47,14 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, band: int = 3) -> np.
         Colour distance to the background in a crop around the blob.
     blob : ndarray (h, w) of bool
         The blob's filled mask in the same crop (not touching the crop's edge).
+    lab : ndarray (h, w, 3), optional
+        The crop in CIELAB.  For a plain piece (its interior's colours spread
+        less than ``plain_spread``) the boundary is then the iso-line halfway
+        along the colour axis from background to piece, which leaves out a
+        shadow or halo (grey on a white lid) that the blob may include.
     band : int
-        Half-width, px, of the band around the blob's edge where the
-        iso-line is sought.
+        Half-width, px, of the band around the blob's edge where the iso-line
+        is sought when the piece is printed.
 
     Returns
     -------
@@ -57,15 +63,28 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, band: int = 3) -> np.
     """
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band + 1,) * 2)
     m = blob.astype(np.uint8)
-    inner = cv2.erode(m, k).astype(bool)
     outer = cv2.dilate(m, k).astype(bool)
     ring_out = outer & ~blob
-    bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
-    fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
-    level = 0.5 * (bg_level + fg_level)
-    img = distance.astype(float).copy()
-    hi, lo = max(fg_level, level + 1.0), min(bg_level, level - 1.0)
-    img[inner] = hi
+    depth = max(band, int(0.08 * np.sqrt(m.sum())))
+    deep = cv2.erode(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * depth + 1,) * 2)).astype(bool)
+    img = None
+    if lab is not None and deep.sum() > 50 and ring_out.any():
+        piece = np.median(lab[deep], axis=0)
+        spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
+        bg = np.median(lab[ring_out], axis=0)
+        axis = piece - bg
+        if spread < plain_spread and float(axis @ axis) > 1e-6:
+            img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
+            level, hi, lo = 0.5, 1.0, 0.0
+            img[deep] = hi
+    if img is None:
+        inner = cv2.erode(m, k).astype(bool)
+        bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
+        fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
+        level = 0.5 * (bg_level + fg_level)
+        img = distance.astype(float).copy()
+        hi, lo = max(fg_level, level + 1.0), min(bg_level, level - 1.0)
+        img[inner] = hi
     img[~outer] = lo
     contours = measure.find_contours(img, level)
     if not contours:

@@ -127,7 +127,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
         boundary = None
         if not touches:
             try:
-                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask) + (X0, Y0)
+                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1]) + (X0, Y0)
             except ValueError:
                 boundary = None
         if boundary is None:

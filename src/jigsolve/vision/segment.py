@@ -79,6 +79,7 @@ class Segmentation:
     distance: np.ndarray   # (h, w) float32, colour distance to the background
     threshold: float       # Otsu threshold on ``distance``
     labels: np.ndarray     # (h, w) int32, 0 = background
+    lab: np.ndarray        # (h, w, 3) float32, the (denoised) image in CIELAB
     background: np.ndarray  # (3,) Lab, the margins' median
     specks: int            # blobs removed as dust
 
@@ -119,4 +120,4 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     if len(small):
         labels[np.isin(labels, small)] = 0
         _, labels = cv2.connectedComponents((labels > 0).astype(np.uint8), connectivity=8)
-    return Segmentation(dist, t, labels.astype(np.int32), bg, int(len(small)))
+    return Segmentation(dist, t, labels.astype(np.int32), lab, bg, int(len(small)))
