@@ -38,7 +38,7 @@ def resample_open(points: np.ndarray, n: int) -> np.ndarray:
 
 
 def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | None = None, band: int = 3,
-                   plain_spread: float = 6.0) -> np.ndarray:
+                   plain_spread: float = 6.0, on_lid: bool = False, shadow_chroma: float = 6.0) -> np.ndarray:
     """Closed sub-pixel boundary of one blob, counter-clockwise on screen.
 
     Parameters
@@ -55,6 +55,15 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     band : int
         Half-width, px, of the band around the blob's edge where the iso-line
         is sought when the piece is printed.
+    plain_spread : float
+        Median colour spread (Lab units) below which a piece counts as plain.
+    shadow_chroma : float
+        Pixels darker than the background and within this chroma distance of
+        it (Lab a, b) are taken for shadow, not piece, when ``on_lid``.
+    on_lid : bool
+        The scan's background is a white scanner lid (see
+        :func:`jigsolve.vision.segment.is_scanner_lid`), where pieces cast
+        wide shadows.
 
     Returns
     -------
@@ -67,31 +76,57 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     ring_out = outer & ~blob
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
     deep = cv2.erode(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * depth + 1,) * 2)).astype(bool)
-    img = None
     if lab is not None and deep.sum() > 50 and ring_out.any():
         piece = np.median(lab[deep], axis=0)
         spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
         bg = np.median(lab[ring_out], axis=0)
         axis = piece - bg
         if spread < plain_spread and float(axis @ axis) > 1e-6:
+            # A plain piece: halfway along the colour axis from background to piece.
             img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
-            level, hi, lo = 0.5, 1.0, 0.0
-            img[deep] = hi
-    if img is None:
-        inner = cv2.erode(m, k).astype(bool)
-        bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
-        fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
-        level = 0.5 * (bg_level + fg_level)
-        img = distance.astype(float).copy()
-        hi, lo = max(fg_level, level + 1.0), min(bg_level, level - 1.0)
-        img[inner] = hi
+            if on_lid:
+                # A white scanner lid: pieces cast wide shadows (the background darkened,
+                # same hue) that the blob includes, even across the mouth of a blank.
+                # Leave shadow to the colour axis; other colours clearly off the
+                # background count as piece.  Only inside the band, so the sub-pixel
+                # edge itself is left to the colour axis.
+                delta = lab - bg
+                shadow = (delta[..., 0] < 0) & (np.hypot(delta[..., 1], delta[..., 2]) < shadow_chroma)
+                mid = 0.5 * (float(np.median(distance[ring_out])) + float(np.median(distance[deep])))
+                clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
+                img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)
+            else:
+                # Shadows are faint: force the deep interior so dark print at the edge cannot cut in.
+                img[deep] = 1.0
+            return _finish(img, outer, 0.5, 0.0)
+    # A printed piece: halfway in colour distance between the background and the piece.
+    inner = cv2.erode(m, k).astype(bool)
+    bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
+    fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
+    level = 0.5 * (bg_level + fg_level)
+    img = distance.astype(float).copy()
+    img[inner] = max(fg_level, level + 1.0)
+    return _finish(img, outer, level, min(bg_level, level - 1.0))
+
+
+def _finish(img: np.ndarray, outer: np.ndarray, level: float, lo: float) -> np.ndarray:
     img[~outer] = lo
+    c = _outer_contour(img, level)
+    if c is None:
+        raise ValueError("no boundary found")
+    return c
+
+
+def _outer_contour(img: np.ndarray, level: float) -> np.ndarray | None:
+    """The longest iso-line of ``img`` at ``level``, counter-clockwise on screen, or None."""
     contours = measure.find_contours(img, level)
     if not contours:
-        raise ValueError("no boundary found")
+        return None
     c = max(contours, key=len)[:, ::-1]
     if np.allclose(c[0], c[-1]):
         c = c[:-1]
+    if len(c) < 3:
+        return None
     if signed_area(c) > 0:
         c = c[::-1]
     return np.ascontiguousarray(c)

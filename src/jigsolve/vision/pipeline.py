@@ -20,7 +20,7 @@ from scipy.ndimage import find_objects
 from ..model import Piece, Side, Solution
 from .contour import piece_boundary, resample_closed, signed_area
 from .corners import CornerConfig, find_breakpoints
-from .segment import SegmentConfig, segment
+from .segment import SegmentConfig, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
 from .smooth import gaussian_smooth, shortest_path_in_strip
 
@@ -115,6 +115,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
     objects = find_objects(seg.labels)
     blobs = []
     pad = 6
+    lid = is_scanner_lid(seg.background)
     for lab in range(1, n + 1):
         sl = objects[lab - 1]
         if sl is None:
@@ -127,7 +128,8 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
         boundary = None
         if not touches:
             try:
-                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1]) + (X0, Y0)
+                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1],
+                                          on_lid=lid) + (X0, Y0)
             except ValueError:
                 boundary = None
         if boundary is None:

@@ -27,6 +27,7 @@ class SegmentConfig:
     low_fraction: float = 0.5          # hysteresis: low threshold as a fraction of Otsu's
     min_speck_area: int = 400          # blobs smaller than this are dust, px^2
     open_radius: int = 2               # opening that removes dust and thin bridges, px
+    max_hole_fraction: float = 0.02    # holes up to this fraction of the image's typical blob are filled
 
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
@@ -50,6 +51,11 @@ def estimate_background(lab: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -
     return np.median(margin_pixels(lab, cfg.margin_fraction), axis=0)
 
 
+def is_scanner_lid(background: np.ndarray, min_lightness: float = 85.0, max_chroma: float = 8.0) -> bool:
+    """A white, neutral background (Lab), like a flatbed scanner's lid, under which pieces cast shadows."""
+    return bool(background[0] > min_lightness and np.hypot(background[1], background[2]) < max_chroma)
+
+
 def colour_distance(lab: np.ndarray, background: np.ndarray) -> np.ndarray:
     """Euclidean distance in Lab from each pixel to the background: (h, w) float32.
 
@@ -70,6 +76,29 @@ def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fal
             block = lab[ys[i]:ys[i + 1], xs[j]:xs[j + 1]][sel]
             grid[i, j] = np.median(block, axis=0) if len(block) > 50 else fallback
     return cv2.resize(grid, (w, h), interpolation=cv2.INTER_LINEAR)
+
+
+def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
+    """Fill holes smaller than ``max_fraction`` of the median blob area.
+
+    Handwritten numbers and print make small holes; a blank whose narrow mouth
+    a shadow has bridged makes a large one, which must stay open so that the
+    boundary can follow the blank.
+    """
+    filled = ndi.binary_fill_holes(mask)
+    holes = filled & ~mask
+    if not holes.any():
+        return filled
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
+    limit = max_fraction * (float(np.median(big)) if len(big) else 0.0)
+    hn, hlab, hstats, _ = cv2.connectedComponentsWithStats(holes.astype(np.uint8), connectivity=4)
+    keep_open = np.flatnonzero(hstats[:, cv2.CC_STAT_AREA] > limit)
+    keep_open = keep_open[keep_open > 0]
+    if len(keep_open):
+        filled[np.isin(hlab, keep_open)] = False
+    return filled
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +139,7 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     dist = colour_distance(lab, field)
     t = float(threshold_otsu(dist))
     mask = apply_hysteresis_threshold(dist, cfg.low_fraction * t, t)
-    mask = ndi.binary_fill_holes(mask)
+    mask = fill_small_holes(mask, cfg.max_hole_fraction)
     if cfg.open_radius > 0:
         k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.open_radius + 1,) * 2)
         mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k).astype(bool)
