@@ -26,8 +26,8 @@ class CornerConfig:
     arm: float = 0.07              # arc on either side over which a turn is measured
     max_turn_angle: float = 150.0  # candidates turn sharper than this interior angle, degrees
     max_candidates: int = 14
-    fit_from: float = 0.01         # straight-line fits to either side of a corner, from ...
-    fit_to: float = 0.05           # ... to this arc distance from it
+    fit_from: float = 0.02         # straight-line fits to either side of a corner, from ...
+    fit_to: float = 0.07           # ... to this arc distance from it
     max_refine_shift: float = 0.06  # a refined corner may move this far, else the candidate stays
     weight_rect: float = 3.0       # weight of the quadrilateral's squared angle error (radians^2)
     weight_turn: float = 0.3       # weight of the corners' own squared turn error (radians^2)

@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 from scipy import ndimage as ndi
 from skimage.filters import apply_hysteresis_threshold, threshold_otsu
+from skimage.segmentation import watershed
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,8 @@ class SegmentConfig:
     min_speck_area: int = 400          # blobs smaller than this are dust, px^2
     open_radius: int = 2               # opening that removes dust and thin bridges, px
     max_hole_fraction: float = 0.02    # holes up to this fraction of the image's typical blob are filled
+    split_radius: int = 6              # touching pieces are split where an erosion up to this radius parts them
+    split_min_part: float = 0.15       # ... into parts each at least this fraction of the blob
 
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
@@ -101,6 +104,43 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     return filled
 
 
+def split_touching(labels: np.ndarray, max_radius: int, min_part: float) -> np.ndarray:
+    """Split blobs made of pieces that touch slightly.
+
+    A blob is split when eroding it by a disc of radius up to ``max_radius``
+    px parts it into two or more pieces of at least ``min_part`` of its area;
+    the parts then grow back by a watershed on the distance to the background.
+    """
+    out = np.zeros_like(labels)
+    nxt = 1
+    for lab, sl in enumerate(ndi.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        sl = tuple(slice(max(0, s.start - 1), s.stop + 1) for s in sl)
+        mask = labels[sl] == lab
+        area = mask.sum()
+        parts = None
+        for r in range(2, max_radius + 1, 2):
+            k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
+            n, cc, st, _ = cv2.connectedComponentsWithStats(cv2.erode(mask.astype(np.uint8), k), connectivity=8)
+            big = [i for i in range(1, n) if st[i, cv2.CC_STAT_AREA] >= min_part * area]
+            if len(big) >= 2:
+                markers = np.zeros(mask.shape, np.int32)
+                for j, i in enumerate(big, start=1):
+                    markers[cc == i] = j
+                parts = watershed(-ndi.distance_transform_edt(mask), markers, mask=mask)
+                break
+        region = out[sl]
+        if parts is None:
+            region[mask] = nxt
+            nxt += 1
+        else:
+            for j in range(1, parts.max() + 1):
+                region[parts == j] = nxt
+                nxt += 1
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Segmentation:
     """Result of :func:`segment`: the distance image, the threshold and the labelled blobs."""
@@ -149,4 +189,5 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     if len(small):
         labels[np.isin(labels, small)] = 0
         _, labels = cv2.connectedComponents((labels > 0).astype(np.uint8), connectivity=8)
-    return Segmentation(dist, t, labels.astype(np.int32), lab, bg, int(len(small)))
+    labels = split_touching(labels.astype(np.int32), cfg.split_radius, cfg.split_min_part)
+    return Segmentation(dist, t, labels, lab, bg, int(len(small)))

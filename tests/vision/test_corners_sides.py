@@ -1,0 +1,70 @@
+import cv2
+import numpy as np
+import pytest
+
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision.contour import resample_closed, resample_open, signed_area
+from jigsolve.vision.corners import find_breakpoints
+from jigsolve.vision.sides import classify_side, split_sides
+
+
+@pytest.fixture(scope="module")
+def cut_piece():
+    """The true outline of an interior piece with tabs and blanks, 200 px a cell, CCW on screen."""
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 4), scan=ScanConfig(px=200), seed=5))
+    cut = synth.cuts[0]
+    outline = resample_closed(cut.piece_outline(1, 2, 800) * 200, 1.0)
+    return outline, cut.piece_corners(1, 2) * 200, cut.side_kinds(1, 2)
+
+
+def test_breakpoints_of_a_true_outline(cut_piece):
+    outline, corners, _ = cut_piece
+    assert signed_area(outline) < 0
+    bp = find_breakpoints(outline)
+    k = int(np.argmin(np.linalg.norm(bp.points - corners[0], axis=1)))
+    err = np.linalg.norm(np.roll(bp.points, -k, axis=0) - corners, axis=1)
+    assert err.max() < 0.015 * 200
+
+
+def test_rounded_corners_are_found_by_line_fits():
+    # A worn square piece: corners rounded with radius 8 px (4 % of the side); the corner is where
+    # the sides meet.
+    img = np.zeros((320, 320), np.uint8)
+    cv2.rectangle(img, (60, 60), (260, 260), 255, -1)
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (17, 17))
+    img = cv2.morphologyEx(img, cv2.MORPH_OPEN, k)
+    cs, _ = cv2.findContours(img, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    pts = resample_closed(cs[0][:, 0, :].astype(float), 1.0)
+    if signed_area(pts) > 0:
+        pts = pts[::-1]
+    bp = find_breakpoints(pts)
+    want = np.array([[60, 60], [60, 260], [260, 260], [260, 60]], float)
+    for c in bp.points:
+        assert np.linalg.norm(want - c, axis=1).min() < 2.5
+
+
+def test_sides_split_and_classified(cut_piece):
+    outline, corners, kinds = cut_piece
+    bp = find_breakpoints(outline)
+    sides = split_sides(outline, bp.index)
+    assert len(sides) == 4
+    for a, s in enumerate(sides):
+        np.testing.assert_allclose(s[-1], sides[(a + 1) % 4][0])  # consecutive sides share a corner
+    k = int(np.argmin(np.linalg.norm(bp.points - corners[0], axis=1)))
+    got = [classify_side(s, bp.points) for s in sides]
+    assert [got[(i + k) % 4] for i in range(4)] == kinds
+
+
+def test_flat_side_and_equal_arclength():
+    line = np.stack([np.linspace(0, 100, 50), 0.01 * np.sin(np.linspace(0, 6, 50))], axis=1)
+    quad = np.array([[0, 0], [100, 0], [100, 100], [0, 100]], float)
+    assert classify_side(line, quad) == "flat"
+    r = resample_open(np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 7.0]]), 11)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(r, axis=0), axis=1), 1.0)
+
+
+def test_no_corners_in_a_circle():
+    t = np.linspace(0, 2 * np.pi, 600, endpoint=False)
+    circle = np.stack([100 * np.cos(t), -100 * np.sin(t)], axis=1)
+    with pytest.raises(ValueError, match="corners"):
+        find_breakpoints(circle)

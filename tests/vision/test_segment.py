@@ -1,0 +1,50 @@
+import cv2
+import numpy as np
+import pytest
+
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.synth.scan import parse_colour
+from jigsolve.vision.segment import estimate_background, segment, to_lab
+
+
+@pytest.mark.parametrize("background", ["black", "lightgreen", "pink", "lightblue", "darkgrey"])
+def test_finds_every_piece_on_any_background(background):
+    synth = make_synth(SynthConfig(cut=CutConfig(3, 3), scan=ScanConfig(px=90, per_sheet=9, background=background),
+                                   seed=2))
+    img = synth.render_sheet(0)
+    seg = segment(img)
+    assert seg.labels.max() == 9
+    want = to_lab(np.array([[parse_colour(background)]], np.uint8))[0, 0]
+    assert np.linalg.norm(estimate_background(to_lab(img)) - want) < 5
+
+
+def _sheet(h=300, w=400, bg=(20, 20, 20), fg=(230, 230, 225)):
+    img = np.zeros((h, w, 3), np.uint8)
+    img[:] = bg
+    return img, fg
+
+
+def test_fills_small_holes_keeps_large_ones_and_drops_dust():
+    img, fg = _sheet()
+    cv2.rectangle(img, (40, 40), (180, 180), fg, -1)
+    cv2.putText(img, "37", (80, 120), cv2.FONT_HERSHEY_SIMPLEX, 1.0, (30, 30, 120), 2)  # a handwritten number
+    cv2.rectangle(img, (220, 40), (360, 180), fg, -1)
+    cv2.rectangle(img, (250, 70), (330, 150), (20, 20, 20), -1)  # a large hole (a closed-off blank)
+    cv2.circle(img, (200, 260), 3, fg, -1)  # dust
+    seg = segment(img)
+    assert seg.labels.max() == 2 and seg.specks == 1
+    assert seg.labels[100, 100] > 0          # the number is filled in
+    assert seg.labels[110, 290] == 0         # the large hole stays open
+
+
+def test_separates_pieces_touching_by_a_thin_bridge():
+    img, fg = _sheet()
+    cv2.rectangle(img, (40, 60), (180, 200), fg, -1)
+    cv2.rectangle(img, (187, 60), (320, 200), fg, -1)
+    cv2.rectangle(img, (180, 129), (187, 131), fg, -1)  # the pieces touch over 3 px
+    assert segment(img).labels.max() == 2
+
+
+def test_rejects_non_rgb():
+    with pytest.raises(ValueError, match="RGB"):
+        segment(np.zeros((10, 10), np.uint8))
