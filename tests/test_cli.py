@@ -75,3 +75,24 @@ def test_demo_writes_the_papers_104_pieces(capsys, tmp_path):
 def test_console_script_help():
     res = subprocess.run([sys.executable, "-m", "jigsolve.cli", "generate", "--help"], capture_output=True, text=True)
     assert res.returncode == 0 and "--per-sheet" in res.stdout and "--similar" in res.stdout
+
+
+def test_inspect_writes_pieces_and_overlays(capsys, tmp_path):
+    scans = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(scans), "--rows", "2", "--cols", "3", "--px", "120", "--quiet")[0] == 0
+    (tmp_path / "broken.jpg").write_bytes(b"\xff\xd8 not really")
+    out = tmp_path / "found"
+    code, text, err = _run(capsys, "inspect", str(scans), str(tmp_path / "broken.jpg"), "--out", str(out), "--quiet")
+    assert code == 1 and "broken.jpg: not a readable image" in err  # the other inputs are still processed
+    assert "6 pieces (4 corner, 2 edge, 0 interior)" in text
+    d = json.loads((out / "pieces.json").read_text())
+    assert d["format"] == "jigsolve-solution/1" and len(d["pieces"]) == 6 and d["rejected"] == []
+    assert all(len(p["side_points"][0]) == 64 for p in d["pieces"])
+    assert sorted(p.name for p in out.iterdir()) == ["overlay_001_scan_001.png", "pieces.json"]
+    code, _, err = _run(capsys, "inspect", str(scans), "--out", str(out), "--quiet")
+    assert code == 2 and "--force" in err
+
+
+def test_inspect_without_usable_input(capsys, tmp_path):
+    code, _, err = _run(capsys, "inspect", str(tmp_path / "nothing.png"), "--out", str(tmp_path / "o"))
+    assert code == 2 and "nothing.png: no such file" in err and len(err.strip().splitlines()) == 1

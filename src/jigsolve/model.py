@@ -102,6 +102,10 @@ class Piece:
         The four sides; side k runs from corner k to corner k + 1.
     outline : ndarray of shape (n, 2), optional
         Closed boundary polygon in source pixels (first point not repeated).
+    back : bool
+        The scan shows the piece's back, a mirror image of its front; corners
+        and sides are as seen on the scan (see
+        :func:`jigsolve.vision.sides.front_view_sides`).
     """
 
     id: int
@@ -110,6 +114,7 @@ class Piece:
     corners: np.ndarray
     sides: tuple[Side, ...]
     outline: np.ndarray | None = None
+    back: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "centroid", (float(self.centroid[0]), float(self.centroid[1])))
@@ -210,6 +215,8 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
         "corners": _round(p.corners),
         "sides": [s.kind for s in p.sides],
     }
+    if p.back:
+        d["back"] = True
     if with_outline and p.outline is not None:
         d["outline"] = _round(p.outline, 2)
     if any(s.points is not None for s in p.sides):
@@ -229,6 +236,7 @@ def piece_from_dict(d: dict) -> Piece:
         corners=d["corners"],
         sides=sides,
         outline=d.get("outline"),
+        back=bool(d.get("back", False)),
     )
     if "kind" in d and d["kind"] != piece.kind:
         raise ValueError(f"piece {piece.id}: kind {d['kind']!r} disagrees with its sides {d['sides']}")

@@ -172,7 +172,7 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     for sp, kind in zip(sides_pts, kinds):
         sides.append(Side(kind, points=resample_side(sp, cfg.sides) - centroid, arclength=side_arclength(sp)))
     return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=corners, sides=tuple(sides),
-                 outline=s[:: max(1, int(round(2.0 / spacing)))])
+                 outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
 
 
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),

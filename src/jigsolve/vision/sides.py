@@ -59,3 +59,22 @@ def side_arclength(side: np.ndarray) -> float:
 
 def resample_side(side: np.ndarray, cfg: SideConfig = SideConfig()) -> np.ndarray:
     return resample_open(side, cfg.samples)
+
+
+def front_view_sides(piece) -> list:
+    """The sides of a piece as seen from its front, counter-clockwise on screen.
+
+    For a piece scanned from the front these are its sides.  For a back scan
+    (``piece.back``) the outline is mirrored (x -> -x in the piece frame),
+    which reverses the turning sense, so the sides are taken in reverse order
+    and each is reversed: front side j is the mirror of scanned side 3 - j.
+    """
+    from ..model import Side
+
+    if not piece.back:
+        return list(piece.sides)
+    out = []
+    for s in reversed(piece.sides):
+        pts = None if s.points is None else (s.points * np.array([-1.0, 1.0]))[::-1]
+        out.append(Side(s.kind, points=pts, arclength=s.arclength))
+    return out
