@@ -1,7 +1,7 @@
 """Make the README's figures: simulated scans beside real ones from ../shared/data.
 
 Run from the project's root:  .venv/bin/python docs/figures.py
-Writes docs/img/real_vs_synthetic.jpg (small, committed: the README shows it).
+Writes docs/img/real_vs_synthetic.jpg and docs/img/overlays.jpg (small, committed: the README shows them).
 """
 
 from pathlib import Path
@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision import draw_overlay, extract_pieces, read_image
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
@@ -45,9 +46,30 @@ def main() -> None:
     ]
     gap = np.full((HEIGHT, 8, 3), 255, np.uint8)
     row = np.hstack([x for p in panels for x in (p, gap)][:-1])
-    out = ROOT / "docs" / "img" / "real_vs_synthetic.jpg"
+    _write(row, "real_vs_synthetic.jpg")
+
+    # Vision overlays on real scans: sides flat blue, tab red, blank green; corners magenta.
+    panels = []
+    for name, crop in [("toystory-48/2.png", 0.42), ("horses-numbered-104/1.png", 0.5),
+                       ("tart-324/01.jpg", 0.35), ("blue-9-300dpi/pieces_300dpi.jpg", 0.38)]:
+        path = DATA / name
+        if not path.exists():
+            raise SystemExit(f"{path} is missing: the figures use the real scans in ../shared/data")
+        res = extract_pieces([str(path)])
+        img = draw_overlay(read_image(str(path)), list(res.solution.pieces), list(res.solution.rejected),
+                           max_side=10 ** 6)
+        h, w = img.shape[:2]
+        side = int(min(h, w) * crop / 0.5 * 0.5) if "blue-9" not in name else int(min(h, w) * crop)
+        panels.append(_panel(img[: int(h * crop) if "blue-9" not in name else side,
+                                 : w if "blue-9" not in name else side], f"jigsolve inspect {name.split('/')[0]}"))
+    row = np.hstack([x for p in panels for x in (p, gap)][:-1])
+    _write(row, "overlays.jpg")
+
+
+def _write(rgb: np.ndarray, name: str) -> None:
+    out = ROOT / "docs" / "img" / name
     out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), row[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 82])
+    cv2.imwrite(str(out), rgb[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 82])
     print(f"wrote {out} ({out.stat().st_size // 1024} KiB)")
 
 

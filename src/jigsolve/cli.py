@@ -160,7 +160,7 @@ def vision_config_from_args(args: argparse.Namespace):
         raise UsageError(f"jigsolve: {e}") from None
 
 
-def run_vision(inputs: list[str], cfg, quiet: bool):
+def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
     """Collect the inputs and run the vision stage with a progress bar; (result, input errors)."""
     from .vision import collect_inputs, extract_pieces
 
@@ -168,7 +168,7 @@ def run_vision(inputs: list[str], cfg, quiet: bool):
     if not sources:
         raise UsageError("; ".join(errors) if errors else "no input images")
     if quiet:
-        result = extract_pieces(sources, cfg)
+        result = extract_pieces(sources, cfg, workers=workers)
     else:
         from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -182,7 +182,7 @@ def run_vision(inputs: list[str], cfg, quiet: bool):
                     tasks[stage] = prog.add_task(stage, total=total)
                 prog.update(tasks[stage], completed=done)
 
-            result = extract_pieces(sources, cfg, progress=update)
+            result = extract_pieces(sources, cfg, progress=update, workers=workers)
     return result, errors + result.errors
 
 
@@ -213,7 +213,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     out = Path(args.out)
     prepare_folder(out, args.force, _is_inspect_output)
     cfg = vision_config_from_args(args)
-    result, errors = run_vision(args.inputs, cfg, args.quiet)
+    result, errors = run_vision(args.inputs, cfg, args.quiet, _workers(args.workers))
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
     for line in result.warnings:
@@ -307,6 +307,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
                    "shortest path in the 2-epsilon strip) or gaussian")
     i.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    i.add_argument("--workers", type=int, default=None, help="processes segmenting images (default: all cores)")
     i.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
     i.add_argument("--quiet", action="store_true", help="no progress bar")
     i.set_defaults(func=cmd_inspect)

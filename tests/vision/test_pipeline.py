@@ -129,3 +129,13 @@ def test_back_scans_mirror_to_the_fronts(tmp_path):
             x, y = pts[:, 0], pts[:, 1]
             return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
         assert area(front_view_sides(back[c])) == pytest.approx(area(fp.sides), rel=0.03)
+
+
+def test_parallel_segmentation_gives_the_same_pieces(synth_set):
+    _, out = synth_set
+    sources = collect_inputs([str(out)])[0]
+    a = extract_pieces(sources, workers=1).solution
+    b = extract_pieces(sources, workers=2).solution
+    assert [p.source for p in a.pieces] == [p.source for p in b.pieces]
+    for p, q in zip(a.pieces, b.pieces):
+        np.testing.assert_array_equal(p.corners, q.corners)

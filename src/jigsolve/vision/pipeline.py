@@ -9,6 +9,7 @@ and classify the sides.  Every blob ends up either as a piece or in
 
 from __future__ import annotations
 
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -175,8 +176,18 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
                  outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
 
 
+def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None]:
+    """Blobs of one input image, dust specks removed, and the error line when it is unreadable."""
+    try:
+        rgb = read_image(src)
+    except ValueError as e:
+        return [], 0, str(e)
+    blobs, specks = image_blobs(rgb, src, index, cfg)
+    return blobs, specks, None
+
+
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
-                   progress: Callable[[str, int, int], None] | None = None) -> VisionResult:
+                   progress: Callable[[str, int, int], None] | None = None, workers: int = 1) -> VisionResult:
     """Run the vision stage over image files.
 
     Parameters
@@ -186,6 +197,8 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     cfg : VisionConfig
     progress : callable, optional
         Called as ``progress(stage, done, total)``.
+    workers : int
+        Processes segmenting images in parallel; the result is the same.
 
     Returns
     -------
@@ -193,20 +206,28 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     """
     errors, warnings, blobs, read = [], [], [], []
     specks = 0
-    for i, src in enumerate(sources):
-        try:
-            rgb = read_image(src)
-        except ValueError as e:
-            errors.append(str(e))
+    per_image: list = [None] * len(sources)
+    if workers > 1 and len(sources) > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(_scan_blobs, src, i, cfg): i for i, src in enumerate(sources)}
+            for done, fut in enumerate(as_completed(futures), 1):
+                per_image[futures[fut]] = fut.result()
+                if progress:
+                    progress("segmenting", done, len(sources))
+    else:
+        for i, src in enumerate(sources):
+            per_image[i] = _scan_blobs(src, i, cfg)
+            if progress:
+                progress("segmenting", i + 1, len(sources))
+    for src, (found, sp, err) in zip(sources, per_image):
+        if err is not None:
+            errors.append(err)
             continue
-        found, sp = image_blobs(rgb, src, i, cfg)
         specks += sp
         if not found:
             warnings.append(f"{src}: no pieces found")
         blobs += found
         read.append(src)
-        if progress:
-            progress("segmenting", i + 1, len(sources))
     inside = [b.area for b in blobs if not b.touches_border]
     typical = float(np.median(inside)) if inside else 0.0
     pieces, rejected = [], []
