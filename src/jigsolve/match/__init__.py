@@ -1,1 +1,8 @@
-"""Placeholder package for the match stage (later issues)."""
+"""Local matching (Burdea & Wolfson, II-B 7): side-pair scores, pre-filters, candidate structure."""
+
+from .candidates import Candidates, MatchConfig, SideTable, all_pairs
+from .prefilter import PrefilterConfig, compatible, side_descriptors
+from .score import PairScore, procrustes_2d, side_score
+
+__all__ = ["Candidates", "MatchConfig", "SideTable", "all_pairs", "PrefilterConfig", "compatible",
+           "side_descriptors", "PairScore", "procrustes_2d", "side_score"]

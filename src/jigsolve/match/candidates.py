@@ -1,0 +1,260 @@
+"""Scores of all compatible side pairs, kept as a candidate structure (II-B 7).
+
+Every tab is scored against every compatible blank at once: for a shift the
+sums C = sum p.q and S = sum p x q of all pairs are matrix products, so the
+closed-form Procrustes residual of millions of pairs costs a few BLAS calls.
+Work is split into chunks of tabs, run on threads (``workers``) or on a
+dask.distributed cluster (``dask_address``); the result is the same.
+
+The structure keeps, for every side, its ``top_k`` best candidates with the
+score, shift and rigid motion of each, and optionally the dense score matrix
+for small puzzles.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import Piece
+from .prefilter import PrefilterConfig, compatible, side_descriptors
+
+
+@dataclass(frozen=True)
+class MatchConfig:
+    slack: int = 2             # samples left out at each end of a side; see side_score
+    top_k: int = 10            # candidates kept per side
+    chunk: int = 512           # tabs per work unit
+    dense_limit: int = 6000    # keep the dense matrix when tabs x blanks is at most this squared
+    prefilter: PrefilterConfig = field(default_factory=PrefilterConfig)
+
+
+@dataclass(frozen=True, eq=False)
+class SideTable:
+    """All non-flat sides of a set of pieces, in the front view, as arrays."""
+
+    piece: np.ndarray      # (K,) piece id
+    side: np.ndarray       # (K,) side index 0..3 within the piece (front view)
+    is_tab: np.ndarray     # (K,) bool; the others are blanks
+    points: np.ndarray     # (K, n, 2) samples at equal arclength, px
+    arclength: np.ndarray  # (K,) px
+    depth: np.ndarray      # (K,) farthest distance of the side from its chord, px
+
+    @classmethod
+    def from_pieces(cls, pieces: list[Piece]) -> "SideTable":
+        from ..vision.sides import front_view_sides
+        from .score import check_side
+
+        rows = []
+        for p in pieces:
+            for k, s in enumerate(front_view_sides(p)):
+                if s.kind == "flat":
+                    continue
+                if s.points is None:
+                    raise ValueError(f"piece {p.id} side {k}: no sample points (run the vision stage first)")
+                rows.append((p.id, k, s.kind == "tab", check_side(s.points, f"piece {p.id} side {k}")))
+        if not rows:
+            raise ValueError("no tab or blank sides to match")
+        n = {len(r[3]) for r in rows}
+        if len(n) > 1:
+            raise ValueError(f"sides must all have the same number of samples, got {sorted(n)}")
+        pts = np.stack([r[3] for r in rows])
+        arclength, depth = side_descriptors(pts)
+        return cls(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                   np.array([r[2] for r in rows]), pts, arclength, depth)
+
+    def __len__(self) -> int:
+        return len(self.piece)
+
+
+@dataclass(frozen=True, eq=False)
+class Candidates:
+    """Scored side pairs: each row (tab a, blank b) with the motion taking a's piece frame onto b's."""
+
+    table: SideTable
+    tab: np.ndarray          # (P,) index into table
+    blank: np.ndarray        # (P,) index into table
+    score: np.ndarray        # (P,) RMS residual / mean side length
+    shift: np.ndarray        # (P,) int
+    rotation: np.ndarray     # (P,) radians
+    translation: np.ndarray  # (P, 2) px
+    pairs_scored: int        # pairs that passed the pre-filters and were scored
+    pairs_total: int         # tab x blank pairs before the pre-filters
+    dense: np.ndarray | None = None  # (tabs, blanks) scores, inf where filtered; rows/cols = tab_ids/blank_ids
+    tab_ids: np.ndarray | None = None
+    blank_ids: np.ndarray | None = None
+
+    def for_side(self, i: int) -> list[tuple[int, float]]:
+        """(other side, score) candidates of side ``i``, best first."""
+        sel = np.flatnonzero((self.tab == i) | (self.blank == i))
+        other = np.where(self.tab[sel] == i, self.blank[sel], self.tab[sel])
+        order = np.argsort(self.score[sel], kind="stable")
+        return [(int(other[j]), float(self.score[sel][j])) for j in order]
+
+
+def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blank_len: np.ndarray,
+                 mask: np.ndarray, slack: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Scores, best shifts and rotations of every tab (rows) against every blank (columns).
+
+    ``tabs`` (a, n, 2), ``blanks`` (b, n, 2); ``mask`` (a, b) marks the pairs to score.
+    """
+    n = tabs.shape[1]
+    core = tabs[:, slack: n - slack]
+    m = core.shape[1]
+    pc = core - core.mean(axis=1, keepdims=True)
+    px, py = pc[..., 0], pc[..., 1]
+    pp = (pc * pc).sum(axis=(1, 2))
+    rev = blanks[:, ::-1]
+    best = np.full(mask.shape, np.inf)
+    best_shift = np.zeros(mask.shape, np.int16)
+    best_rot = np.zeros(mask.shape)
+    for d in range(2 * slack + 1):
+        w = rev[:, d: d + m]
+        qc = w - w.mean(axis=1, keepdims=True)
+        qx, qy = qc[..., 0], qc[..., 1]
+        qq = (qc * qc).sum(axis=(1, 2))
+        C = px @ qx.T + py @ qy.T
+        S = px @ qy.T - py @ qx.T
+        rss = pp[:, None] + qq[None, :] - 2.0 * np.hypot(C, S)
+        better = rss < best
+        best = np.where(better, rss, best)
+        best_shift[better] = d
+        best_rot = np.where(better, np.arctan2(S, C), best_rot)
+    length = 0.5 * (tab_len[:, None] + blank_len[None, :])
+    score = np.sqrt(np.maximum(best, 0.0) / m) / np.maximum(length, 1e-12)
+    score[~mask] = np.inf
+    return score, best_shift, best_rot
+
+
+def _chunk_job(args) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    start, tabs, blanks, tab_len, blank_len, mask, slack = args
+    s, d, r = _score_block(tabs, blanks, tab_len, blank_len, mask, slack)
+    return start, s, d, r
+
+
+def _motion(table: SideTable, a: np.ndarray, b: np.ndarray, shift: np.ndarray, rot: np.ndarray,
+            slack: int) -> np.ndarray:
+    """Translations of the best motions of pairs (a, b), given their shifts and rotations."""
+    n = table.points.shape[1]
+    m = n - 2 * slack
+    pc = table.points[a, slack: n - slack].mean(axis=1)
+    rev = table.points[b, ::-1]
+    idx = shift[:, None] + np.arange(m)[None, :]
+    qc = np.take_along_axis(rev, idx[..., None], axis=1).mean(axis=1)
+    c, s = np.cos(rot), np.sin(rot)
+    return qc - np.stack([c * pc[:, 0] - s * pc[:, 1], s * pc[:, 0] + c * pc[:, 1]], axis=1)
+
+
+def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: int = 1,
+              dask_address: str | None = None, progress=None) -> Candidates:
+    """Score every compatible (tab, blank) pair of the pieces' sides and keep the candidates.
+
+    Parameters
+    ----------
+    pieces : list of Piece
+        With side sample points (from :mod:`jigsolve.vision`), all sides the
+        same number of samples.
+    cfg : MatchConfig
+    workers : int
+        Threads scoring chunks of tabs (NumPy releases the GIL in its kernels).
+    dask_address : str, optional
+        Address of a dask.distributed scheduler ("tcp://host:8786"), or a
+        ``distributed.Client``; the chunks then run on its workers.
+    progress : callable, optional
+        ``progress(done, total)`` after each chunk.
+    """
+    table = SideTable.from_pieces(pieces)
+    if cfg.slack < 0 or table.points.shape[1] - 2 * cfg.slack < 4:
+        raise ValueError(f"slack {cfg.slack} leaves fewer than 4 of {table.points.shape[1]} samples")
+    tab_ids = np.flatnonzero(table.is_tab)
+    blank_ids = np.flatnonzero(~table.is_tab)
+    if len(tab_ids) == 0 or len(blank_ids) == 0:
+        raise ValueError("need both tabs and blanks to match")
+    tabs, blanks = table.points[tab_ids], table.points[blank_ids]
+    tl, bl = table.arclength[tab_ids], table.arclength[blank_ids]
+    same_piece = table.piece[tab_ids][:, None] == table.piece[blank_ids][None, :]
+    jobs = []
+    for start in range(0, len(tab_ids), cfg.chunk):
+        sl = slice(start, start + cfg.chunk)
+        mask = compatible(table, tab_ids[sl], blank_ids, cfg.prefilter) & ~same_piece[sl]
+        jobs.append((start, tabs[sl], blanks, tl[sl], bl, mask, cfg.slack))
+    pairs_scored = int(sum(j[5].sum() for j in jobs))
+    results = _run_jobs(jobs, workers, dask_address, progress)
+    k = min(cfg.top_k, len(blank_ids))
+    dense = None
+    if len(tab_ids) <= cfg.dense_limit and len(blank_ids) <= cfg.dense_limit:
+        dense = np.full((len(tab_ids), len(blank_ids)), np.inf)
+    found = []  # (tab row, blank column, shift, rotation, score) of each chunk's row and column k best
+    for start, sc, d, r in results:
+        if dense is not None:
+            dense[start: start + len(sc)] = sc
+        kr, kc = min(k, sc.shape[1]), min(k, len(sc))
+        rows = np.repeat(np.arange(len(sc)), kr)
+        cols = np.argpartition(sc, kr - 1, axis=1)[:, :kr].ravel()
+        crow = np.argpartition(sc, kc - 1, axis=0)[:kc].ravel()
+        ccol = np.tile(np.arange(sc.shape[1]), kc)
+        i, j = np.r_[rows, crow], np.r_[cols, ccol]
+        ok = np.isfinite(sc[i, j])
+        i, j = i[ok], j[ok]
+        found.append(np.stack([start + i, j, d[i, j], r[i, j], sc[i, j]], axis=1))
+    allf = np.concatenate(found) if found else np.zeros((0, 5))
+    # The same pair may come from its row and its column: keep one.
+    _, first = np.unique(allf[:, :2].astype(np.int64), axis=0, return_index=True)
+    allf = allf[first]
+    # A blank's k best overall are among the chunks' k best; trim to k per side.
+    pairs = allf[:, :2].astype(int)
+    keep = _top_k_per_side(pairs, allf[:, 4], k)
+    pairs, allf = pairs[keep], allf[keep]
+    a, b = tab_ids[pairs[:, 0]], blank_ids[pairs[:, 1]]
+    shift = allf[:, 2].astype(int)
+    rot = allf[:, 3]
+    trans = _motion(table, a, b, shift, rot, cfg.slack) if len(a) else np.zeros((0, 2))
+    order = np.lexsort((b, a))
+    return Candidates(table, a[order], b[order], allf[order, 4], shift[order], rot[order], trans[order],
+                      pairs_scored, len(tab_ids) * len(blank_ids), dense, tab_ids, blank_ids)
+
+
+def _top_k_per_side(pairs: np.ndarray, score: np.ndarray, k: int) -> np.ndarray:
+    """Indices of pairs that are among the k best of their tab or of their blank."""
+    keep = np.zeros(len(pairs), bool)
+    for col in (0, 1):
+        order = np.lexsort((score, pairs[:, col]))
+        side = pairs[order, col]
+        first = np.r_[0, np.flatnonzero(np.diff(side)) + 1]
+        rank = np.arange(len(order)) - np.repeat(first, np.diff(np.r_[first, len(order)]))
+        keep[order[rank < k]] = True
+    return np.flatnonzero(keep)
+
+
+def _run_jobs(jobs, workers: int, dask_address, progress):
+    if dask_address is not None:
+        from distributed import Client
+
+        client = dask_address if isinstance(dask_address, Client) else Client(dask_address)
+        try:
+            futures = client.map(_chunk_job, jobs, pure=False)
+            out = []
+            for done, fut in enumerate(futures, 1):
+                out.append(fut.result())
+                if progress:
+                    progress(done, len(jobs))
+            return out
+        finally:
+            if not isinstance(dask_address, Client):
+                client.close()
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            out = []
+            for done, res in enumerate(pool.map(_chunk_job, jobs), 1):
+                out.append(res)
+                if progress:
+                    progress(done, len(jobs))
+            return out
+    out = []
+    for done, job in enumerate(jobs, 1):
+        out.append(_chunk_job(job))
+        if progress:
+            progress(done, len(jobs))
+    return out

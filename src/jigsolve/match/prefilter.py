@@ -1,0 +1,40 @@
+"""Cheap pre-filters on side pairs (Burdea & Wolfson, II-B: tab against blank, lengths).
+
+Only a tab can mate a blank (flat sides never mate); two mating sides have
+nearly the same arclength and the tab sticks out about as far as the blank
+goes in.  Both measures are in pixels, compared relative to the sides' mean
+length; the thresholds leave a wide margin over the differences measured on
+true mates (``benchmarks/matching.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PrefilterConfig:
+    max_length_difference: float = 0.12  # |L_a - L_b| / mean L
+    max_depth_difference: float = 0.10   # |depth_a - depth_b| / mean L
+
+
+def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Arclength and depth (farthest distance from the chord), px, of sides (K, n, 2)."""
+    arclength = np.linalg.norm(np.diff(points, axis=1), axis=2).sum(axis=1)
+    a, b = points[:, 0], points[:, -1]
+    chord = b - a
+    L = np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / L[:, None]
+    depth = np.abs(((points - a[:, None, :]) * normal[:, None, :]).sum(axis=2)).max(axis=1)
+    return arclength, depth
+
+
+def compatible(table, tabs: np.ndarray, blanks: np.ndarray, cfg: PrefilterConfig = PrefilterConfig()) -> np.ndarray:
+    """(len(tabs), len(blanks)) bool: the pairs worth scoring."""
+    la, lb = table.arclength[tabs][:, None], table.arclength[blanks][None, :]
+    mean = 0.5 * (la + lb)
+    ok = np.abs(la - lb) <= cfg.max_length_difference * mean
+    da, db = table.depth[tabs][:, None], table.depth[blanks][None, :]
+    return ok & (np.abs(da - db) <= cfg.max_depth_difference * mean)

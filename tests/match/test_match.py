@@ -1,0 +1,169 @@
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from jigsolve.match import MatchConfig, all_pairs, procrustes_2d, side_score
+from jigsolve.model import Piece, Side
+
+
+def _curve(n=40, seed=0):
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0, 100, n)
+    y = 15 * np.sin(x / 100 * np.pi) * rng.uniform(0.5, 1.5) + rng.normal(0, 0.3, n).cumsum()
+    return np.stack([x, y], axis=1)
+
+
+def _move(p, theta, t):
+    c, s = np.cos(theta), np.sin(theta)
+    return p @ np.array([[c, -s], [s, c]]).T + t
+
+
+def _brute_force(u, v, slack=0):
+    """Numerical optimum of sum |E u_j - v'_(j+d)|^2 over shifts and (theta, tx, ty)."""
+    v_rev = v[::-1]
+    core = u[slack: len(u) - slack]
+    best = np.inf
+    for d in range(len(v_rev) - len(core) + 1):
+        w = v_rev[d: d + len(core)]
+        f = lambda x: ((_move(core, x[0], x[1:]) - w) ** 2).sum()
+        for th0 in np.linspace(-np.pi, np.pi, 8, endpoint=False):
+            res = minimize(f, [th0, 0, 0], method="BFGS")
+            best = min(best, res.fun)
+    return best
+
+
+def test_procrustes_recovers_a_rigid_motion():
+    p = _curve()
+    q = _move(p, 0.7, np.array([5.0, -3.0]))
+    rss, theta, t = procrustes_2d(p, q)
+    assert rss == pytest.approx(0.0, abs=1e-9)
+    assert theta == pytest.approx(0.7)
+    np.testing.assert_allclose(_move(p, theta, t), q, atol=1e-9)
+
+
+@pytest.mark.parametrize("slack", [0, 3])
+def test_closed_form_equals_brute_force(slack):
+    rng = np.random.default_rng(2)
+    u = _curve(30, 1)
+    v = _move(u[::-1], -1.2, np.array([40.0, 10.0])) + rng.normal(0, 0.8, u.shape)
+    v = np.vstack([v, v[-1] + [[1.0, 0.5], [2.0, 1.0]]])  # v longer than u: shifts are tried
+    got = side_score(u, v, slack=slack)
+    n = len(u) - 2 * slack
+    assert got.rms_px ** 2 * n == pytest.approx(_brute_force(u, v, slack), rel=1e-6, abs=1e-6)
+
+
+def test_a_mating_side_scores_near_zero_and_maps_onto_its_mate():
+    u = _curve(50, 3)
+    v = _move(u, 2.0, np.array([-7.0, 12.0]))[::-1]  # the mate runs the other way
+    r = side_score(u, v)
+    assert r.score < 1e-9 and r.shift == 0
+    np.testing.assert_allclose(_move(u, r.rotation, np.array(r.translation)), v[::-1], atol=1e-6)
+    other = side_score(u, _curve(50, 9)[::-1])
+    assert other.score > 100 * max(r.score, 1e-12)
+
+
+def test_scores_compare_across_resolutions():
+    u = _curve(40, 4)
+    v = _move(u, 0.3, np.array([1.0, 2.0]))[::-1] + np.random.default_rng(0).normal(0, 0.5, u.shape)
+    a, b = side_score(u, v), side_score(2 * u, 2 * v)
+    assert a.score == pytest.approx(b.score, rel=1e-9)
+    assert b.rms_px == pytest.approx(2 * a.rms_px)
+
+
+def test_bad_sides_name_the_piece_and_side():
+    with pytest.raises(ValueError, match="piece 7 side 2.*NaN"):
+        side_score(np.array([[0, 0], [1, np.nan], [2, 0], [3, 0], [4, 0]]), _curve(), name_u="piece 7 side 2")
+    with pytest.raises(ValueError, match="piece 3 side 1: side has 2 points"):
+        side_score(np.zeros((2, 2)), _curve(), name_u="piece 3 side 1")
+
+
+def _pieces_from_truth(synth, pieces_px=100):
+    """Pieces whose sides are the exact cut (front view), for the all-pairs structure's tests."""
+    from jigsolve.vision.contour import resample_open
+
+    cut = synth.cuts[0]
+    out = []
+    for pid, (r, c) in enumerate(cut.cells):
+        sides = cut.piece_sides(r, c, 400)
+        kinds = cut.side_kinds(r, c)
+        centroid = cut.piece_corners(r, c).mean(axis=0) * pieces_px
+        rng = np.random.default_rng(pid)
+        theta = rng.uniform(0, 2 * np.pi)
+        sd = []
+        for s, k in zip(sides, kinds):
+            pts = resample_open(s * pieces_px, 32) - centroid
+            sd.append(Side(k, points=_move(pts, theta, np.zeros(2)), arclength=1.0))
+        out.append(Piece(id=pid, source="x.png", centroid=(0, 0), corners=np.zeros((4, 2)), sides=tuple(sd)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def truth_pieces():
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=100), seed=4))
+    return synth, _pieces_from_truth(synth)
+
+
+def _true_mates(synth):
+    cut = synth.cuts[0]
+    ids = {cell: i for i, cell in enumerate(cut.cells)}
+    mates = []
+    for (r, c), i in ids.items():
+        if (r, c + 1) in ids:
+            mates.append(((i, 2), (ids[(r, c + 1)], 0)))
+        if (r + 1, c) in ids:
+            mates.append(((i, 1), (ids[(r + 1, c)], 3)))
+    return mates
+
+
+def test_all_pairs_ranks_every_true_mate_first(truth_pieces):
+    synth, pieces = truth_pieces
+    cand = all_pairs(pieces, MatchConfig(slack=0))
+    t = cand.table
+    index = {(int(p), int(s)): i for i, (p, s) in enumerate(zip(t.piece, t.side))}
+    for a, b in _true_mates(synth):
+        i, j = index[a], index[b]
+        best = cand.for_side(i)[0][0]
+        assert best == j, (a, b)
+    assert cand.pairs_scored <= cand.pairs_total
+    # the dense matrix agrees with the per-pair reference
+    ti, bi = np.flatnonzero(t.is_tab)[3], np.flatnonzero(~t.is_tab)[5]
+    row, col = np.searchsorted(cand.tab_ids, ti), np.searchsorted(cand.blank_ids, bi)
+    if np.isfinite(cand.dense[row, col]):
+        ref = side_score(t.points[ti], t.points[bi])
+        assert cand.dense[row, col] == pytest.approx(ref.score, rel=1e-6)
+
+
+def test_kept_motions_put_a_tab_onto_its_blank(truth_pieces):
+    synth, pieces = truth_pieces
+    cand = all_pairs(pieces, MatchConfig(slack=2))
+    t = cand.table
+    for k in range(0, len(cand.tab), 7):
+        a, b = cand.tab[k], cand.blank[k]
+        ref = side_score(t.points[a], t.points[b], slack=2)
+        assert cand.score[k] == pytest.approx(ref.score, rel=1e-6, abs=1e-7)
+        assert cand.rotation[k] == pytest.approx(ref.rotation, abs=1e-6)
+        np.testing.assert_allclose(cand.translation[k], ref.translation, atol=1e-6)
+
+
+def test_workers_and_top_k(truth_pieces):
+    _, pieces = truth_pieces
+    one = all_pairs(pieces, MatchConfig(top_k=3, chunk=7), workers=1)
+    two = all_pairs(pieces, MatchConfig(top_k=3, chunk=7), workers=2)
+    np.testing.assert_array_equal(one.tab, two.tab)
+    np.testing.assert_array_equal(one.score, two.score)
+    counts = np.bincount(np.r_[one.tab, one.blank])
+    assert counts.max() <= 2 * 3  # at most k as a row plus k as a column
+
+
+def test_dask_cluster_gives_the_local_result(truth_pieces):
+    distributed = pytest.importorskip("distributed")
+    _, pieces = truth_pieces
+    local = all_pairs(pieces, MatchConfig(chunk=9))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = all_pairs(pieces, MatchConfig(chunk=9), dask_address=client)
+    np.testing.assert_array_equal(local.tab, remote.tab)
+    np.testing.assert_array_equal(local.blank, remote.blank)
+    np.testing.assert_allclose(local.score, remote.score)
