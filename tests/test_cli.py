@@ -96,3 +96,21 @@ def test_inspect_writes_pieces_and_overlays(capsys, tmp_path):
 def test_inspect_without_usable_input(capsys, tmp_path):
     code, _, err = _run(capsys, "inspect", str(tmp_path / "nothing.png"), "--out", str(tmp_path / "o"))
     assert code == 2 and "nothing.png: no such file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_match_from_scans_and_from_pieces_json(capsys, tmp_path):
+    scans = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(scans), "--rows", "3", "--cols", "3", "--px", "120", "--quiet")[0] == 0
+    code, text, _ = _run(capsys, "match", str(scans), "--out", str(tmp_path / "m"), "--quiet", "--workers", "1")
+    assert code == 0 and "9 pieces" in text
+    d = json.loads((tmp_path / "m" / "candidates.json").read_text())
+    assert d["format"] == "jigsolve-candidates/1" and len(d["sides"]) == 24 and d["pairs"]  # 12 inner cuts, two sides each
+    code, text, _ = _run(capsys, "match", str(tmp_path / "m" / "pieces.json"), "--out", str(tmp_path / "m2"),
+                         "--quiet")
+    assert code == 0
+    again = json.loads((tmp_path / "m2" / "candidates.json").read_text())["pairs"]
+    # pieces.json keeps side points to 1/1000 px, so scores agree closely, pairs exactly
+    assert [(p["tab"], p["blank"]) for p in again] == [(p["tab"], p["blank"]) for p in d["pairs"]]
+    assert max(abs(p["score"] - q["score"]) for p, q in zip(again, d["pairs"])) < 1e-4
+    code, _, err = _run(capsys, "match", str(tmp_path / "nope.json"), "--out", str(tmp_path / "m3"))
+    assert code == 2 and "nope.json: no such file" in err

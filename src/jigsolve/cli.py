@@ -235,6 +235,48 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return 1 if errors else 0
 
 
+# --------------------------------------------------------------- match -----
+
+def _is_match_output(path: Path) -> bool:
+    return path.name in ("pieces.json", "candidates.json")
+
+
+def cmd_match(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .match import MatchConfig, all_pairs, candidates_to_dict
+    from .model import read_solution, write_solution
+
+    out = Path(args.out)
+    prepare_folder(out, args.force, _is_match_output)
+    errors: list[str] = []
+    if len(args.inputs) == 1 and args.inputs[0].endswith(".json"):
+        try:
+            pieces = list(read_solution(args.inputs[0]).pieces)
+        except ValueError as e:
+            raise UsageError(f"jigsolve match: {e}") from None
+        sol = None
+    else:
+        result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet, _workers(args.workers))
+        for line in errors:
+            print(f"error: {line}", file=sys.stderr)
+        sol = result.solution
+        pieces = list(sol.pieces)
+    try:
+        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k)
+        cand = all_pairs(pieces, cfg, workers=_workers(args.workers), dask_address=args.dask)
+    except ValueError as e:
+        raise UsageError(f"jigsolve match: {e}") from None
+    out.mkdir(parents=True, exist_ok=True)
+    if sol is not None:
+        write_solution(sol, out / "pieces.json")
+    (out / "candidates.json").write_text(json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
+    print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides: {cand.pairs_scored} of "
+          f"{cand.pairs_total} tab x blank pairs scored after the pre-filters, {len(cand.tab)} candidates kept "
+          f"(top {cfg.top_k} per side); wrote {out}/candidates.json")
+    return 1 if errors else 0
+
+
 # ---------------------------------------------------------------- demo -----
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -311,6 +353,25 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
     i.add_argument("--quiet", action="store_true", help="no progress bar")
     i.set_defaults(func=cmd_inspect)
+
+    m = sub.add_parser("match", help="score every compatible pair of sides (local matching)",
+                       description="Find the pieces (as inspect) or read them from a pieces.json, then score every "
+                       "tab against every compatible blank by least squares and keep each side's best "
+                       "candidates with their rigid motions in DIR/candidates.json.")
+    m.add_argument("inputs", nargs="+", metavar="INPUT", help="image files or folders, or one pieces.json")
+    m.add_argument("--out", default="match", help="output folder (default: %(default)s)")
+    m.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
+    m.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"), help="as for inspect")
+    m.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    m.add_argument("--slack", type=int, default=0, help="samples left out at each end of a side, which may "
+                   "then slide (default: %(default)s, measured best)")
+    m.add_argument("--top-k", type=int, default=10, help="candidates kept per side (default: %(default)s)")
+    m.add_argument("--workers", type=int, default=None, help="threads/processes (default: all cores)")
+    m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
+                   "e.g. tcp://host:8786")
+    m.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
+    m.add_argument("--quiet", action="store_true", help="no progress bar")
+    m.set_defaults(func=cmd_match)
 
     d = sub.add_parser("demo", help="the built-in default job (make demo)",
                        description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans.")

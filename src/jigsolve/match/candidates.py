@@ -24,7 +24,7 @@ from .prefilter import PrefilterConfig, compatible, side_descriptors
 
 @dataclass(frozen=True)
 class MatchConfig:
-    slack: int = 2             # samples left out at each end of a side; see side_score
+    slack: int = 0             # samples left out at each end of a side; see side_score
     top_k: int = 10            # candidates kept per side
     chunk: int = 512           # tabs per work unit
     dense_limit: int = 6000    # keep the dense matrix when tabs x blanks is at most this squared
@@ -258,3 +258,25 @@ def _run_jobs(jobs, workers: int, dask_address, progress):
         if progress:
             progress(done, len(jobs))
     return out
+
+
+def candidates_to_dict(cand: Candidates) -> dict:
+    """The candidate structure as JSON-ready data (format ``jigsolve-candidates/1``).
+
+    Each pair maps the tab's piece frame onto the blank's: x_blank = R x_tab + t,
+    with R the rotation by ``rotation_deg`` (clockwise on screen) and t the
+    ``translation`` in px; frames are relative to each piece's centroid, in
+    the front view.
+    """
+    t = cand.table
+    return {
+        "format": "jigsolve-candidates/1",
+        "sides": [{"piece": int(p), "side": int(s), "kind": "tab" if tab else "blank"}
+                  for p, s, tab in zip(t.piece, t.side, t.is_tab)],
+        "pairs": [{"tab": int(a), "blank": int(b), "score": round(float(sc), 7), "shift": int(d),
+                   "rotation_deg": round(float(np.degrees(r)) % 360.0, 5),
+                   "translation": [round(float(x), 4) for x in tr]}
+                  for a, b, sc, d, r, tr in zip(cand.tab, cand.blank, cand.score, cand.shift, cand.rotation,
+                                                cand.translation)],
+        "stats": {"pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored, "pairs_kept": len(cand.tab)},
+    }

@@ -16,8 +16,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class PrefilterConfig:
-    max_length_difference: float = 0.12  # |L_a - L_b| / mean L
-    max_depth_difference: float = 0.10   # |depth_a - depth_b| / mean L
+    max_length_difference: float = 0.05  # |L_a - L_b| / mean L
+    max_depth_difference: float = 0.05   # |depth_a - depth_b| / mean L
 
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
