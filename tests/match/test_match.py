@@ -153,8 +153,17 @@ def test_workers_and_top_k(truth_pieces):
     two = all_pairs(pieces, MatchConfig(top_k=3, chunk=7), workers=2)
     np.testing.assert_array_equal(one.tab, two.tab)
     np.testing.assert_array_equal(one.score, two.score)
-    counts = np.bincount(np.r_[one.tab, one.blank])
-    assert counts.max() <= 2 * 3  # at most k as a row plus k as a column
+    # every side keeps its own 3 best (from the dense matrix), and the structure holds little else
+    kept = set(zip(one.tab.tolist(), one.blank.tolist()))
+    for r, row in enumerate(one.dense):
+        for c in np.argsort(row)[:3]:
+            if np.isfinite(row[c]):
+                assert (int(one.tab_ids[r]), int(one.blank_ids[c])) in kept
+    for c, col in enumerate(one.dense.T):
+        for r in np.argsort(col)[:3]:
+            if np.isfinite(col[r]):
+                assert (int(one.tab_ids[r]), int(one.blank_ids[c])) in kept
+    assert len(kept) <= 3 * len(one.table)
 
 
 def test_dask_cluster_gives_the_local_result(truth_pieces):
@@ -167,3 +176,48 @@ def test_dask_cluster_gives_the_local_result(truth_pieces):
     np.testing.assert_array_equal(local.tab, remote.tab)
     np.testing.assert_array_equal(local.blank, remote.blank)
     np.testing.assert_allclose(local.score, remote.score)
+
+
+def test_a_bad_side_names_its_piece(truth_pieces):
+    _, pieces = truth_pieces
+    p = pieces[7]
+    k = next(i for i, s in enumerate(p.sides) if s.kind != "flat")
+    pts = p.sides[k].points.copy()
+    pts[3, 1] = np.nan
+    sides = list(p.sides)
+    sides[k] = Side(p.sides[k].kind, points=pts)
+    from dataclasses import replace
+    bad = pieces[:7] + [replace(p, sides=tuple(sides))] + pieces[8:]
+    with pytest.raises(ValueError, match=f"piece {p.id} side {k}: side points contain NaN"):
+        all_pairs(bad)
+
+
+def test_prefilters_keep_every_true_mate_of_scanned_pieces(tmp_path):
+    """On simulated scans at default noise, through the vision stage, no true mate is filtered out."""
+    from jigsolve.match import compatible
+    from jigsolve.match.candidates import SideTable
+    from jigsolve.model import Solution
+    from jigsolve.score import match_pieces
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import collect_inputs, extract_pieces
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=160, per_sheet=20), seed=21))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    match = match_pieces(Solution((), tuple(pieces)), synth.truth, truth_dir=tmp_path)
+    transform = {pl.piece: pl.transform for pl in synth.truth.puzzles[0].placements}
+    table = SideTable.from_pieces(pieces)
+    centroid = {p.id: np.array(p.centroid) for p in pieces}
+    mids = np.array([transform[match[int(p)]][:, :2] @ (pts[len(pts) // 2] + centroid[int(p)])
+                     + transform[match[int(p)]][:, 2] for p, pts in zip(table.piece, table.points)])
+    checked = 0
+    for i in np.flatnonzero(table.is_tab):
+        d = np.linalg.norm(mids - mids[i], axis=1)
+        d[i] = np.inf
+        j = int(np.argmin(d))
+        assert d[j] < 8 and not table.is_tab[j]  # every inner tab has its blank
+        assert compatible(table, np.array([i]), np.array([j]))[0, 0]
+        checked += 1
+    assert checked == 3 * 5 + 4 * 4  # one tab per inner cut
+    cand = all_pairs(pieces)
+    assert cand.pairs_scored < cand.pairs_total  # and the filters do remove pairs
