@@ -1,1 +1,9 @@
-"""Placeholder package for the assemble stage (later issues)."""
+"""Global assembly (Burdea & Wolfson, II-C): frame (ATSP), interior (beam), pose, render."""
+
+from .frame import Frame, FrameConfig, assemble_frame, solve_atsp_exact, solve_atsp_heuristic
+from .interior import BeamConfig, fill_interior
+from .render import draw_assembly_map, render_assembled
+from .solve import Assembly, AssemblyConfig, assemble
+
+__all__ = ["Frame", "FrameConfig", "assemble_frame", "solve_atsp_exact", "solve_atsp_heuristic", "BeamConfig",
+           "fill_interior", "draw_assembly_map", "render_assembled", "Assembly", "AssemblyConfig", "assemble"]

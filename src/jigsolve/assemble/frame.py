@@ -1,0 +1,232 @@
+"""Frame assembly as an asymmetric travelling-salesman cycle (Burdea & Wolfson, II-C).
+
+Walking clockwise round the frame, each frame piece has an "out" side (the
+one ahead) and an "in" side (behind); M(i, j) is the score of i's out side
+mating j's in side.  The frame is the cycle through all frame pieces that
+minimises the sum of M.  It is solved exactly as an integer programme
+(assignment constraints plus subtour cuts added as they are violated, with
+SciPy's HiGHS) while that finishes in time, else by the paper's kind of
+heuristic: nearest-neighbour tours improved by or-opt moves (Lin-style
+segment moves that keep the direction, which an asymmetric cost needs).
+
+The four corners split the cycle into runs; opposite runs of equal length
+give the grid, rows x cols.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import Bounds, LinearConstraint, milp
+from scipy.sparse import lil_matrix
+
+from .sides import BIG, PairCost
+
+
+@dataclass(frozen=True)
+class FrameConfig:
+    exact_limit: int = 400        # frame pieces up to which the integer programme is tried
+    exact_seconds: float = 20.0   # time budget of the exact solver
+    heuristic_starts: int = 20    # nearest-neighbour starts for the heuristic
+
+
+def frame_sides(flats: list[int]) -> tuple[int, int]:
+    """(out side, in side) of a frame piece walked clockwise, from the indices of its flat sides.
+
+    An edge piece with flat side f has its out side at f - 1 and its in side
+    at f + 1 (sides counter-clockwise); a corner with flats f and f + 1 has
+    them at f - 1 and f + 2.
+    """
+    if len(flats) == 1:
+        f = flats[0]
+        return (f - 1) % 4, (f + 1) % 4
+    if len(flats) == 2:
+        a, b = flats
+        f = a if (a + 1) % 4 == b else b
+        if (f + 1) % 4 not in flats:
+            raise ValueError(f"flat sides {flats} are opposite: not a corner")
+        return (f - 1) % 4, (f + 2) % 4
+    raise ValueError(f"a frame piece has one or two flat sides, got {len(flats)}")
+
+
+def frame_costs(frame: list[int], cost: PairCost) -> np.ndarray:
+    """M(i, j) = cost of frame piece i's out side mating frame piece j's in side; BIG on the diagonal."""
+    sides = {p: frame_sides(cost.flats(p)) for p in frame}
+    n = len(frame)
+    M = np.full((n, n), BIG)
+    for a, pa in enumerate(frame):
+        for b, pb in enumerate(frame):
+            if a != b:
+                M[a, b] = cost((pa, sides[pa][0]), (pb, sides[pb][1]))
+    return M
+
+
+def tour_cost(M: np.ndarray, tour: list[int]) -> float:
+    return float(sum(M[tour[i], tour[(i + 1) % len(tour)]] for i in range(len(tour))))
+
+
+def _subtours(succ: np.ndarray) -> list[list[int]]:
+    seen = np.zeros(len(succ), bool)
+    out = []
+    for s in range(len(succ)):
+        if seen[s]:
+            continue
+        cyc, i = [], s
+        while not seen[i]:
+            seen[i] = True
+            cyc.append(i)
+            i = succ[i]
+        out.append(cyc)
+    return out
+
+
+def solve_atsp_exact(M: np.ndarray, seconds: float = 20.0) -> list[int] | None:
+    """Optimal cycle by integer programming with lazily added subtour cuts; None when out of time."""
+    n = len(M)
+    if n <= 2:
+        return list(range(n))
+    cost = np.where(np.isfinite(M), M, BIG).ravel().copy()
+    cost[np.arange(n) * n + np.arange(n)] = 0.0
+    assign = lil_matrix((2 * n, n * n))
+    for i in range(n):
+        for j in range(n):
+            assign[i, i * n + j] = 1      # one successor
+            assign[n + j, i * n + j] = 1  # one predecessor
+    assign = assign.tocsr()
+    upper = np.ones(n * n)
+    upper[np.arange(n) * n + np.arange(n)] = 0  # no self loops
+    cut_rows: list[list[int]] = []
+    cut_rhs: list[int] = []
+    deadline = time.monotonic() + seconds
+    while True:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return None
+        cons = [LinearConstraint(assign, 1, 1)]
+        if cut_rows:
+            C = lil_matrix((len(cut_rows), n * n))
+            for k, idx in enumerate(cut_rows):
+                C[k, idx] = 1
+            cons.append(LinearConstraint(C.tocsr(), -np.inf, np.array(cut_rhs, float)))
+        res = milp(cost, constraints=cons, integrality=np.ones(n * n), bounds=Bounds(0, upper),
+                   options={"time_limit": max(1.0, left)})
+        if res.x is None or res.status not in (0,):
+            return None
+        succ = np.argmax(res.x.reshape(n, n) > 0.5, axis=1)
+        tours = _subtours(succ)
+        if len(tours) == 1:
+            return _from_succ(succ)
+        for t in tours:  # at most |S| - 1 arcs inside each subtour's set
+            cut_rows.append([i * n + j for i in t for j in t if i != j])
+            cut_rhs.append(len(t) - 1)
+
+
+def _from_succ(succ: np.ndarray) -> list[int]:
+    tour, i = [0], int(succ[0])
+    while i != 0:
+        tour.append(i)
+        i = int(succ[i])
+    return tour
+
+
+def solve_atsp_heuristic(M: np.ndarray, starts: int = 20, seed: int = 0) -> list[int]:
+    """Nearest-neighbour tours from several starts, each improved by or-opt moves; the best."""
+    n = len(M)
+    rng = np.random.default_rng(seed)
+    best, best_cost = None, np.inf
+    for s in rng.permutation(n)[: min(starts, n)]:
+        tour = [int(s)]
+        free = set(range(n)) - {int(s)}
+        while free:
+            i = tour[-1]
+            j = min(free, key=lambda j: M[i, j])
+            tour.append(j)
+            free.remove(j)
+        tour = _or_opt(M, tour)
+        c = tour_cost(M, tour)
+        if c < best_cost:
+            best, best_cost = tour, c
+    return best
+
+
+def _or_opt(M: np.ndarray, tour: list[int]) -> list[int]:
+    """Move segments of 1-3 pieces elsewhere (same direction) while the cycle gets cheaper."""
+    n = len(tour)
+    improved = True
+    while improved:
+        improved = False
+        for length in (1, 2, 3):
+            for i in range(n):
+                seg = [tour[(i + k) % n] for k in range(length)]
+                if length >= n - 1:
+                    continue
+                prev, nxt = tour[(i - 1) % n], tour[(i + length) % n]
+                rest = [t for t in tour if t not in seg]
+                gain_remove = M[prev, seg[0]] + M[seg[-1], nxt] - M[prev, nxt]
+                best_pos, best_delta = None, -1e-12
+                for p in range(len(rest)):
+                    a, b = rest[p], rest[(p + 1) % len(rest)]
+                    delta = M[a, seg[0]] + M[seg[-1], b] - M[a, b] - gain_remove
+                    if delta < best_delta:
+                        best_pos, best_delta = p, delta
+                if best_pos is not None:
+                    tour = rest[: best_pos + 1] + seg + rest[best_pos + 1:]
+                    improved = True
+                    break
+            if improved:
+                break
+    return tour
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The frame cycle (piece ids, clockwise, starting at the top-left corner) and the grid it implies."""
+
+    cycle: tuple[int, ...]
+    rows: int
+    cols: int
+    cost: float
+    exact: bool
+    runs: tuple[int, ...]   # edge pieces between consecutive corners along the cycle
+
+
+def grid_from_counts(n_frame: int, n_total: int) -> tuple[int, int] | None:
+    """rows <= cols with 2 (rows + cols) - 4 = n_frame and rows * cols = n_total, if any."""
+    s = (n_frame + 4) / 2
+    disc = s * s - 4 * n_total
+    if disc < 0:
+        return None
+    r = (s - np.sqrt(disc)) / 2
+    R, C = int(round(r)), int(round(s - r))
+    return (R, C) if R >= 2 and R * C == n_total and 2 * (R + C) - 4 == n_frame else None
+
+
+def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: FrameConfig = FrameConfig(),
+                   rows: int | None = None, cols: int | None = None, n_total: int | None = None) -> Frame:
+    """Order the frame pieces; the result starts at a corner beginning a top row of ``cols`` pieces."""
+    if len(frame) < 4 or len(corners) != 4:
+        raise ValueError(f"need 4 corner pieces and a frame round them, found {len(corners)} corners "
+                         f"among {len(frame)} frame pieces")
+    M = frame_costs(frame, cost)
+    tour, exact = None, False
+    if len(frame) <= cfg.exact_limit:
+        tour = solve_atsp_exact(M, cfg.exact_seconds)
+        exact = tour is not None
+    if tour is None:
+        tour = solve_atsp_heuristic(M, cfg.heuristic_starts)
+    cyc = [frame[i] for i in tour]
+    pos = [i for i, p in enumerate(cyc) if p in corners]
+    runs = tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cyc) for k in range(4))
+    if rows is None or cols is None:
+        if runs[0] == runs[2] and runs[1] == runs[3]:
+            a, b = runs[0] + 2, runs[1] + 2
+        else:
+            g = grid_from_counts(len(frame), n_total) if n_total else None
+            a, b = (g[1], g[0]) if g else (runs[0] + 2, runs[1] + 2)
+        cols, rows = (a, b) if a >= b else (b, a)
+    # Start at the corner that begins a run of cols - 2 edge pieces (the top row).
+    start = next((k for k in range(4) if runs[k] == cols - 2), 0)
+    cyc = cyc[pos[start]:] + cyc[: pos[start]]
+    return Frame(tuple(cyc), rows, cols, tour_cost(M, tour), exact, runs)

@@ -1,0 +1,169 @@
+"""The interior by beam search (Burdea & Wolfson, II-C, Arrangement of the Puzzle Interior).
+
+Cells are filled from the frame inward in row-major order, so every cell has
+its left and upper neighbours placed (and the frame's on the last column and
+row).  A candidate (piece, orientation) is scored on all its placed
+neighbours; the KBEST cheapest partial solutions survive each stage.
+Candidates for a cell come from the matching stage's best mates of the left
+neighbour's right side (and of the upper neighbour's lower side), which keeps
+each stage to a few thousand evaluations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..match import Candidates
+from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
+
+
+@dataclass(frozen=True)
+class BeamConfig:
+    kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
+    per_side: int = 10    # candidate mates taken from each placed neighbour's side
+
+
+class _State:
+    __slots__ = ("cost", "used", "cells", "parent", "cell", "pid", "o")
+
+    def __init__(self, cost, used, parent, cell, pid, o):
+        self.cost, self.used, self.parent, self.cell, self.pid, self.o = cost, used, parent, cell, pid, o
+
+
+def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int) -> float:
+    """Sum of the mating costs of piece ``pid`` with orientation ``o`` at ``cell`` against its placed neighbours."""
+    total = 0.0
+    r, c = cell
+    for direction, (dr, dc) in STEP.items():
+        other = grid_get((r + dr, c + dc))
+        if other is None:
+            continue
+        qid, qo = other
+        total += cost((pid, facing(o, direction)), (qid, facing(qo, OPPOSITE[direction])))
+    return total
+
+
+def mates_of(cand: Candidates, index: dict, piece_side: tuple[int, int], k: int) -> list[tuple[int, int]]:
+    """The ``k`` best (piece, side) mates of one piece side, from the candidate structure."""
+    i = index.get(piece_side)
+    if i is None:
+        return []
+    t = cand.table
+    return [(int(t.piece[j]), int(t.side[j])) for j, _ in cand.for_side(i)[:k]]
+
+
+def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior: list[int], rows: int, cols: int,
+                  cost: PairCost, cand: Candidates, cfg: BeamConfig = BeamConfig(), progress=None
+                  ) -> tuple[dict[tuple[int, int], tuple[int, int]], float]:
+    """Place the interior pieces in the cells inside the frame.
+
+    Parameters
+    ----------
+    frame_cells : dict
+        (row, col) -> (piece, orientation) of the frame.
+    interior : list of int
+        Ids of the interior pieces.
+
+    Returns
+    -------
+    (cells, cost)
+        All placements (frame included) of the best full solution and its
+        total interior cost.
+    """
+    t = cand.table
+    index = {(int(p), int(s)): i for i, (p, s) in enumerate(zip(t.piece, t.side))}
+    order = [(r, c) for r in range(1, rows - 1) for c in range(1, cols - 1)]
+    interior_set = set(interior)
+    bit = {p: 1 << k for k, p in enumerate(interior)}  # used pieces as a bit mask: cheap to copy
+    mates_cache: dict = {}
+
+    def mates(ps):
+        if ps not in mates_cache:
+            mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side) if m[0] in interior_set]
+        return mates_cache[ps]
+
+    beam = [_State(0.0, 0, None, None, None, None)]
+    for step, cell in enumerate(order):
+        r, c = cell
+        expanded = []
+        for st in beam:
+            placed = _lookup(st, frame_cells)
+            seen = set()
+            cands = []
+            for direction in (LEFT, TOP):
+                dr, dc = STEP[direction]
+                nb = placed((r + dr, c + dc))
+                if nb is None:
+                    continue
+                qid, qo = nb
+                for pid, side in mates((qid, facing(qo, OPPOSITE[direction]))):
+                    o = (side - direction) % 4  # that side must face the neighbour
+                    if not st.used & bit[pid] and (pid, o) not in seen:
+                        seen.add((pid, o))
+                        cands.append((pid, o))
+            if not cands:  # no candidate among the neighbours' best mates: try every free piece
+                cands = [(p, o) for p in interior if not st.used & bit[p] for o in range(4)]
+            for pid, o in cands:
+                expanded.append((st.cost + neighbour_cost(placed, cost, cell, pid, o), st, pid, o))
+        if not expanded:
+            break
+        expanded.sort(key=lambda e: e[0])
+        beam = [_State(cst, st.used | bit[pid], st, cell, pid, o) for cst, st, pid, o in expanded[: cfg.kbest]]
+        if progress:
+            progress(step + 1, len(order))
+    best = beam[0]
+    cells = dict(frame_cells)
+    st = best
+    while st is not None and st.cell is not None:
+        cells[st.cell] = (st.pid, st.o)
+        st = st.parent
+    return cells, best.cost
+
+
+def _lookup(state: _State, frame_cells: dict):
+    """A function (row, col) -> (piece, orientation) or None for the partial solution ``state``."""
+    chain: dict = {}
+    st = state
+    # Only the last row and a bit are ever looked up; walk back at most that far lazily.
+    def get(cell):
+        if cell in frame_cells:
+            return frame_cells[cell]
+        if cell in chain:
+            return chain[cell]
+        nonlocal st
+        while st is not None and st.cell is not None:
+            chain[st.cell] = (st.pid, st.o)
+            found = st.cell == cell
+            st = st.parent
+            if found:
+                return chain[cell]
+        return None
+    return get
+
+
+def total_cost(cells: dict, cost: PairCost) -> float:
+    """Sum of the mating costs over all adjacent placed pairs (each once)."""
+    total = 0.0
+    for (r, c), (pid, o) in cells.items():
+        for direction in (RIGHT, BOTTOM):
+            dr, dc = STEP[direction]
+            nb = cells.get((r + dr, c + dc))
+            if nb is not None:
+                total += cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction])))
+    return total
+
+
+def count_big(cells: dict, cost: PairCost) -> int:
+    """Adjacent pairs that cannot mate (a sign of a wrong placement)."""
+    n = 0
+    for (r, c), (pid, o) in cells.items():
+        for direction in (RIGHT, BOTTOM):
+            dr, dc = STEP[direction]
+            nb = cells.get((r + dr, c + dc))
+            if nb is not None and cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))) >= BIG:
+                n += 1
+    return n
+
+

@@ -1,0 +1,55 @@
+"""Pictures of a solution: the assembled puzzle and a map of where each piece goes."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..model import Piece, Placement
+
+
+def render_assembled(pieces: dict[int, Piece], placements: list[Placement], images: dict[str, np.ndarray],
+                     rows: int, cols: int, pitch: float, max_side: int = 3000) -> np.ndarray:
+    """The assembled puzzle drawn from every piece's scanned pixels (RGB), at most ``max_side`` px across."""
+    margin = 0.35 * pitch  # tabs of a wrong frame may stick out
+    scale = min(1.0, max_side / ((max(rows, cols) * pitch) + 2 * margin))
+    W = int(np.ceil((cols * pitch + 2 * margin) * scale))
+    H = int(np.ceil((rows * pitch + 2 * margin) * scale))
+    canvas = np.full((H, W, 3), 255, np.uint8)
+    S = np.array([[scale, 0, margin * scale], [0, scale, margin * scale]])
+    for pl in placements:
+        p = pieces[pl.piece]
+        img = images.get(p.source)
+        if img is None or p.outline is None:
+            continue
+        x0, y0 = np.floor(p.outline.min(axis=0)).astype(int) - 2
+        x1, y1 = np.ceil(p.outline.max(axis=0)).astype(int) + 3
+        x0, y0 = max(x0, 0), max(y0, 0)
+        x1, y1 = min(x1, img.shape[1]), min(y1, img.shape[0])
+        crop = img[y0:y1, x0:x1]
+        mask = np.zeros(crop.shape[:2], np.uint8)
+        cv2.fillPoly(mask, [np.round((p.outline - (x0, y0)) * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
+        T = np.vstack([pl.transform, [0, 0, 1]])
+        M = (np.vstack([S, [0, 0, 1]]) @ T @ np.array([[1, 0, x0], [0, 1, y0], [0, 0, 1]]))[:2]
+        warped = cv2.warpAffine(crop, M, (W, H), flags=cv2.INTER_LINEAR, borderValue=(0, 0, 0))
+        a = cv2.warpAffine(mask, M, (W, H), flags=cv2.INTER_LINEAR).astype(np.float32)[..., None] / 255.0
+        canvas = (canvas * (1 - a) + warped * a).astype(np.uint8)
+    return canvas
+
+
+def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_side: int = 2000) -> np.ndarray:
+    """A scan with each piece labelled by its target cell and turn, so a person can put it together."""
+    scale = min(1.0, max_side / max(image.shape[:2]))
+    img = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else image.copy()
+    img = np.ascontiguousarray(img)
+    font = max(0.45, 0.8 * scale * max(1.0, min(image.shape[:2]) / 1500))
+    for p, text in labels:
+        if p.outline is not None:
+            cv2.polylines(img, [np.round(p.outline * scale * 16).astype(np.int32)], True, (255, 0, 255), 2,
+                          cv2.LINE_AA, shift=4)
+        cx, cy = (np.array(p.centroid) * scale).astype(int)
+        for k, line in enumerate(text.split("\n")):
+            org = (cx - int(40 * font), cy + int(k * 28 * font))
+            cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, font, (0, 0, 0), 4, cv2.LINE_AA)
+            cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, font, (255, 255, 0), 2, cv2.LINE_AA)
+    return img

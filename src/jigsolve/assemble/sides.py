@@ -1,0 +1,69 @@
+"""Side bookkeeping shared by the frame and interior stages.
+
+A piece placed with orientation o has side (o + k) % 4 facing direction k,
+where directions are, counter-clockwise on screen, 0 left, 1 bottom, 2 right,
+3 top: an upright piece (o = 0) has its sides 0..3 facing left, bottom,
+right, top, as the vision stage orders them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..match import Candidates
+from ..model import Piece
+from ..vision.sides import front_view_sides
+
+LEFT, BOTTOM, RIGHT, TOP = 0, 1, 2, 3
+OPPOSITE = {LEFT: RIGHT, RIGHT: LEFT, TOP: BOTTOM, BOTTOM: TOP}
+STEP = {LEFT: (0, -1), RIGHT: (0, 1), TOP: (-1, 0), BOTTOM: (1, 0)}  # (drow, dcol) towards the neighbour
+BIG = 1e6  # "almost infinity" (the paper's word) for pairs that cannot mate
+
+
+def facing(o: int, direction: int) -> int:
+    """The side of a piece with orientation ``o`` that faces ``direction``."""
+    return (o + direction) % 4
+
+
+class PairCost:
+    """Score of any two piece sides as a mating: the matching score, or BIG when they cannot mate."""
+
+    def __init__(self, pieces: list[Piece], cand: Candidates):
+        self.kinds = {p.id: [s.kind for s in front_view_sides(p)] for p in pieces}
+        t = cand.table
+        self.index = {(int(p), int(s)): i for i, (p, s) in enumerate(zip(t.piece, t.side))}
+        self.tab_pos = np.full(len(t), -1)
+        self.tab_pos[cand.tab_ids] = np.arange(len(cand.tab_ids))
+        self.blank_pos = np.full(len(t), -1)
+        self.blank_pos[cand.blank_ids] = np.arange(len(cand.blank_ids))
+        if cand.dense is None:
+            self.sparse = {(int(a), int(b)): float(s) for a, b, s in zip(cand.tab, cand.blank, cand.score)}
+            self.dense = None
+        else:
+            self.dense = cand.dense
+        self.overrides: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
+
+    def __call__(self, a: tuple[int, int], b: tuple[int, int]) -> float:
+        """Cost of piece side a = (piece, side) mating piece side b."""
+        key = (a, b) if a <= b else (b, a)
+        if key in self.overrides:
+            return self.overrides[key]
+        i, j = self.index.get(a), self.index.get(b)
+        if i is None or j is None:  # a flat side
+            return BIG
+        if self.tab_pos[j] >= 0 and self.blank_pos[i] >= 0:
+            i, j = j, i
+        if not (self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0):
+            return BIG  # tab against tab, blank against blank
+        if self.dense is not None:
+            s = self.dense[self.tab_pos[i], self.blank_pos[j]]
+        else:
+            s = self.sparse.get((i, j), np.inf)  # not among either side's candidates
+        return float(s) if np.isfinite(s) else BIG
+
+    def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
+        """Feedback from verification (Fig. 1): fix the cost of one mating."""
+        self.overrides[(a, b) if a <= b else (b, a)] = value
+
+    def flats(self, pid: int) -> list[int]:
+        return [k for k, kind in enumerate(self.kinds[pid]) if kind == "flat"]

@@ -1,0 +1,117 @@
+"""Global assembly (Burdea & Wolfson, II-C): from pieces to a placed, posed solution."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from ..match import MatchConfig, all_pairs
+from ..model import Piece, Placement, PuzzleSolution, Solution
+from .frame import Frame, FrameConfig, assemble_frame
+from .interior import BeamConfig, count_big, fill_interior, total_cost
+from .pose import grid_pitch, piece_transform
+from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
+
+
+@dataclass(frozen=True)
+class AssemblyConfig:
+    match: MatchConfig = field(default_factory=MatchConfig)
+    frame: FrameConfig = field(default_factory=FrameConfig)
+    beam: BeamConfig = field(default_factory=BeamConfig)
+    rows: int | None = None
+    cols: int | None = None
+
+
+def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
+    """Frame cells walked clockwise from the top-left corner, each with its outward directions."""
+    seq = []
+    for c in range(cols):
+        seq.append(((0, c), (TOP, LEFT) if c == 0 else (TOP, RIGHT) if c == cols - 1 else (TOP,)))
+    for r in range(1, rows):
+        seq.append(((r, cols - 1), (RIGHT, BOTTOM) if r == rows - 1 else (RIGHT,)))
+    for c in range(cols - 2, -1, -1):
+        seq.append(((rows - 1, c), (BOTTOM, LEFT) if c == 0 else (BOTTOM,)))
+    for r in range(rows - 2, 0, -1):
+        seq.append(((r, 0), (LEFT,)))
+    return seq
+
+
+def frame_orientation(flats: list[int], outward: tuple[int, ...]) -> int:
+    """The orientation that turns the most flat sides outward (side (o + d) % 4 faces direction d)."""
+    return max(range(4), key=lambda o: (sum((o + d) % 4 in flats for d in outward),
+                                        -sum((o + d) % 4 in flats for d in range(4) if d not in outward)))
+
+
+@dataclass(eq=False)
+class Assembly:
+    solution: Solution
+    frame: Frame | None
+    complete: bool
+    messages: list[str]
+    timings: dict[str, float]
+
+
+def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
+             rejected: tuple = (), stats: dict | None = None) -> Assembly:
+    """Solve one puzzle from its pieces: match all sides, the frame by ATSP, the interior by beam search, poses.
+
+    Pieces that cannot be placed are listed in ``unplaced`` with the reason;
+    ``complete`` is True when every cell of the grid is filled and no piece
+    is left over.
+    """
+    timings: dict[str, float] = {}
+    messages: list[str] = []
+    by_id = {p.id: p for p in pieces}
+    t0 = time.perf_counter()
+    cand = all_pairs(pieces, cfg.match, workers=workers)
+    cost = PairCost(pieces, cand)
+    timings["match"] = time.perf_counter() - t0
+    flats = {p.id: cost.flats(p.id) for p in pieces}
+    corners = {p for p, f in flats.items() if len(f) == 2}
+    frame_ids = [p for p, f in flats.items() if f]
+    interior = [p for p, f in flats.items() if not f]
+    unplaced = []
+    t0 = time.perf_counter()
+    try:
+        frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols, n_total=len(pieces))
+    except ValueError as e:
+        messages.append(f"no frame: {e}")
+        sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
+                       tuple(rejected), {**(stats or {}), "assembly": {"timings": timings}})
+        return Assembly(sol, None, False, messages, timings)
+    timings["frame"] = time.perf_counter() - t0
+    R, C = frame.rows, frame.cols
+    seq = frame_cell_sequence(R, C)
+    if len(seq) != len(frame.cycle):
+        messages.append(f"the frame has {len(frame.cycle)} pieces, a {R} x {C} grid needs {len(seq)}")
+    frame_cells = {}
+    for (cell, outward), pid in zip(seq, frame.cycle):
+        frame_cells[cell] = (pid, frame_orientation(flats[pid], outward))
+    for pid in frame.cycle[len(seq):]:
+        unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
+    if (R - 2) * (C - 2) != len(interior):
+        messages.append(f"{len(interior)} interior pieces for {(R - 2) * (C - 2)} interior cells of {R} x {C}")
+    t0 = time.perf_counter()
+    cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
+    timings["interior"] = time.perf_counter() - t0
+    placed_ids = {pid for pid, _ in cells.values()}
+    for pid in interior:
+        if pid not in placed_ids:
+            unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
+    t0 = time.perf_counter()
+    pitch = grid_pitch(pieces)
+    placements = tuple(Placement(pid, r, c, piece_transform(by_id[pid], r, c, o, pitch))
+                       for (r, c), (pid, o) in sorted(cells.items()))
+    timings["pose"] = time.perf_counter() - t0
+    empty = R * C - len(cells)
+    if empty:
+        messages.append(f"{empty} of {R * C} cells left empty")
+    complete = not unplaced and not empty
+    info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact,
+            "frame_cost": round(frame.cost, 6), "frame_runs": list(frame.runs), "interior_cost": round(beam_cost, 6),
+            "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": count_big(cells, cost),
+            "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
+            "timings": {k: round(v, 3) for k, v in timings.items()}}
+    sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),
+                   {**(stats or {}), "assembly": info})
+    return Assembly(sol, frame, complete, messages, timings)
