@@ -277,19 +277,139 @@ def cmd_match(args: argparse.Namespace) -> int:
     return 1 if errors else 0
 
 
+# --------------------------------------------------------------- solve -----
+
+SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
+
+
+def _is_solve_output(path: Path) -> bool:
+    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
+
+
+def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200):
+    """The main job: vision, matching, frame, interior, poses; writes every output. Returns (assembly, errors)."""
+    import html
+    import time as _time
+    from dataclasses import replace
+
+    from .assemble import AssemblyConfig, assemble, draw_assembly_map, render_assembled
+    from .assemble.interior import BeamConfig
+    from .assemble.pose import grid_pitch
+    from .model import write_solution
+    from .vision import read_image
+
+    t0 = _time.perf_counter()
+    result, errors = run_vision(inputs, vision_cfg, quiet, workers)
+    t_vision = _time.perf_counter() - t0
+    pieces = list(result.solution.pieces)
+    if len(pieces) < 4:
+        raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input; nothing to assemble")
+    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest))
+    if quiet:
+        asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected, stats=result.solution.stats)
+    else:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=Console(stderr=True)) as prog:
+            task = prog.add_task("interior (beam search)", total=None)
+            asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected,
+                           stats=result.solution.stats,
+                           progress=lambda d, n: prog.update(task, completed=d, total=n))
+    t0 = _time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    sol = asm.solution
+    timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
+    sol.stats.setdefault("assembly", {})["timings"] = timings
+    write_solution(sol, out / "solution.json")
+    by_id = {p.id: p for p in pieces}
+    images = {src: read_image(src) for src in result.sources}
+    outputs = ["solution.json"]
+    if sol.puzzles:
+        pz = sol.puzzles[0]
+        pic = render_assembled(by_id, list(pz.placements), images, pz.rows, pz.cols, grid_pitch(pieces))
+        cv2_write(out / "solution.png", pic)
+        outputs.append("solution.png")
+        where = {pl.piece: pl for pl in pz.placements}
+        for i, src in enumerate(result.sources):
+            labels = [(p, f"r{where[p.id].row} c{where[p.id].col}\nturn {round(where[p.id].rotation_deg) % 360}")
+                      for p in pieces if p.source == src and p.id in where]
+            name = f"assembly_map_{i + 1:03d}_{Path(src).stem}.png"
+            cv2_write(out / name, draw_assembly_map(images[src], labels))
+            outputs.append(name)
+    overlays = write_overlays(result, out)
+    timings["write"] = round(_time.perf_counter() - t0, 3)
+    # One page with inputs, overlays, the frame cycle, score statistics and timings.
+    info = sol.stats.get("assembly", {})
+    rows_html = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>" for k, v in info.items()
+                        if k != "timings")
+    page = ["<!doctype html><meta charset='utf-8'><title>jigsolve report</title>",
+            "<style>body{font-family:sans-serif;margin:2em} img{max-width:100%;border:1px solid #ccc} "
+            "td{padding:2px 8px}</style>",
+            "<h1>jigsolve report</h1>",
+            f"<p>{len(pieces)} pieces from {len(result.sources)} images; {len(sol.rejected)} blobs rejected; "
+            f"{len(sol.unplaced)} pieces unplaced; {'complete' if asm.complete else 'partial'} solution.</p>",
+            "<h2>Solution</h2><img src='solution.png'>" if "solution.png" in outputs else "",
+            "<h2>Frame cycle</h2><p>" + (" &rarr; ".join(str(p) for p in asm.frame.cycle) if asm.frame else "none")
+            + "</p>",
+            "<h2>Statistics</h2><table>" + rows_html + "</table>",
+            "<h2>Timings (s)</h2><table>" + "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in timings.items())
+            + "</table>",
+            "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in asm.messages + errors) + "</ul>",
+            "<h2>Inputs</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in result.sources) + "</ul>",
+            "<h2>Assembly maps</h2>" + "".join(f"<img src='{n}'>" for n in outputs if n.startswith("assembly_map")),
+            "<h2>Overlays</h2>" + "".join(f"<img src='{p.name}'>" for p in overlays)]
+    (out / "report.html").write_text("\n".join(page) + "\n")
+    return asm, errors, timings
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    prepare_folder(out, args.force, _is_solve_output)
+    asm, errors, timings = run_solve(args.inputs, out, vision_config_from_args(args), args.rows, args.cols,
+                                     _workers(args.workers), args.quiet, args.kbest)
+    for line in errors:
+        print(f"error: {line}", file=sys.stderr)
+    sol = asm.solution
+    if sol.puzzles:
+        pz = sol.puzzles[0]
+        print(f"solved {len(pz.placements)} of {len(sol.pieces)} pieces into a {pz.rows} x {pz.cols} grid "
+              f"({'complete' if asm.complete else 'partial'}); timings {timings}")
+    for m in asm.messages:
+        print(f"warning: {m}", file=sys.stderr)
+    if sol.unplaced:
+        print(f"warning: {len(sol.unplaced)} pieces unplaced (see solution.json)", file=sys.stderr)
+    print(f"wrote {out}/solution.json, solution.png, assembly maps and report.html")
+    return 0 if asm.complete and not errors else 1
+
+
 # ---------------------------------------------------------------- demo -----
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    from .model import read_solution
+    from .score import format_score, score
     from .synth import CutConfig, SynthConfig
 
     out = Path(args.out)
+    scans, solved = out / "scans", out / "solved"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output folder {out} is a file")
+    workers = _workers(args.workers)
     config = SynthConfig(cut=CutConfig(rows=8, cols=13), seed=args.seed)
-    info = run_generate(config, out, force=True, quiet=args.quiet, workers=_workers(args.workers))
+    info = run_generate(config, scans, force=True, quiet=args.quiet, workers=workers)
     print(f"demo: generated the paper's 8 x 13 = {info['pieces']}-piece puzzle as {info['sheets']} simulated scans "
-          f"in {out}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
-    print(f"demo: ground truth in {out}/ground_truth.json, cut lines in {out}/cut.svg")
-    print(f"demo: check the scoring with: jigsolve score {out}/ground_truth.json {out}/ground_truth.json")
-    return 0
+          f"in {scans}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
+    prepare_folder(solved, True, _is_solve_output)
+    vision_args = argparse.Namespace(smoothing="none", back=False, samples=64)
+    asm, errors, timings = run_solve([str(scans)], solved, vision_config_from_args(vision_args), None, None,
+                                     workers, args.quiet)
+    sc = score(read_solution(solved / "solution.json"), read_solution(scans / "ground_truth.json"),
+               truth_dir=scans)
+    print(f"demo: solved into {solved}/ (solution.json, solution.png, assembly maps, report.html); timings {timings}")
+    print("demo: against the ground truth:")
+    print("  " + format_score(sc).replace("\n", "\n  "))
+    return 0 if sc.perfect else 1
 
 
 # ---------------------------------------------------------------- main -----
@@ -373,8 +493,29 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--quiet", action="store_true", help="no progress bar")
     m.set_defaults(func=cmd_match)
 
+    v = sub.add_parser("solve", help="the main job: solve the puzzle in the scans",
+                       description="Find the pieces (as inspect), score every pair of sides, assemble the frame "
+                       "(asymmetric TSP) and the interior (beam search), and write DIR/solution.json, "
+                       "solution.png (the assembled puzzle), assembly_map_*.png (each scan with every piece's "
+                       "target row, column and turn) and report.html. Exit code 0 for a complete solution, 1 for "
+                       "a partial one, 2 for unusable input.")
+    v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
+    v.add_argument("--out", default="solved", help="output folder (default: %(default)s)")
+    v.add_argument("--rows", type=int, default=None, help="rows of the puzzle (default: from the frame)")
+    v.add_argument("--cols", type=int, default=None, help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--kbest", type=int, default=200, help="partial solutions kept by the beam search "
+                   "(the paper's KBEST; default: %(default)s)")
+    v.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
+    v.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"), help="as for inspect")
+    v.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    v.add_argument("--workers", type=int, default=None, help="processes/threads (default: all cores)")
+    v.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
+    v.add_argument("--quiet", action="store_true", help="no progress bars")
+    v.set_defaults(func=cmd_solve)
+
     d = sub.add_parser("demo", help="the built-in default job (make demo)",
-                       description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans.")
+                       description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans into "
+                       "DIR/scans, solve it into DIR/solved and score the solution against the ground truth.")
     d.add_argument("--out", default="demo", help="output folder, replaced on each run (default: %(default)s)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     d.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

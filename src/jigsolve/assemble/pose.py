@@ -50,3 +50,41 @@ def piece_transform(piece: Piece, row: int, col: int, orientation: int, pitch: f
     front = [(orientation + k) % 4 for k in range(4)]
     scanned = [(-j) % 4 for j in front] if piece.back else front
     return fit_rigid(piece.corners[scanned], cell_corners(row, col, pitch), mirror=piece.back)
+
+
+def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, Piece], pitch: float,
+              iterations: int = 10) -> dict[int, np.ndarray]:
+    """Transforms of all placed pieces, fitted by least squares over their neighbours.
+
+    Unknowns are the grid's vertices (where four pieces meet) and each piece's
+    rigid motion.  Starting from the nominal square grid, alternate: fit each
+    piece's corners to its cell's current vertices; move each vertex to the mean
+    of the corners mapped onto it.  Neighbours thus agree where they meet, and
+    the picture follows the real, jittered cut instead of a square grid.
+    """
+    corner_of = {}
+    for (r, c), (pid, o) in cells.items():
+        p = pieces[pid]
+        front = [(o + k) % 4 for k in range(4)]
+        corner_of[pid] = p.corners[[(-j) % 4 for j in front] if p.back else front]
+    vertex = {}
+    for (r, c) in cells:
+        for (dr, dc) in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            vertex[(r + dr, c + dc)] = np.array([(c + dc) * pitch, (r + dr) * pitch], float)
+    keys = {(r, c): [(r, c), (r + 1, c), (r + 1, c + 1), (r, c + 1)] for (r, c) in cells}
+    transforms = {}
+    for _ in range(max(1, iterations)):
+        for cell, (pid, _) in cells.items():
+            dst = np.array([vertex[k] for k in keys[cell]])
+            transforms[pid] = fit_rigid(corner_of[pid], dst, mirror=pieces[pid].back)
+        sums: dict = {}
+        for cell, (pid, _) in cells.items():
+            T = transforms[pid]
+            mapped = corner_of[pid] @ T[:, :2].T + T[:, 2]
+            for k, v in zip(keys[cell], mapped):
+                acc = sums.setdefault(k, [np.zeros(2), 0])
+                acc[0] += v
+                acc[1] += 1
+        vertex = {k: s / n for k, (s, n) in sums.items()}
+        # Keep the picture anchored: the grid's mean and turn stay those of the nominal grid.
+    return transforms

@@ -31,9 +31,20 @@ def render_assembled(pieces: dict[int, Piece], placements: list[Placement], imag
         cv2.fillPoly(mask, [np.round((p.outline - (x0, y0)) * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
         T = np.vstack([pl.transform, [0, 0, 1]])
         M = (np.vstack([S, [0, 0, 1]]) @ T @ np.array([[1, 0, x0], [0, 1, y0], [0, 0, 1]]))[:2]
-        warped = cv2.warpAffine(crop, M, (W, H), flags=cv2.INTER_LINEAR, borderValue=(0, 0, 0))
-        a = cv2.warpAffine(mask, M, (W, H), flags=cv2.INTER_LINEAR).astype(np.float32)[..., None] / 255.0
-        canvas = (canvas * (1 - a) + warped * a).astype(np.uint8)
+        # Warp only into the piece's own box on the canvas.
+        box = np.array([[0, 0], [crop.shape[1], 0], [0, crop.shape[0]], [crop.shape[1], crop.shape[0]]], float)
+        dst = box @ M[:, :2].T + M[:, 2]
+        u0, v0 = np.maximum(np.floor(dst.min(axis=0)).astype(int) - 1, 0)
+        u1, v1 = np.minimum(np.ceil(dst.max(axis=0)).astype(int) + 2, [W, H])
+        if u1 <= u0 or v1 <= v0:
+            continue
+        Mb = M.copy()
+        Mb[:, 2] -= (u0, v0)
+        size = (int(u1 - u0), int(v1 - v0))
+        warped = cv2.warpAffine(crop, Mb, size, flags=cv2.INTER_LINEAR, borderValue=(0, 0, 0))
+        a = cv2.warpAffine(mask, Mb, size, flags=cv2.INTER_LINEAR).astype(np.float32)[..., None] / 255.0
+        region = canvas[v0:v1, u0:u1]
+        region[:] = (region * (1 - a) + warped * a).astype(np.uint8)
     return canvas
 
 

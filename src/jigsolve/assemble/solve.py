@@ -9,7 +9,7 @@ from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame
 from .interior import BeamConfig, count_big, fill_interior, total_cost
-from .pose import grid_pitch, piece_transform
+from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
 
@@ -100,8 +100,8 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
     t0 = time.perf_counter()
     pitch = grid_pitch(pieces)
-    placements = tuple(Placement(pid, r, c, piece_transform(by_id[pid], r, c, o, pitch))
-                       for (r, c), (pid, o) in sorted(cells.items()))
+    transforms = fit_poses(cells, by_id, pitch)
+    placements = tuple(Placement(pid, r, c, transforms[pid]) for (r, c), (pid, o) in sorted(cells.items()))
     timings["pose"] = time.perf_counter() - t0
     empty = R * C - len(cells)
     if empty:
