@@ -64,11 +64,12 @@ def test_generate_then_score_json(capsys, tmp_path):
     assert d["neighbour_accuracy"] == 1.0 and d["perfect"] is True and d["placed"] == 6
 
 
-def test_demo_writes_the_papers_104_pieces(capsys, tmp_path):
+def test_demo_generates_and_solves_the_papers_104_pieces(capsys, tmp_path):
     out = tmp_path / "demo"
     code, text, _ = _run(capsys, "demo", "--out", str(out), "--quiet")
-    assert code == 0 and "104" in text
-    assert len(json.loads((out / "ground_truth.json").read_text())["pieces"]) == 104
+    assert code == 0 and "104" in text and "perfect: yes" in text
+    assert len(json.loads((out / "scans" / "ground_truth.json").read_text())["pieces"]) == 104
+    assert (out / "solved" / "solution.png").is_file() and (out / "solved" / "report.html").is_file()
     assert _run(capsys, "demo", "--out", str(out), "--quiet")[0] == 0  # the demo replaces its own output
 
 
@@ -114,3 +115,29 @@ def test_match_from_scans_and_from_pieces_json(capsys, tmp_path):
     assert max(abs(p["score"] - q["score"]) for p, q in zip(again, d["pairs"])) < 1e-4
     code, _, err = _run(capsys, "match", str(tmp_path / "nope.json"), "--out", str(tmp_path / "m3"))
     assert code == 2 and "nope.json: no such file" in err
+
+
+def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
+    scans = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(scans), "--rows", "3", "--cols", "4", "--px", "130",
+                "--per-sheet", "6", "--quiet")[0] == 0
+    out = tmp_path / "solved"
+    code, text, err = _run(capsys, "solve", str(scans), "--out", str(out), "--quiet")
+    assert code == 0 and "complete" in text
+    names = sorted(p.name for p in out.iterdir())
+    for want in ("solution.json", "solution.png", "report.html", "assembly_map_001_scan_001.png",
+                 "assembly_map_002_scan_002.png"):
+        assert want in names
+    code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"), "--json")
+    assert json.loads(text)["perfect"] is True
+    # one scan missing: half the pieces, a partial result
+    (scans / "scan_002.png").unlink()
+    code, _, err = _run(capsys, "solve", str(scans), "--out", str(tmp_path / "half"), "--quiet")
+    assert code in (1, 2) and err
+    # nothing to assemble
+    import cv2
+    import numpy as np
+    empty = tmp_path / "empty.png"
+    cv2.imwrite(str(empty), np.zeros((50, 50, 3), np.uint8))
+    code, _, err = _run(capsys, "solve", str(empty), "--out", str(tmp_path / "none"), "--quiet")
+    assert code == 2 and "nothing to assemble" in err

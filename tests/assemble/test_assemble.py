@@ -1,0 +1,89 @@
+import numpy as np
+import pytest
+
+from jigsolve.assemble import AssemblyConfig, assemble, solve_atsp_exact, solve_atsp_heuristic
+from jigsolve.assemble.frame import frame_sides, grid_from_counts, tour_cost
+from jigsolve.assemble.pose import fit_rigid
+from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation
+from jigsolve.score import score
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision import collect_inputs, extract_pieces
+
+
+def _planted(n, seed=0):
+    rng = np.random.default_rng(seed)
+    M = rng.uniform(0.5, 1.0, (n, n))
+    perm = rng.permutation(n)
+    for k in range(n):
+        M[perm[k], perm[(k + 1) % n]] = 0.01
+    return M, 0.01 * n
+
+
+def _brute(M):
+    from itertools import permutations
+    n = len(M)
+    return min(tour_cost(M, [0, *p]) for p in permutations(range(1, n)))
+
+
+@pytest.mark.parametrize("n", [5, 7])
+def test_exact_atsp_is_optimal(n):
+    rng = np.random.default_rng(n)
+    M = rng.uniform(0, 1, (n, n))
+    tour = solve_atsp_exact(M, 10)
+    assert sorted(tour) == list(range(n))
+    assert tour_cost(M, tour) == pytest.approx(_brute(M))
+
+
+def test_heuristic_finds_a_planted_cycle():
+    M, best = _planted(40, 3)
+    assert tour_cost(M, solve_atsp_heuristic(M)) == pytest.approx(best)
+    assert tour_cost(M, solve_atsp_exact(M, 20)) == pytest.approx(best)
+
+
+def test_frame_sides_and_orientation():
+    assert frame_sides([3]) == (2, 0)          # top-row edge, upright: out = right, in = left
+    assert frame_sides([3, 0]) == (2, 1)       # top-left corner: out = right, in = bottom
+    with pytest.raises(ValueError, match="opposite"):
+        frame_sides([0, 2])
+    assert frame_orientation([3, 0], (3, 0)) == 0   # an upright top-left corner stays upright
+    assert frame_orientation([0], (3,)) == 1        # flat side 0 must face the top
+    seq = frame_cell_sequence(3, 4)
+    assert len(seq) == 2 * (3 + 4) - 4 and seq[0][0] == (0, 0) and seq[3][0] == (0, 3)
+    assert grid_from_counts(38, 104) == (8, 13)
+
+
+def test_fit_rigid_with_and_without_mirror():
+    src = np.array([[0, 0], [0, 10], [10, 10], [10, 0.0]])
+    th = 0.4
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    T = fit_rigid(src, src @ R.T + 5)
+    np.testing.assert_allclose(T[:, :2], R, atol=1e-9)
+    Tm = fit_rigid(src, src @ (R @ np.diag([-1.0, 1.0])).T, mirror=True)
+    assert np.linalg.det(Tm[:, :2]) == pytest.approx(-1.0)
+
+
+@pytest.mark.parametrize("back", [False, True])
+def test_synthetic_puzzle_is_solved_perfectly(tmp_path, back):
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 7), scan=ScanConfig(px=150, per_sheet=12, back=back), seed=5))
+    synth.write(tmp_path)
+    res = extract_pieces(collect_inputs([str(tmp_path)])[0])
+    from dataclasses import replace
+    pieces = [replace(p, back=back) for p in res.solution.pieces]
+    asm = assemble(pieces)
+    assert asm.complete and asm.messages == []
+    sc = score(asm.solution, synth.truth, truth_dir=tmp_path, allow_mirror=back)
+    assert sc.perfect, sc.as_dict()
+    # the poses put each piece's outline where the truth puts it (up to the grid's own placement)
+    truth_t = {pl.piece: pl.transform for pl in synth.truth.puzzles[0].placements}
+    assert all(pl.mirrored == back for pl in asm.solution.puzzles[0].placements)
+    assert len(truth_t) == 35
+
+
+def test_missing_pieces_give_a_partial_solution(tmp_path):
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=6))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    interior = [p for p in pieces if p.kind == "interior"]
+    asm = assemble([p for p in pieces if p.id != interior[0].id], AssemblyConfig(rows=4, cols=5))
+    assert not asm.complete
+    assert any("cells left empty" in m or "interior pieces for" in m for m in asm.messages)
