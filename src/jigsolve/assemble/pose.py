@@ -67,10 +67,17 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
         p = pieces[pid]
         front = [(o + k) % 4 for k in range(4)]
         corner_of[pid] = p.corners[[(-j) % 4 for j in front] if p.back else front]
+    # Start from a grid with the pieces' own width and height: pieces need not be square, and
+    # a square start would leave a symmetric gap that the averaging below cannot close.
+    widths = [np.linalg.norm(q[3] - q[0]) for q in corner_of.values()] + \
+        [np.linalg.norm(q[2] - q[1]) for q in corner_of.values()]
+    heights = [np.linalg.norm(q[1] - q[0]) for q in corner_of.values()] + \
+        [np.linalg.norm(q[2] - q[3]) for q in corner_of.values()]
+    px, py = (float(np.median(widths)), float(np.median(heights))) if corner_of else (pitch, pitch)
     vertex = {}
     for (r, c) in cells:
         for (dr, dc) in ((0, 0), (1, 0), (1, 1), (0, 1)):
-            vertex[(r + dr, c + dc)] = np.array([(c + dc) * pitch, (r + dr) * pitch], float)
+            vertex[(r + dr, c + dc)] = np.array([(c + dc) * px, (r + dr) * py], float)
     keys = {(r, c): [(r, c), (r + 1, c), (r + 1, c + 1), (r, c + 1)] for (r, c) in cells}
     transforms = {}
     for _ in range(max(1, iterations)):
@@ -86,5 +93,4 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
                 acc[0] += v
                 acc[1] += 1
         vertex = {k: s / n for k, (s, n) in sums.items()}
-        # Keep the picture anchored: the grid's mean and turn stay those of the nominal grid.
     return transforms

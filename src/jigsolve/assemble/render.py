@@ -11,12 +11,16 @@ from ..model import Piece, Placement
 def render_assembled(pieces: dict[int, Piece], placements: list[Placement], images: dict[str, np.ndarray],
                      rows: int, cols: int, pitch: float, max_side: int = 3000) -> np.ndarray:
     """The assembled puzzle drawn from every piece's scanned pixels (RGB), at most ``max_side`` px across."""
-    margin = 0.35 * pitch  # tabs of a wrong frame may stick out
-    scale = min(1.0, max_side / ((max(rows, cols) * pitch) + 2 * margin))
-    W = int(np.ceil((cols * pitch + 2 * margin) * scale))
-    H = int(np.ceil((rows * pitch + 2 * margin) * scale))
+    # The canvas spans every placed outline (pieces need not be square, a wrong frame may stick out).
+    pts = [p.outline @ pl.transform[:, :2].T + pl.transform[:, 2] for pl in placements
+           if (p := pieces[pl.piece]).outline is not None]
+    allp = np.concatenate(pts) if pts else np.zeros((1, 2))
+    lo = allp.min(axis=0) - 0.05 * pitch
+    hi = allp.max(axis=0) + 0.05 * pitch
+    scale = min(1.0, max_side / float(max(hi - lo)))
+    W, H = (int(np.ceil(v * scale)) for v in (hi - lo))
     canvas = np.full((H, W, 3), 255, np.uint8)
-    S = np.array([[scale, 0, margin * scale], [0, scale, margin * scale]])
+    S = np.array([[scale, 0, -lo[0] * scale], [0, scale, -lo[1] * scale]])
     for pl in placements:
         p = pieces[pl.piece]
         img = images.get(p.source)

@@ -1,0 +1,117 @@
+"""Global assembly benchmark: synthetic puzzles solved perfectly, speed per stage, real scans.
+
+    .venv/bin/python benchmarks/solve.py --part synthetic [--seeds104 20 --seeds1000 5]
+    .venv/bin/python benchmarks/solve.py --part real
+
+Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from jigsolve.assemble import AssemblyConfig, assemble, solve_atsp_heuristic
+from jigsolve.assemble.frame import frame_costs, tour_cost
+from jigsolve.assemble.sides import PairCost
+from jigsolve.match import all_pairs
+from jigsolve.score import score
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision import collect_inputs, extract_pieces
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+OUT = ROOT / "bench-out" / "solve"
+REAL = {  # folder: extra arguments of jigsolve solve
+    "toystory-48": [], "starwars-48": [], "starwars-48-green": [],
+    "bluesclues-24/puzzle1_1.jpg": [], "bluesclues-24/puzzle1_2.jpg": [],
+    "horses-numbered-104": ["--back"], "tart-324": [], "toystory-back-48": ["--back"], "angrybirds-24": [],
+}
+
+
+def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False) -> dict:
+    out = OUT / f"synth_{rows}x{cols}_{int(px)}_{int(similar)}_{seed}"
+    shutil.rmtree(out, ignore_errors=True)
+    synth = make_synth(SynthConfig(cut=CutConfig(rows, cols, similar=similar), scan=ScanConfig(px=px, per_sheet=30),
+                                   seed=seed))
+    synth.write(out, workers=2)
+    t0 = time.perf_counter()
+    res = extract_pieces(collect_inputs([str(out)])[0], workers=2)
+    t_vision = time.perf_counter() - t0
+    pieces = list(res.solution.pieces)
+    asm = assemble(pieces, AssemblyConfig(), workers=2)
+    total = time.perf_counter() - t0
+    sc = score(asm.solution, synth.truth, truth_dir=out)
+    frame_heuristic_same = None
+    if asm.frame is not None:
+        cost = PairCost(pieces, all_pairs(pieces))
+        frame = list(asm.frame.cycle)
+        M = frame_costs(frame, cost)
+        exact_cost = tour_cost(M, list(range(len(frame))))
+        frame_heuristic_same = bool(abs(tour_cost(M, solve_atsp_heuristic(M)) - exact_cost) < 1e-9)
+    return {"grid": f"{rows}x{cols}", "seed": seed, "px": px, "similar": similar, "perfect": sc.perfect,
+            "neighbour_accuracy": round(sc.neighbour_accuracy, 4), "direct_accuracy": round(sc.direct_accuracy, 4),
+            "frame_exact": asm.frame.exact if asm.frame else None, "heuristic_frame_as_good": frame_heuristic_same,
+            "seconds_total": round(total, 2), "seconds": {"vision": round(t_vision, 2),
+                                                           **{k: round(v, 2) for k, v in asm.timings.items()}}}
+
+
+def real(folder: str, extra: list[str]) -> dict:
+    out = OUT / ("real_" + folder.replace("/", "_"))
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "jigsolve.cli", "solve", str(DATA / folder), "--out", str(out),
+                           "--force", "--quiet", *extra], capture_output=True, text=True)
+    secs = time.perf_counter() - t
+    sol = json.loads((out / "solution.json").read_text()) if (out / "solution.json").exists() else {}
+    pz = sol.get("puzzles", [{}])
+    stats = sol.get("stats", {}).get("assembly", {})
+    return {"exit": proc.returncode, "seconds": round(secs, 2), "pieces": len(sol.get("pieces", [])),
+            "grid": f"{pz[0].get('rows')}x{pz[0].get('cols')}" if pz and pz[0] else None,
+            "placed": len(pz[0].get("placements", [])) if pz and pz[0] else 0,
+            "impossible_matings": stats.get("impossible_matings"), "timings": stats.get("timings"),
+            "messages": proc.stderr.strip().splitlines()[-3:], "solution_png": str(out / "solution.png")}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description="solve benchmark")
+    ap.add_argument("--part", choices=["all", "synthetic", "real"], default="all")
+    ap.add_argument("--seeds104", type=int, default=20)
+    ap.add_argument("--seeds1000", type=int, default=5)
+    ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
+    args = ap.parse_args()
+    OUT.mkdir(parents=True, exist_ok=True)
+    report: dict = {"benchmark": "solve"}
+    if args.part in ("all", "synthetic"):
+        for name, rows, cols, n, kw in [("104", 8, 13, args.seeds104, {}), ("similar_104", 8, 13, args.extras,
+                                        {"similar": True}), ("100px_104", 8, 13, args.extras, {"px": 100.0}),
+                                        ("1000", 25, 40, args.seeds1000, {})]:
+            runs = []
+            for seed in range(n):
+                r = synthetic(rows, cols, seed, **kw)
+                runs.append(r)
+                print(f"{name} seed {seed}: perfect {r['perfect']}, neighbour {r['neighbour_accuracy']}, "
+                      f"{r['seconds_total']} s {r['seconds']}", flush=True)
+            report[name] = {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs),
+                            "mean_neighbour_accuracy": round(float(np.mean([r["neighbour_accuracy"] for r in runs])), 4),
+                            "heuristic_frame_as_good": sum(bool(r["heuristic_frame_as_good"]) for r in runs),
+                            "max_seconds": max(r["seconds_total"] for r in runs), "details": runs}
+            print(f"{name}: {report[name]['perfect']} of {len(runs)} perfect", flush=True)
+    if args.part in ("all", "real"):
+        report["real"] = {}
+        for folder, extra in REAL.items():
+            r = real(folder, extra)
+            report["real"][folder] = r
+            print(f"real {folder}: exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}, "
+                  f"{r['impossible_matings']} impossible matings, {r['seconds']} s", flush=True)
+    print(json.dumps(report))
+
+
+if __name__ == "__main__":
+    main()
