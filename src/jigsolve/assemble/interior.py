@@ -26,10 +26,11 @@ class BeamConfig:
 
 
 class _State:
-    __slots__ = ("cost", "used", "cells", "parent", "cell", "pid", "o")
+    __slots__ = ("cost", "used", "parent", "cell", "pid", "o", "skips")
 
-    def __init__(self, cost, used, parent, cell, pid, o):
+    def __init__(self, cost, used, parent, cell, pid, o, skips=0):
         self.cost, self.used, self.parent, self.cell, self.pid, self.o = cost, used, parent, cell, pid, o
+        self.skips = skips  # cells left empty so far (pid None)
 
 
 def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int) -> float:
@@ -84,6 +85,11 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
             mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side) if m[0] in interior_set]
         return mates_cache[ps]
 
+    # With fewer pieces than cells (pieces missing, or one taken for a frame piece), a cell may
+    # stay empty at a penalty: a few times a typical best mating per placed neighbour.
+    free_cells = max(0, len(order) - len(interior))
+    best_scores = [cand.for_side(i)[0][1] for i in range(len(t)) if cand.for_side(i)]
+    skip_penalty = 4.0 * float(np.median(best_scores)) if best_scores else 1.0
     beam = [_State(0.0, 0, None, None, None, None)]
     for step, cell in enumerate(order):
         r, c = cell
@@ -107,17 +113,22 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
                 cands = [(p, o) for p in interior if not st.used & bit[p] for o in range(4)]
             for pid, o in cands:
                 expanded.append((st.cost + neighbour_cost(placed, cost, cell, pid, o), st, pid, o))
+            if st.skips < free_cells:
+                n_nb = sum(placed((r + dr, c + dc)) is not None for dr, dc in STEP.values())
+                expanded.append((st.cost + skip_penalty * max(1, n_nb), st, None, None))
         if not expanded:
             break
         expanded.sort(key=lambda e: e[0])
-        beam = [_State(cst, st.used | bit[pid], st, cell, pid, o) for cst, st, pid, o in expanded[: cfg.kbest]]
+        beam = [_State(cst, st.used | bit[pid] if pid is not None else st.used, st, cell, pid, o,
+                       st.skips + (pid is None)) for cst, st, pid, o in expanded[: cfg.kbest]]
         if progress:
             progress(step + 1, len(order))
     best = beam[0]
     cells = dict(frame_cells)
     st = best
     while st is not None and st.cell is not None:
-        cells[st.cell] = (st.pid, st.o)
+        if st.pid is not None:
+            cells[st.cell] = (st.pid, st.o)
         st = st.parent
     return cells, best.cost
 
@@ -134,7 +145,7 @@ def _lookup(state: _State, frame_cells: dict):
             return chain[cell]
         nonlocal st
         while st is not None and st.cell is not None:
-            chain[st.cell] = (st.pid, st.o)
+            chain[st.cell] = (st.pid, st.o) if st.pid is not None else None
             found = st.cell == cell
             st = st.parent
             if found:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame
-from .interior import BeamConfig, count_big, fill_interior, total_cost
+from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, total_cost
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
@@ -34,6 +34,26 @@ def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tup
     for r in range(rows - 2, 0, -1):
         seq.append(((r, 0), (LEFT,)))
     return seq
+
+
+def _doubtful_frame_piece(frame: Frame, corners: set[int], cost: PairCost) -> int | None:
+    """The edge piece in a longer-than-opposite frame run whose two matings in the cycle cost most."""
+    from .frame import frame_sides
+
+    cyc = list(frame.cycle)
+    pos = [i for i, p in enumerate(cyc) if p in corners]
+    n = len(cyc)
+    worst, worst_cost = None, -1.0
+    for k in range(4):
+        if frame.runs[k] <= frame.runs[(k + 2) % 4]:
+            continue
+        for i in range(pos[k] + 1, pos[k] + 1 + frame.runs[k]):
+            p, a, b = cyc[i % n], cyc[(i - 1) % n], cyc[(i + 1) % n]
+            c = (cost((a, frame_sides(cost.flats(a))[0]), (p, frame_sides(cost.flats(p))[1]))
+                 + cost((p, frame_sides(cost.flats(p))[0]), (b, frame_sides(cost.flats(b))[1])))
+            if c > worst_cost:
+                worst, worst_cost = p, c
+    return worst
 
 
 def frame_orientation(flats: list[int], outward: tuple[int, ...]) -> int:
@@ -70,10 +90,25 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     corners = {p for p, f in flats.items() if len(f) == 2}
     frame_ids = [p for p, f in flats.items() if f]
     interior = [p for p, f in flats.items() if not f]
-    unplaced = []
+    unplaced: list[dict] = []
     t0 = time.perf_counter()
     try:
         frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols, n_total=len(pieces))
+        # Opposite runs of unequal length mean a piece taken for an edge piece that is none (its
+        # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
+        for _ in range(3):
+            runs = frame.runs
+            if cfg.rows or (runs[0] == runs[2] and runs[1] == runs[3]):
+                break
+            doubt = _doubtful_frame_piece(frame, corners, cost)
+            if doubt is None:
+                break
+            frame_ids.remove(doubt)
+            unplaced.append({"piece": doubt, "reason": "taken for an edge piece but the frame's opposite runs "
+                             "differ without it; its breakpoints may be wrong"})
+            messages.append(f"piece {doubt} set aside from the frame (opposite frame runs {list(runs)} differ)")
+            frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
+                                   n_total=len(pieces) - len(unplaced))
     except ValueError as e:
         messages.append(f"no frame: {e}")
         sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
@@ -94,6 +129,20 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     t0 = time.perf_counter()
     cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
     timings["interior"] = time.perf_counter() - t0
+    # Empty cells left by the beam take the pieces left over (those set aside from the frame
+    # too), the cheapest first: by elimination a wrongly classed piece still finds its cell.
+    placed_ids = {pid for pid, _ in cells.values()}
+    empty_cells = [(r, c) for r in range(R) for c in range(C) if (r, c) not in cells]
+    left = [pid for pid in interior if pid not in placed_ids] + [u["piece"] for u in unplaced]
+    while empty_cells and left:
+        best = min(((neighbour_cost(cells.get, cost, cell, pid, o), cell, pid, o)
+                    for cell in empty_cells for pid in left for o in range(4)), key=lambda x: x[0])
+        _, cell, pid, o = best
+        cells[cell] = (pid, o)
+        empty_cells.remove(cell)
+        left.remove(pid)
+        messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
+    unplaced = [u for u in unplaced if u["piece"] in left]
     placed_ids = {pid for pid, _ in cells.values()}
     for pid in interior:
         if pid not in placed_ids:
