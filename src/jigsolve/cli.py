@@ -414,6 +414,19 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------- main -----
 
+def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:
+    """Options shared by the commands that run the vision stage (inspect, match, solve)."""
+    p.add_argument("--out", default=out_default, help="output folder (default: %(default)s)")
+    p.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
+    p.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"),
+                   help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
+                   "shortest path in the 2-epsilon strip) or gaussian")
+    p.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    p.add_argument("--workers", type=int, default=None, help=workers_help)
+    p.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .synth import BACKGROUNDS, PICTURES
 
@@ -463,15 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "PNG per image. Blobs that are no piece are listed in pieces.json under 'rejected' with the "
                        "reason. Exit code 1 when some input could not be read.")
     i.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
-    i.add_argument("--out", default="inspect", help="output folder (default: %(default)s)")
-    i.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
-    i.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"),
-                   help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
-                   "shortest path in the 2-epsilon strip) or gaussian")
-    i.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
-    i.add_argument("--workers", type=int, default=None, help="processes segmenting images (default: all cores)")
-    i.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
-    i.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_vision_options(i, "inspect", "processes segmenting images (default: all cores)")
     i.set_defaults(func=cmd_inspect)
 
     m = sub.add_parser("match", help="score every compatible pair of sides (local matching)",
@@ -479,18 +484,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "tab against every compatible blank by least squares and keep each side's best "
                        "candidates with their rigid motions in DIR/candidates.json.")
     m.add_argument("inputs", nargs="+", metavar="INPUT", help="image files or folders, or one pieces.json")
-    m.add_argument("--out", default="match", help="output folder (default: %(default)s)")
-    m.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
-    m.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"), help="as for inspect")
-    m.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    _add_vision_options(m, "match", "threads/processes (default: all cores)")
     m.add_argument("--slack", type=int, default=0, help="samples left out at each end of a side, which may "
                    "then slide (default: %(default)s, measured best)")
     m.add_argument("--top-k", type=int, default=10, help="candidates kept per side (default: %(default)s)")
-    m.add_argument("--workers", type=int, default=None, help="threads/processes (default: all cores)")
     m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
                    "e.g. tcp://host:8786")
-    m.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
-    m.add_argument("--quiet", action="store_true", help="no progress bar")
     m.set_defaults(func=cmd_match)
 
     v = sub.add_parser("solve", help="the main job: solve the puzzle in the scans",
@@ -500,17 +499,11 @@ def build_parser() -> argparse.ArgumentParser:
                        "target row, column and turn) and report.html. Exit code 0 for a complete solution, 1 for "
                        "a partial one, 2 for unusable input.")
     v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
-    v.add_argument("--out", default="solved", help="output folder (default: %(default)s)")
+    _add_vision_options(v, "solved", "processes/threads (default: all cores)")
     v.add_argument("--rows", type=int, default=None, help="rows of the puzzle (default: from the frame)")
     v.add_argument("--cols", type=int, default=None, help="columns of the puzzle (default: from the frame)")
     v.add_argument("--kbest", type=int, default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
-    v.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
-    v.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"), help="as for inspect")
-    v.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
-    v.add_argument("--workers", type=int, default=None, help="processes/threads (default: all cores)")
-    v.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
-    v.add_argument("--quiet", action="store_true", help="no progress bars")
     v.set_defaults(func=cmd_solve)
 
     d = sub.add_parser("demo", help="the built-in default job (make demo)",

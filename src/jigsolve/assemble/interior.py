@@ -154,27 +154,21 @@ def _lookup(state: _State, frame_cells: dict):
     return get
 
 
-def total_cost(cells: dict, cost: PairCost) -> float:
-    """Sum of the mating costs over all adjacent placed pairs (each once)."""
-    total = 0.0
+def adjacent_costs(cells: dict, cost: PairCost):
+    """The mating cost of every adjacent placed pair (each once: right and lower neighbours)."""
     for (r, c), (pid, o) in cells.items():
         for direction in (RIGHT, BOTTOM):
             dr, dc = STEP[direction]
             nb = cells.get((r + dr, c + dc))
             if nb is not None:
-                total += cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction])))
-    return total
+                yield cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction])))
+
+
+def total_cost(cells: dict, cost: PairCost) -> float:
+    """Sum of the mating costs over all adjacent placed pairs."""
+    return float(sum(adjacent_costs(cells, cost)))
 
 
 def count_big(cells: dict, cost: PairCost) -> int:
     """Adjacent pairs that cannot mate (a sign of a wrong placement)."""
-    n = 0
-    for (r, c), (pid, o) in cells.items():
-        for direction in (RIGHT, BOTTOM):
-            dr, dc = STEP[direction]
-            nb = cells.get((r + dr, c + dc))
-            if nb is not None and cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))) >= BIG:
-                n += 1
-    return n
-
-
+    return sum(1 for c in adjacent_costs(cells, cost) if c >= BIG)
