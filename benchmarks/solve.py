@@ -32,7 +32,7 @@ OUT = ROOT / "bench-out" / "solve"
 REAL = {  # folder: extra arguments of jigsolve solve
     "toystory-48": [], "starwars-48": [], "starwars-48-green": [],
     "bluesclues-24/puzzle1_1.jpg": [], "bluesclues-24/puzzle1_2.jpg": [],
-    "horses-numbered-104": ["--back"], "tart-324": [], "toystory-back-48": ["--back"], "angrybirds-24": [],
+    "horses-numbered-104": ["--back"], "tart-324": ["--rows", "18", "--cols", "18"], "toystory-back-48": ["--back"], "angrybirds-24": [],
 }
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
-from .frame import Frame, FrameConfig, assemble_frame
+from .frame import Frame, FrameConfig, assemble_frame, grid_from_counts
 from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, total_cost
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
@@ -43,11 +43,12 @@ def _doubtful_frame_piece(frame: Frame, corners: set[int], cost: PairCost) -> in
     cyc = list(frame.cycle)
     pos = [i for i, p in enumerate(cyc) if p in corners]
     n = len(cyc)
+    runs = [(pos[(k + 1) % 4] - pos[k] - 1) % n for k in range(4)]
     worst, worst_cost = None, -1.0
     for k in range(4):
-        if frame.runs[k] <= frame.runs[(k + 2) % 4]:
+        if runs[k] <= runs[(k + 2) % 4]:
             continue
-        for i in range(pos[k] + 1, pos[k] + 1 + frame.runs[k]):
+        for i in range(pos[k] + 1, pos[k] + 1 + runs[k]):
             p, a, b = cyc[i % n], cyc[(i - 1) % n], cyc[(i + 1) % n]
             c = (cost((a, frame_sides(cost.flats(a))[0]), (p, frame_sides(cost.flats(p))[1]))
                  + cost((p, frame_sides(cost.flats(p))[0]), (b, frame_sides(cost.flats(b))[1])))
@@ -98,8 +99,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
         for _ in range(3):
             runs = frame.runs
-            if cfg.rows or (runs[0] == runs[2] and runs[1] == runs[3]):
-                break
+            counts_fit = grid_from_counts(len(frame_ids), len(pieces) - len(unplaced)) is not None
+            if cfg.rows or counts_fit or (runs[0] == runs[2] and runs[1] == runs[3]):
+                break  # a frame whose size fits the piece count is kept whole
             doubt = _doubtful_frame_piece(frame, corners, cost)
             if doubt is None:
                 break
