@@ -1,6 +1,6 @@
 """Make the README's figures: simulated scans beside real ones from ../shared/data.
 
-Run from the project's root:  .venv/bin/python docs/figures.py
+Run from the project's root:  .venv/bin/python docs/figures.py  (and --solved after benchmarks/solve.py --part real)
 Writes docs/img/real_vs_synthetic.jpg and docs/img/overlays.jpg (small, committed: the README shows them).
 """
 
@@ -73,5 +73,24 @@ def _write(rgb: np.ndarray, name: str) -> None:
     print(f"wrote {out} ({out.stat().st_size // 1024} KiB)")
 
 
-if __name__ == "__main__":
+if __name__ == "__main__" and len(__import__("sys").argv) == 1:
     main()
+
+
+def solved_figure() -> None:
+    """docs/img/solved.jpg from the outputs of `benchmarks/solve.py --part real` (bench-out/solve/)."""
+    out = ROOT / "bench-out" / "solve"
+    panels = []
+    for name, label in [("real_horses-numbered-104", "horses-numbered-104 (backs, numbered in order)"),
+                        ("real_starwars-48", "starwars-48"), ("real_bluesclues-24_puzzle1_2.jpg", "bluesclues-24"),
+                        ("real_toystory-48", "toystory-48 (wrong)")]:
+        path = out / name / "solution.png"
+        if not path.exists():
+            raise SystemExit(f"{path} is missing: run benchmarks/solve.py --part real first")
+        panels.append(_panel(cv2.imread(str(path))[..., ::-1], label))
+    gap = np.full((HEIGHT, 8, 3), 255, np.uint8)
+    _write(np.hstack([x for p in panels for x in (p, gap)][:-1]), "solved.jpg")
+
+
+if __name__ == "__main__" and len(__import__("sys").argv) > 1 and __import__("sys").argv[1] == "--solved":
+    solved_figure()
