@@ -374,7 +374,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     sol = asm.solution
     if sol.puzzles:
         pz = sol.puzzles[0]
-        print(f"solved {len(pz.placements)} of {len(sol.pieces)} pieces into a {pz.rows} x {pz.cols} grid "
+        print(f"placed {len(pz.placements)} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
               f"({'complete' if asm.complete else 'partial'}); timings {timings}")
     for m in asm.messages:
         print(f"warning: {m}", file=sys.stderr)

@@ -157,10 +157,14 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     empty = R * C - len(cells)
     if empty:
         messages.append(f"{empty} of {R * C} cells left empty")
-    complete = not unplaced and not empty
+    impossible = count_big(cells, cost)
+    if impossible:
+        messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a flat "
+                        "side inside): the solution is wrong there")
+    complete = not unplaced and not empty and not impossible
     info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact,
             "frame_cost": round(frame.cost, 6), "frame_runs": list(frame.runs), "interior_cost": round(beam_cost, 6),
-            "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": count_big(cells, cost),
+            "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),
