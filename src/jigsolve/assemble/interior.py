@@ -144,13 +144,12 @@ def _lookup(state: _State, frame_cells: dict):
         if cell in chain:
             return chain[cell]
         nonlocal st
-        while st is not None and st.cell is not None:
+        # The chain holds cells in decreasing row-major order: stop once past the one asked for
+        # (cells not yet filled, right and below, are never in it).
+        while st is not None and st.cell is not None and st.cell >= cell:
             chain[st.cell] = (st.pid, st.o) if st.pid is not None else None
-            found = st.cell == cell
             st = st.parent
-            if found:
-                return chain[cell]
-        return None
+        return chain.get(cell)
     return get
 
 

@@ -42,12 +42,20 @@ class PairCost:
         else:
             self.dense = cand.dense
         self.overrides: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
+        self._cache: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
 
     def __call__(self, a: tuple[int, int], b: tuple[int, int]) -> float:
         """Cost of piece side a = (piece, side) mating piece side b."""
         key = (a, b) if a <= b else (b, a)
         if key in self.overrides:
             return self.overrides[key]
+        # The beam asks for the same matings over and over: keep answers as Python floats.
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._cache[key] = self._lookup(a, b)
+        return hit
+
+    def _lookup(self, a: tuple[int, int], b: tuple[int, int]) -> float:
         i, j = self.index.get(a), self.index.get(b)
         if i is None or j is None:  # a flat side
             return BIG
