@@ -92,6 +92,8 @@ def main() -> None:
         for name, rows, cols, n, kw in [("104", 8, 13, args.seeds104, {}), ("similar_104", 8, 13, args.extras,
                                         {"similar": True}), ("100px_104", 8, 13, args.extras, {"px": 100.0}),
                                         ("1000", 25, 40, args.seeds1000, {})]:
+            if n == 0:
+                continue
             runs = []
             for seed in range(n):
                 r = synthetic(rows, cols, seed, **kw)
