@@ -23,6 +23,7 @@ from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, faci
 class BeamConfig:
     kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
     per_side: int = 10    # candidate mates taken from each placed neighbour's side
+    spare_skips: int = 2  # cells that may stay empty beyond the missing pieces
 
 
 class _State:
@@ -87,7 +88,10 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
 
     # With fewer pieces than cells (pieces missing, or one taken for a frame piece), a cell may
     # stay empty at a penalty: a few times a typical best mating per placed neighbour.
-    free_cells = max(0, len(order) - len(interior))
+    # Also a couple of skips when the counts agree: a piece whose breakpoints vision got wrong has
+    # sides that fit nowhere, and forcing a piece into its cell would derail the rest; its cell is
+    # better left for the elimination at the end.
+    free_cells = max(0, len(order) - len(interior)) + cfg.spare_skips
     best_scores = [cand.for_side(i)[0][1] for i in range(len(t)) if cand.for_side(i)]
     skip_penalty = 4.0 * float(np.median(best_scores)) if best_scores else 1.0
     beam = [_State(0.0, 0, None, None, None, None)]
