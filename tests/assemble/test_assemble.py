@@ -87,3 +87,25 @@ def test_missing_pieces_give_a_partial_solution(tmp_path):
     asm = assemble([p for p in pieces if p.id != interior[0].id], AssemblyConfig(rows=4, cols=5))
     assert not asm.complete
     assert any("cells left empty" in m or "interior pieces for" in m for m in asm.messages)
+
+
+def test_frame_beam_holds_the_corners_in_place():
+    from jigsolve.assemble.frame import frame_beam
+
+    rows, cols = 4, 6
+    n = 2 * (rows + cols) - 4
+    rng = np.random.default_rng(1)
+    order = rng.permutation(n)            # the true cycle
+    is_corner = np.zeros(n, bool)
+    is_corner[order[[0, cols - 1, cols + rows - 2, 2 * cols + rows - 3]]] = True
+    M = rng.uniform(0.5, 1.0, (n, n))
+    for k in range(n):
+        M[order[k], order[(k + 1) % n]] = 0.01
+    # a cheaper cycle that puts two corners next to each other: what the plain ATSP would prefer
+    M[order[0], order[cols - 1]] = 0.0
+    tour = frame_beam(M, is_corner, rows, cols)
+    pos = sorted(tour.index(int(c)) for c in np.flatnonzero(is_corner))
+    start = tour.index(int(order[0]))
+    assert tour[start:] + tour[:start] == [int(x) for x in order]
+    assert [(p - pos[0]) % n for p in pos] == [0, cols - 1, cols + rows - 2, 2 * cols + rows - 3]
+    assert frame_beam(M[:-1, :-1], is_corner[:-1], rows, cols) is None  # pieces do not fit the grid

@@ -219,6 +219,22 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     cyc = [frame[i] for i in tour]
     pos = [i for i, p in enumerate(cyc) if p in corners]
     runs = tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cyc) for k in range(4))
+    want = (rows, cols) if rows and cols else (grid_from_counts(len(frame), n_total) if n_total else None)
+    if want is not None and sorted(runs) != sorted([want[1] - 2, want[0] - 2] * 2) or \
+            (want is not None and not (runs[0] == runs[2] and runs[1] == runs[3])):
+        # The cycle puts the corners where no rows x cols frame has them: rebuild it with the
+        # corners held at their places, trying both ways round (a top row of cols or of rows).
+        is_corner = np.array([p in corners for p in frame])
+        best = None
+        for R, C in {(want[0], want[1]), (want[1], want[0])}:
+            t = frame_beam(M, is_corner, R, C)
+            if t is not None and (best is None or tour_cost(M, t) < tour_cost(M, best)):
+                best = t
+        if best is not None:
+            tour, exact = best, False
+            cyc = [frame[i] for i in tour]
+            pos = [i for i, p in enumerate(cyc) if p in corners]
+            runs = tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cyc) for k in range(4))
     if rows is None or cols is None:
         if runs[0] == runs[2] and runs[1] == runs[3]:
             a, b = runs[0] + 2, runs[1] + 2
@@ -230,3 +246,38 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     start = next((k for k in range(4) if runs[k] == cols - 2), 0)
     cyc = cyc[pos[start]:] + cyc[: pos[start]]
     return Frame(tuple(cyc), rows, cols, tour_cost(M, tour), exact, runs)
+
+
+def frame_beam(M: np.ndarray, is_corner: np.ndarray, rows: int, cols: int, kbest: int = 200) -> list[int] | None:
+    """Best cycle with the corners where a rows x cols frame has them, by beam search.
+
+    The paper left unused that the four corners split the frame into opposite
+    runs of equal length.  When the unconstrained cycle breaks that, this
+    search builds the cycle position by position from a corner, corners only at
+    positions 0, cols - 1, cols + rows - 2 and 2 cols + rows - 3, keeping the
+    ``kbest`` cheapest partial cycles.  Returns indices into ``M``, or None when
+    the pieces do not fit the grid.
+    """
+    n = len(M)
+    corner_pos = {0, cols - 1, cols + rows - 2, 2 * cols + rows - 3}
+    if n != 2 * (rows + cols) - 4 or int(is_corner.sum()) != 4:
+        return None
+    corners = np.flatnonzero(is_corner)
+    beam = [(0.0, [int(corners[0])], 1 << int(corners[0]))]
+    for k in range(1, n):
+        allowed = corners if k in corner_pos else np.flatnonzero(~is_corner)
+        nxt = []
+        for cost, seq, used in beam:
+            free = [int(j) for j in allowed if not used >> int(j) & 1]
+            if not free:
+                continue
+            c = M[seq[-1], free]
+            for idx in np.argsort(c)[: max(1, min(len(free), 8))]:
+                j = free[int(idx)]
+                nxt.append((cost + float(c[idx]), seq + [j], used | (1 << j)))
+        if not nxt:
+            return None
+        nxt.sort(key=lambda s: s[0])
+        beam = nxt[:kbest]
+    best = min(beam, key=lambda s: s[0] + M[s[1][-1], s[1][0]])
+    return best[1]
