@@ -109,3 +109,26 @@ def test_frame_beam_holds_the_corners_in_place():
     assert tour[start:] + tour[:start] == [int(x) for x in order]
     assert [(p - pos[0]) % n for p in pos] == [0, cols - 1, cols + rows - 2, 2 * cols + rows - 3]
     assert frame_beam(M[:-1, :-1], is_corner[:-1], rows, cols) is None  # pieces do not fit the grid
+
+
+def test_swap_repair_undoes_a_swap(tmp_path):
+    from jigsolve.assemble.interior import repair_by_swaps, total_cost
+    from jigsolve.assemble.sides import PairCost
+    from jigsolve.assemble.solve import frame_cell_sequence
+    from jigsolve.match import all_pairs
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=8))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    asm = assemble(pieces, AssemblyConfig(repair=False))
+    assert asm.complete
+    cost = PairCost(pieces, all_pairs(pieces))
+    good = total_cost(asm.cells, cost)
+    a, b = (1, 1), (2, 3)
+    bad = dict(asm.cells)
+    bad[a], bad[b] = asm.cells[b], asm.cells[a]
+    assert total_cost(bad, cost) > good
+    frame = {cell for cell, _ in frame_cell_sequence(4, 5)}
+    fixed, swaps = repair_by_swaps(bad, cost, frame)
+    assert swaps >= 1 and total_cost(fixed, cost) == pytest.approx(good)
+    assert fixed[a] == asm.cells[a] and fixed[b] == asm.cells[b]

@@ -175,3 +175,59 @@ def total_cost(cells: dict, cost: PairCost) -> float:
 def count_big(cells: dict, cost: PairCost) -> int:
     """Adjacent pairs that cannot mate (a sign of a wrong placement)."""
     return sum(1 for c in adjacent_costs(cells, cost) if c >= BIG)
+
+
+def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
+                    worst_fraction: float = 0.1) -> tuple[dict, int]:
+    """Swap pieces (and turn them) between cells while the total mating cost drops.
+
+    Only pieces next to the worst matings (the costliest ``worst_fraction``,
+    impossible ones included) are tried, all pairs of them, each in its best
+    orientation; frame cells keep their pieces.  Returns the new cells and the
+    number of swaps made.
+    """
+    cells = dict(cells)
+    swaps = 0
+    for _ in range(max_rounds):
+        edges = []
+        for (r, c), (pid, o) in cells.items():
+            for direction in (RIGHT, BOTTOM):
+                dr, dc = STEP[direction]
+                nb = cells.get((r + dr, c + dc))
+                if nb is not None:
+                    edges.append((cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))),
+                                  (r, c), (r + dr, c + dc)))
+        if not edges:
+            break
+        edges.sort(key=lambda e: -e[0])
+        k = max(1, int(len(edges) * worst_fraction))
+        suspects = sorted({cell for e in edges[:k] for cell in e[1:] if cell not in frame_cells})
+        if len(suspects) < 2:
+            break
+
+        def local(cell, pid, o, grid):
+            return neighbour_cost(grid.get, cost, cell, pid, o)
+
+        best = None
+        for i, a in enumerate(suspects):
+            for b in suspects[i + 1:]:
+                pa, oa = cells[a]
+                pb, ob = cells[b]
+                before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
+                trial = dict(cells)
+                trial[a], trial[b] = (pb, ob), (pa, oa)
+                oa_best = min(range(4), key=lambda o: local(a, pb, o, trial))
+                trial[a] = (pb, oa_best)
+                ob_best = min(range(4), key=lambda o: local(b, pa, o, trial))
+                trial[b] = (pa, ob_best)
+                after = local(a, pb, oa_best, trial) + local(b, pa, ob_best, trial)
+                # a shared edge (adjacent a, b) is counted in both sums before and after alike
+                gain = before - after
+                if gain > 1e-12 and (best is None or gain > best[0]):
+                    best = (gain, a, b, (pb, oa_best), (pa, ob_best))
+        if best is None:
+            break
+        _, a, b, na, nb_ = best
+        cells[a], cells[b] = na, nb_
+        swaps += 1
+    return cells, swaps

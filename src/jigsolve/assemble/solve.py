@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame, grid_from_counts
-from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, total_cost
+from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
@@ -20,6 +20,7 @@ class AssemblyConfig:
     beam: BeamConfig = field(default_factory=BeamConfig)
     rows: int | None = None
     cols: int | None = None
+    repair: bool = True   # swap interior pieces after the beam while the total cost drops
 
 
 def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
@@ -70,6 +71,7 @@ class Assembly:
     complete: bool
     messages: list[str]
     timings: dict[str, float]
+    cells: dict | None = None  # (row, col) -> (piece, orientation)
 
 
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
@@ -130,6 +132,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         messages.append(f"{len(interior)} interior pieces for {(R - 2) * (C - 2)} interior cells of {R} x {C}")
     t0 = time.perf_counter()
     cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
+    cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
+    if swaps:
+        messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
     timings["interior"] = time.perf_counter() - t0
     # Empty cells left by the beam take the pieces left over (those set aside from the frame
     # too), the cheapest first: by elimination a wrongly classed piece still finds its cell.
@@ -169,4 +174,4 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),
                    {**(stats or {}), "assembly": info})
-    return Assembly(sol, frame, complete, messages, timings)
+    return Assembly(sol, frame, complete, messages, timings, cells)
