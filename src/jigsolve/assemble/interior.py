@@ -178,12 +178,13 @@ def count_big(cells: dict, cost: PairCost) -> int:
 
 
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
-                    worst_fraction: float = 0.1) -> tuple[dict, int]:
+                    worst_fraction: float = 0.1, max_suspects: int = 60) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
 
-    Only pieces next to the worst matings (the costliest ``worst_fraction``,
-    impossible ones included) are tried, all pairs of them, each in its best
-    orientation; frame cells keep their pieces.  Returns the new cells and the
+    Only pieces next to the worst matings (among the costliest
+    ``worst_fraction``, those over three times the median, impossible ones
+    included; at most ``max_suspects`` cells) are tried, all pairs of them,
+    each in its best orientation; frame cells keep their pieces.  Returns the new cells and the
     number of swaps made.
     """
     cells = dict(cells)
@@ -201,7 +202,16 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
             break
         edges.sort(key=lambda e: -e[0])
         k = max(1, int(len(edges) * worst_fraction))
-        suspects = sorted({cell for e in edges[:k] for cell in e[1:] if cell not in frame_cells})
+        # Only matings clearly worse than usual (three times the median) make suspects, at most
+        # max_suspects cells: a right solution has none and costs nothing here.
+        median = edges[len(edges) // 2][0]
+        bad_edges = [e for e in edges[:k] if e[0] > 3.0 * median]
+        suspects = []
+        for e in bad_edges:
+            for cell in e[1:]:
+                if cell not in frame_cells and cell not in suspects:
+                    suspects.append(cell)
+        suspects = sorted(suspects[:max_suspects])
         if len(suspects) < 2:
             break
 
