@@ -64,7 +64,8 @@ def colour_distance(lab: np.ndarray, background: np.ndarray) -> np.ndarray:
 
     ``background`` is one colour (3,) or a field (h, w, 3).
     """
-    return np.linalg.norm(lab - background, axis=-1).astype(np.float32)
+    d = lab - np.asarray(background, np.float32)
+    return np.sqrt(np.einsum("ijk,ijk->ij", d, d)).astype(np.float32, copy=False)
 
 
 def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray) -> np.ndarray:
