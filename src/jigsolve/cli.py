@@ -186,14 +186,16 @@ def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
     return result, errors + result.errors
 
 
-def write_overlays(result, out: Path) -> list[Path]:
+def write_overlays(result, out: Path, images: dict | None = None) -> list[Path]:
+    """One overlay PNG per input image; ``images`` (source -> RGB) saves reading them again."""
     from .vision import draw_overlay, read_image
 
     paths = []
     for i, src in enumerate(result.sources):
         pieces = [p for p in result.solution.pieces if p.source == src]
         rejected = [r for r in result.solution.rejected if r["source"] == src]
-        img = draw_overlay(read_image(src), pieces, rejected)
+        rgb = images[src] if images is not None else read_image(src)
+        img = draw_overlay(rgb, pieces, rejected)
         path = out / f"overlay_{i + 1:03d}_{Path(src).stem}.png"
         cv2_write(path, img)
         paths.append(path)
@@ -338,7 +340,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
             name = f"assembly_map_{i + 1:03d}_{Path(src).stem}.png"
             cv2_write(out / name, draw_assembly_map(images[src], labels))
             outputs.append(name)
-    overlays = write_overlays(result, out)
+    overlays = write_overlays(result, out, images)
     timings["write"] = round(_time.perf_counter() - t0, 3)
     # One page with inputs, overlays, the frame cycle, score statistics and timings.
     info = sol.stats.get("assembly", {})
