@@ -192,6 +192,17 @@ class Frame:
     runs: tuple[int, ...]   # edge pieces between consecutive corners along the cycle
 
 
+def corner_runs(cycle: list[int], corners: set[int]) -> tuple[tuple[int, ...], list[int]]:
+    """Edge pieces between consecutive corners along a cycle, and the corners' positions in it."""
+    pos = [i for i, p in enumerate(cycle) if p in corners]
+    return tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cycle) for k in range(4)), pos
+
+
+def runs_fit(runs: tuple[int, ...], rows: int, cols: int) -> bool:
+    """True when the runs are those of a rows x cols frame: opposite runs equal, the right lengths."""
+    return runs[0] == runs[2] and runs[1] == runs[3] and sorted(runs) == sorted([rows - 2, cols - 2] * 2)
+
+
 def grid_from_counts(n_frame: int, n_total: int) -> tuple[int, int] | None:
     """rows <= cols with 2 (rows + cols) - 4 = n_frame and rows * cols = n_total, if any."""
     s = (n_frame + 4) / 2
@@ -217,11 +228,9 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     if tour is None:
         tour = solve_atsp_heuristic(M, cfg.heuristic_starts)
     cyc = [frame[i] for i in tour]
-    pos = [i for i, p in enumerate(cyc) if p in corners]
-    runs = tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cyc) for k in range(4))
+    runs, pos = corner_runs(cyc, corners)
     want = (rows, cols) if rows and cols else (grid_from_counts(len(frame), n_total) if n_total else None)
-    if want is not None and sorted(runs) != sorted([want[1] - 2, want[0] - 2] * 2) or \
-            (want is not None and not (runs[0] == runs[2] and runs[1] == runs[3])):
+    if want is not None and not runs_fit(runs, *want):
         # The cycle puts the corners where no rows x cols frame has them: rebuild it with the
         # corners held at their places, trying both ways round (a top row of cols or of rows).
         is_corner = np.array([p in corners for p in frame])
@@ -233,8 +242,7 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
         if best is not None:
             tour, exact = best, False
             cyc = [frame[i] for i in tour]
-            pos = [i for i, p in enumerate(cyc) if p in corners]
-            runs = tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cyc) for k in range(4))
+            runs, pos = corner_runs(cyc, corners)
     if rows is None or cols is None:
         if runs[0] == runs[2] and runs[1] == runs[3]:
             a, b = runs[0] + 2, runs[1] + 2

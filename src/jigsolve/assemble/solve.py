@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
-from .frame import Frame, FrameConfig, assemble_frame, grid_from_counts
+from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
 from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
@@ -42,9 +42,8 @@ def _doubtful_frame_piece(frame: Frame, corners: set[int], cost: PairCost) -> in
     from .frame import frame_sides
 
     cyc = list(frame.cycle)
-    pos = [i for i, p in enumerate(cyc) if p in corners]
+    runs, pos = corner_runs(cyc, corners)
     n = len(cyc)
-    runs = [(pos[(k + 1) % 4] - pos[k] - 1) % n for k in range(4)]
     worst, worst_cost = None, -1.0
     for k in range(4):
         if runs[k] <= runs[(k + 2) % 4]:

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..vision.smooth import polyline_length
+
 
 @dataclass(frozen=True)
 class PairScore:
@@ -107,6 +109,6 @@ def side_score(u: np.ndarray, v: np.ndarray, slack: int = 0, name_u: str = "side
         if best is None or rss < best[0]:
             best = (rss, d, theta, t)
     rss, d, theta, t = best
-    length = 0.5 * (np.linalg.norm(np.diff(u, axis=0), axis=1).sum() + np.linalg.norm(np.diff(v, axis=0), axis=1).sum())
+    length = 0.5 * (polyline_length(u, closed=False) + polyline_length(v, closed=False))
     rms = float(np.sqrt(rss / n))
     return PairScore(rms / max(length, 1e-12), rms, int(d), theta, (float(t[0]), float(t[1])))

@@ -23,7 +23,7 @@ from .contour import piece_boundary, resample_closed, signed_area
 from .corners import CornerConfig, find_breakpoints
 from .segment import SegmentConfig, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
-from .smooth import gaussian_smooth, shortest_path_in_strip
+from .smooth import gaussian_smooth, polyline_length, shortest_path_in_strip
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 SMOOTHINGS = ("strip", "gaussian", "none")
@@ -151,7 +151,7 @@ def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
 def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     """A piece with four classified sides from a blob's boundary; ValueError with the reason otherwise."""
     raw = blob.boundary
-    perimeter = float(np.linalg.norm(np.diff(np.vstack([raw, raw[:1]]), axis=0), axis=1).sum())
+    perimeter = polyline_length(raw)
     spacing = max(1.0, perimeter / cfg.max_boundary_samples)
     b = resample_closed(raw, spacing)
     if signed_area(b) > 0:
