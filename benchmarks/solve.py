@@ -32,7 +32,9 @@ OUT = ROOT / "bench-out" / "solve"
 REAL = {  # folder: extra arguments of jigsolve solve
     "toystory-48": [], "starwars-48": [], "starwars-48-green": [],
     "bluesclues-24/puzzle1_1.jpg": [], "bluesclues-24/puzzle1_2.jpg": [],
-    "horses-numbered-104": ["--back"], "tart-324": ["--rows", "18", "--cols", "18"], "toystory-back-48": ["--back"], "angrybirds-24": [],
+    "horses-numbered-104": ["--back"], "tart-324": ["--rows", "18", "--cols", "18"],
+    # pieces missing: the grid must be given (6 x 8 and 4 x 6, from the data README)
+    "toystory-back-48": ["--back", "--rows", "6", "--cols", "8"], "angrybirds-24": ["--rows", "4", "--cols", "6"],
 }
 
 

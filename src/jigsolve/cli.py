@@ -353,7 +353,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
             f"<p>{len(pieces)} pieces from {len(result.sources)} images; {len(sol.rejected)} blobs rejected; "
             f"{len(sol.unplaced)} pieces unplaced; {'complete' if asm.complete else 'partial'} solution.</p>",
             "<h2>Solution</h2><img src='solution.png'>" if "solution.png" in outputs else "",
-            "<h2>Frame cycle</h2><p>" + (" &rarr; ".join(str(p) for p in asm.frame.cycle) if asm.frame else "none")
+            "<h2>Frame cycle</h2><p>" + (" &rarr; ".join(str(p) for p in asm.frame.cycle) if asm.frame else "none: pieces missing from the frame, so frame and interior were filled together")
             + "</p>",
             "<h2>Statistics</h2><table>" + rows_html + "</table>",
             "<h2>Timings (s)</h2><table>" + "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in timings.items())

@@ -132,3 +132,26 @@ def test_swap_repair_undoes_a_swap(tmp_path):
     fixed, swaps = repair_by_swaps(bad, cost, frame)
     assert swaps >= 1 and total_cost(fixed, cost) == pytest.approx(good)
     assert fixed[a] == asm.cells[a] and fixed[b] == asm.cells[b]
+
+
+def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
+    # A corner and two edge pieces gone (no frame cycle exists): with the grid given, frame and
+    # interior are filled together, and each present piece lands in its own cell.
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=150, per_sheet=30), seed=2))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    gone = {[p for p in pieces if p.kind == "corner"][1].id, *[p.id for p in pieces if p.kind == "edge"][2:4],
+            [p for p in pieces if p.kind == "interior"][3].id}
+    present = [p for p in pieces if p.id not in gone]
+    asm = assemble(present, AssemblyConfig(rows=5, cols=6))
+    assert not asm.complete and any("frame cells have no piece" in m for m in asm.messages)
+    sc = score(asm.solution, synth.truth, truth_dir=tmp_path)
+    assert sc.puzzles[0].placed == len(present) == 26
+    assert sc.puzzles[0].correct_cells == len(present), sc.as_dict()
+    with pytest.raises(ValueError, match="--rows and --cols"):
+        from jigsolve.assemble.frame import assemble_frame
+        from jigsolve.assemble.sides import PairCost
+        from jigsolve.match import all_pairs
+        cost = PairCost(present, all_pairs(present))
+        assemble_frame([p.id for p in present if p.kind != "interior"],
+                       {p.id for p in present if p.kind == "corner"}, cost)

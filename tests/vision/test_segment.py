@@ -48,3 +48,19 @@ def test_separates_pieces_touching_by_a_thin_bridge():
 def test_rejects_non_rgb():
     with pytest.raises(ValueError, match="RGB"):
         segment(np.zeros((10, 10), np.uint8))
+
+
+def test_boundary_of_a_plain_piece_is_not_cut_by_dark_print_at_its_edge():
+    # toystory-48: a mostly tan piece whose tab carries dark brown print, on a black background.
+    # The boundary must stay within the 3 px band round the blob there, not follow the print
+    # (which took it 30 px in).  Inside the band it still sits up to 3 px in: a known limit.
+    from jigsolve.vision.contour import piece_boundary
+    rgb = np.zeros((200, 200, 3), np.uint8)
+    rgb[50:150, 50:150] = (200, 170, 110)                # plain tan piece, 100 x 100 px
+    rgb[50:150, 50:80] = (60, 35, 20)                    # dark print along its left edge
+    rgb = cv2.GaussianBlur(rgb, (0, 0), 1.0)
+    seg = segment(rgb)
+    blob = seg.labels == seg.labels[100, 100]
+    b = piece_boundary(seg.distance, blob, seg.lab)
+    left = b[(b[:, 1] > 60) & (b[:, 1] < 140) & (b[:, 0] < 100)]
+    assert len(left) and np.abs(left[:, 0] - 49.5).max() < 4.0, left[:, 0].max()

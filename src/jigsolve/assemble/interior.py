@@ -24,6 +24,7 @@ class BeamConfig:
     kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
     per_side: int = 10    # candidate mates taken from each placed neighbour's side
     spare_skips: int = 2  # cells that may stay empty beyond the missing pieces
+    empty_penalty: float = 4.0  # cost of an adjacency with an empty cell, in median best scores
 
 
 class _State:
@@ -74,16 +75,42 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
         All placements (frame included) of the best full solution and its
         total interior cost.
     """
+    order = [(r, c) for r in range(1, rows - 1) for c in range(1, cols - 1)]
+    any_turn = {p: (0, 1, 2, 3) for p in interior}
+    return beam_fill(frame_cells, order, lambda cell: any_turn, cost, cand, cfg, progress)
+
+
+def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
+              cost: PairCost, cand: Candidates, cfg: BeamConfig = BeamConfig(), progress=None
+              ) -> tuple[dict[tuple[int, int], tuple[int, int]], float]:
+    """Fill ``order``'s cells, in that order, by a beam search keeping the KBEST partial solutions.
+
+    Parameters
+    ----------
+    fixed : dict
+        (row, col) -> (piece, orientation) placed beforehand (the frame).
+    order : list of (row, col)
+        Cells to fill; each should have a placed neighbour to its left or above
+        when it comes (row-major order from a placed frame or corner).
+    allowed : callable
+        ``allowed(cell)`` -> dict piece -> orientations the piece may take in
+        that cell (frame cells take frame pieces with their flat sides out).
+
+    Returns
+    -------
+    (cells, cost)
+        All placements (``fixed`` included) of the best full solution and the
+        cost of what it added.
+    """
     t = cand.table
     index = {(int(p), int(s)): i for i, (p, s) in enumerate(zip(t.piece, t.side))}
-    order = [(r, c) for r in range(1, rows - 1) for c in range(1, cols - 1)]
-    interior_set = set(interior)
-    bit = {p: 1 << k for k, p in enumerate(interior)}  # used pieces as a bit mask: cheap to copy
+    pool = sorted({p for cell in order for p in allowed(cell)})
+    bit = {p: 1 << k for k, p in enumerate(pool)}  # used pieces as a bit mask: cheap to copy
     mates_cache: dict = {}
 
     def mates(ps):
         if ps not in mates_cache:
-            mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side) if m[0] in interior_set]
+            mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side) if m[0] in bit]
         return mates_cache[ps]
 
     # With fewer pieces than cells (pieces missing, or one taken for a frame piece), a cell may
@@ -91,15 +118,25 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
     # Also a couple of skips when the counts agree: a piece whose breakpoints vision got wrong has
     # sides that fit nowhere, and forcing a piece into its cell would derail the rest; its cell is
     # better left for the elimination at the end.
-    free_cells = max(0, len(order) - len(interior)) + cfg.spare_skips
+    free_cells = max(0, len(order) - len(pool)) + cfg.spare_skips
+    # Every grid adjacency is counted once, when the later of its two cells is decided: the
+    # mating's score when both hold a piece, else ``empty_cost``.  So partial solutions with and
+    # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
     best_scores = [cand.for_side(i)[0][1] for i in range(len(t)) if cand.for_side(i)]
-    skip_penalty = 4.0 * float(np.median(best_scores)) if best_scores else 1.0
+    empty_cost = cfg.empty_penalty * float(np.median(best_scores)) if best_scores else 1.0
+    rank = {cell: k for k, cell in enumerate(order)}
+    in_grid = set(order) | set(fixed)
     beam = [_State(0.0, 0, None, None, None, None)]
     for step, cell in enumerate(order):
         r, c = cell
+        ok = allowed(cell)
+        decided = [(r + dr, c + dc) for dr, dc in STEP.values()
+                   if (r + dr, c + dc) in fixed or rank.get((r + dr, c + dc), step) < step]
+        decided = [nb for nb in decided if nb in in_grid]
         expanded = []
         for st in beam:
-            placed = _lookup(st, frame_cells)
+            placed = _lookup(st, fixed)
+            n_empty = sum(placed(nb) is None for nb in decided)
             seen = set()
             cands = []
             for direction in (LEFT, TOP):
@@ -110,16 +147,16 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
                 qid, qo = nb
                 for pid, side in mates((qid, facing(qo, OPPOSITE[direction]))):
                     o = (side - direction) % 4  # that side must face the neighbour
-                    if not st.used & bit[pid] and (pid, o) not in seen:
+                    if pid in ok and o in ok[pid] and not st.used & bit[pid] and (pid, o) not in seen:
                         seen.add((pid, o))
                         cands.append((pid, o))
             if not cands:  # no candidate among the neighbours' best mates: try every free piece
-                cands = [(p, o) for p in interior if not st.used & bit[p] for o in range(4)]
+                cands = [(p, o) for p, turns in ok.items() if not st.used & bit[p] for o in turns]
+            base = st.cost + empty_cost * n_empty
             for pid, o in cands:
-                expanded.append((st.cost + neighbour_cost(placed, cost, cell, pid, o), st, pid, o))
+                expanded.append((base + neighbour_cost(placed, cost, cell, pid, o), st, pid, o))
             if st.skips < free_cells:
-                n_nb = sum(placed((r + dr, c + dc)) is not None for dr, dc in STEP.values())
-                expanded.append((st.cost + skip_penalty * max(1, n_nb), st, None, None))
+                expanded.append((st.cost + empty_cost * max(1, len(decided)), st, None, None))
         if not expanded:
             break
         expanded.sort(key=lambda e: e[0])
@@ -128,7 +165,7 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
         if progress:
             progress(step + 1, len(order))
     best = beam[0]
-    cells = dict(frame_cells)
+    cells = dict(fixed)
     st = best
     while st is not None and st.cell is not None:
         if st.pid is not None:

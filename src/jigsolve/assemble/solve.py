@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..match import MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .interior import BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
+from .interior import beam_fill, BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
@@ -63,6 +63,42 @@ def frame_orientation(flats: list[int], outward: tuple[int, ...]) -> int:
                                         -sum((o + d) % 4 in flats for d in range(4) if d not in outward)))
 
 
+def grid_allowed(rows: int, cols: int, frame_pieces, interior: list[int], flats: dict[int, list[int]]):
+    """For :func:`beam_fill` over a whole grid: corners in corner cells, edge pieces in edge cells,
+    each turned with its flat sides out, interior pieces anywhere inside in any turn."""
+    corners = [p for p in frame_pieces if p is not None and len(flats[p]) == 2]
+    edges = [p for p in frame_pieces if p is not None and len(flats[p]) == 1]
+    inside = {p: (0, 1, 2, 3) for p in interior}
+    table = {}
+    for cell, outward in frame_cell_sequence(rows, cols):
+        group = corners if len(outward) == 2 else edges
+        table[cell] = {p: (frame_orientation(flats[p], outward),) for p in group}
+    return lambda cell: table.get(cell, inside)
+
+
+def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
+                 unplaced: list[dict], messages: list[str]) -> Frame:
+    """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit."""
+    frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols, n_total=n_pieces)
+    # Opposite runs of unequal length mean a piece taken for an edge piece that is none (its
+    # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
+    for _ in range(3):
+        runs = frame.runs
+        counts_fit = grid_from_counts(len(frame_ids), n_pieces - len(unplaced)) is not None
+        if cfg.rows or counts_fit or (runs[0] == runs[2] and runs[1] == runs[3]):
+            break  # a frame whose size fits the piece count is kept whole
+        doubt = _doubtful_frame_piece(frame, corners, cost)
+        if doubt is None:
+            break
+        frame_ids.remove(doubt)
+        unplaced.append({"piece": doubt, "reason": "taken for an edge piece but the frame's opposite runs "
+                         "differ without it; its breakpoints may be wrong"})
+        messages.append(f"piece {doubt} set aside from the frame (opposite frame runs {list(runs)} differ)")
+        frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
+                               n_total=n_pieces - len(unplaced))
+    return frame
+
+
 @dataclass(eq=False)
 class Assembly:
     solution: Solution
@@ -94,43 +130,40 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     interior = [p for p, f in flats.items() if not f]
     unplaced: list[dict] = []
     t0 = time.perf_counter()
-    try:
-        frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols, n_total=len(pieces))
-        # Opposite runs of unequal length mean a piece taken for an edge piece that is none (its
-        # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
-        for _ in range(3):
-            runs = frame.runs
-            counts_fit = grid_from_counts(len(frame_ids), len(pieces) - len(unplaced)) is not None
-            if cfg.rows or counts_fit or (runs[0] == runs[2] and runs[1] == runs[3]):
-                break  # a frame whose size fits the piece count is kept whole
-            doubt = _doubtful_frame_piece(frame, corners, cost)
-            if doubt is None:
-                break
-            frame_ids.remove(doubt)
-            unplaced.append({"piece": doubt, "reason": "taken for an edge piece but the frame's opposite runs "
-                             "differ without it; its breakpoints may be wrong"})
-            messages.append(f"piece {doubt} set aside from the frame (opposite frame runs {list(runs)} differ)")
-            frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
-                                   n_total=len(pieces) - len(unplaced))
-    except ValueError as e:
-        messages.append(f"no frame: {e}")
-        sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
-                       tuple(rejected), {**(stats or {}), "assembly": {"timings": timings}})
-        return Assembly(sol, None, False, messages, timings)
+    R, C = cfg.rows, cfg.cols
+    gaps = bool(R and C and (len(corners) < 4 or len(frame_ids) < 2 * (R + C) - 4))
+    frame = None
+    if not gaps:
+        try:
+            frame = _frame_cycle(frame_ids, corners, cost, cfg, len(pieces), unplaced, messages)
+        except ValueError as e:
+            messages.append(f"no frame: {e}")
+            sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
+                           tuple(rejected), {**(stats or {}), "assembly": {"timings": timings}})
+            return Assembly(sol, None, False, messages, timings)
+        R, C = frame.rows, frame.cols
     timings["frame"] = time.perf_counter() - t0
-    R, C = frame.rows, frame.cols
     seq = frame_cell_sequence(R, C)
-    if len(seq) != len(frame.cycle):
-        messages.append(f"the frame has {len(frame.cycle)} pieces, a {R} x {C} grid needs {len(seq)}")
-    frame_cells = {}
-    for (cell, outward), pid in zip(seq, frame.cycle):
-        frame_cells[cell] = (pid, frame_orientation(flats[pid], outward))
-    for pid in frame.cycle[len(seq):]:
-        unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
     if (R - 2) * (C - 2) != len(interior):
         messages.append(f"{len(interior)} interior pieces for {(R - 2) * (C - 2)} interior cells of {R} x {C}")
     t0 = time.perf_counter()
-    cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
+    if gaps:
+        # Frame pieces missing: with gaps, the frame's runs could slide along it, so the frame
+        # alone cannot be trusted.  Fill the whole grid at once instead, frame pieces (flat sides
+        # out) in frame cells, so that the interior pins the frame down as it goes.
+        messages.append(f"{len(seq) - len(frame_ids)} of {len(seq)} frame cells have no piece: "
+                        "frame and interior are filled together")
+        cells, beam_cost = beam_fill({}, [(r, c) for r in range(R) for c in range(C)],
+                                     grid_allowed(R, C, frame_ids, interior, flats), cost, cand, cfg.beam, progress)
+        frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
+    else:
+        if len(seq) != len(frame.cycle):
+            messages.append(f"the frame has {len(frame.cycle)} pieces, a {R} x {C} grid needs {len(seq)}")
+        frame_cells = {cell: (pid, frame_orientation(flats[pid], outward))
+                       for (cell, outward), pid in zip(seq, frame.cycle)}
+        for pid in frame.cycle[len(seq):]:
+            unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
+        cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
     cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
     if swaps:
         messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
@@ -166,8 +199,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a flat "
                         "side inside): the solution is wrong there")
     complete = not unplaced and not empty and not impossible
-    info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact,
-            "frame_cost": round(frame.cost, 6), "frame_runs": list(frame.runs), "interior_cost": round(beam_cost, 6),
+    info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact if frame else None,
+            "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
+            "interior_cost": round(beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}

@@ -3,8 +3,10 @@
 Only a tab can mate a blank (flat sides never mate); two mating sides have
 nearly the same arclength and the tab sticks out about as far as the blank
 goes in.  Both measures are in pixels, compared relative to the sides' mean
-length; the thresholds leave a wide margin over the differences measured on
-true mates (``benchmarks/matching.py``).
+length; the thresholds leave a margin over the differences measured on true
+mates: none is removed on simulated scans (``benchmarks/matching.py``), and
+on the real toystory-48, with rounded cardboard corners, its solved matings
+differ by up to 6.8 % in length and 2.4 % in depth (5 % had cut true mates).
 """
 
 from __future__ import annotations
@@ -16,8 +18,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class PrefilterConfig:
-    max_length_difference: float = 0.05  # |L_a - L_b| / mean L
-    max_depth_difference: float = 0.05   # |depth_a - depth_b| / mean L
+    max_length_difference: float = 0.12  # |L_a - L_b| / mean L
+    max_depth_difference: float = 0.08   # |depth_a - depth_b| / mean L
 
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -96,8 +96,10 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
                 clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
                 img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)
             else:
-                # Shadows are faint: force the deep interior so dark print at the edge cannot cut in.
-                img[deep] = 1.0
+                # Shadows are faint off a lid: force all but the band, as for a printed piece, so
+                # that dark print at the edge of a mostly plain piece cannot cut in (toystory-48).
+                inner = cv2.erode(m, k).astype(bool)
+                img[inner] = np.maximum(img[inner], 1.0)
             return _finish(img, outer, 0.5, 0.0)
     # A printed piece: halfway in colour distance between the background and the piece.
     inner = cv2.erode(m, k).astype(bool)
