@@ -414,6 +414,45 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0 if sc.perfect else 1
 
 
+# --------------------------------------------------------------- robot -----
+
+def _angles(text: str) -> list[float]:
+    try:
+        angles = [float(a) for a in text.split(",") if a.strip()]
+    except ValueError:
+        raise UsageError(f"--angles must be comma-separated degrees, got {text!r}") from None
+    if not angles or any(a < 0 or a > 45 for a in angles):
+        raise UsageError(f"--angles must be between 0 and 45 degrees, got {text!r}")
+    return angles
+
+
+def cmd_robot_sweep(args: argparse.Namespace) -> int:
+    import json
+
+    from .robot.experiments import SweepConfig, rotation_sweep
+
+    angles = _angles(args.angles)
+    if args.trials < 1:
+        raise UsageError(f"--trials must be at least 1, got {args.trials}")
+    cfg = SweepConfig()
+    if args.quiet or args.json:
+        res = rotation_sweep(angles, args.trials, cfg, seed=args.seed)
+    else:
+        update, bar = _progress("mating attempts")
+        with bar:
+            res = rotation_sweep(angles, args.trials, cfg, seed=args.seed, progress=update)
+    if args.json:
+        print(json.dumps({f"{a:g}": r["success_rate"] for a, r in res.items()}))
+        return 0
+    sc = cfg.scene
+    print(f"guarded mating of two {cfg.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance "
+          f"{sc.clearance_mm:g} mm; {args.trials} trials per angle, random sign, translation error up to "
+          f"{cfg.translation_residual_mm:g} mm")
+    for a, r in res.items():
+        print(f"  {a:5.2f} deg: success {r['success_rate']:.0%}  {r['verdicts']}")
+    return 0
+
+
 # ---------------------------------------------------------------- main -----
 
 def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:
@@ -516,6 +555,23 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_demo)
+
+    r = sub.add_parser("robot", help="simulated force-guided assembly (MuJoCo)",
+                       description="Experiments with a simulated Cartesian robot that mates pieces by force "
+                       "sensing (Burdea & Wolfson, III).")
+    rsub = r.add_subparsers(dest="robot_command", metavar="COMMAND")
+    rs = rsub.add_parser("sweep", help="success rate against injected rotation error",
+                         description="Mate two generated pieces many times with a rotation error of each angle "
+                         "(random sign, small random translation error) and report how often the robot's own "
+                         "verdict is that the piece went in.")
+    rs.add_argument("--angles", default="0,1,2,3,4,5,6", help="rotation errors, degrees, comma-separated "
+                    "(default: %(default)s)")
+    rs.add_argument("--trials", type=int, default=20, help="trials per angle (default: %(default)s)")
+    rs.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    rs.add_argument("--json", action="store_true", help="print one JSON object: angle -> success rate")
+    rs.add_argument("--quiet", action="store_true", help="no progress bar")
+    rs.set_defaults(func=cmd_robot_sweep)
+    r.set_defaults(func=lambda a: (r.print_help(), 2)[1])
     return p
 
 

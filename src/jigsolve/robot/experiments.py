@@ -1,0 +1,96 @@
+"""Robot experiments (Burdea & Wolfson, III-B): success against rotation error, beside the geometric bound."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely import affinity
+
+from ..synth.cut import Cut, CutConfig
+from ..verify.protocol import Verdict
+from .controllers import GuardedMoveConfig, attempt_mating
+from .scene import SceneConfig, check_outline
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The rotation-error experiment: a mating pair of pieces cut by the generator."""
+
+    cell_mm: float = 25.0              # grid cell of the cut, mm (the piece size without tabs)
+    cut_seed: int = 0
+    samples: int = 60                  # outline points per side
+    translation_residual_mm: float = 0.05   # radius of the random translation error added to each trial
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    move: GuardedMoveConfig = field(default_factory=GuardedMoveConfig)
+
+
+def mating_pair(cfg: SweepConfig = SweepConfig()) -> tuple[np.ndarray, np.ndarray]:
+    """Outlines (mm, one frame) of two neighbouring pieces of a generated 2 x 2 cut: P1 left, P2 right."""
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(cfg.cut_seed))
+    return cut.piece_outline(0, 0, cfg.samples) * cfg.cell_mm, cut.piece_outline(0, 1, cfg.samples) * cfg.cell_mm
+
+
+def fits(fixed_mm: np.ndarray, moving_mm: np.ndarray, yaw_deg: float, shift_mm=(0.0, 0.0),
+         clearance_mm: float = 0.3, tol_mm2: float = 1e-6) -> bool:
+    """True when P2, turned by ``yaw_deg`` about its centroid and shifted, does not overlap P1 (both shrunk
+    by half the clearance, as in the scene)."""
+    a = check_outline(fixed_mm, "fixed piece").buffer(-clearance_mm / 2, join_style="mitre")
+    b = check_outline(moving_mm, "moving piece").buffer(-clearance_mm / 2, join_style="mitre")
+    b = affinity.translate(affinity.rotate(b, yaw_deg, origin="centroid"), *shift_mm)
+    return shapely.intersection(a, b).area <= tol_mm2
+
+
+def geometric_bound(fixed_mm: np.ndarray, moving_mm: np.ndarray, clearance_mm: float = 0.3, sign: int = 1,
+                    search_mm: float = 1.0, step_mm: float = 0.05, iters: int = 12) -> float:
+    """Largest rotation error (degrees, turning by ``sign``) at which some translation still lets P2 in.
+
+    Bisection on the angle; at each angle a grid of shifts within ``search_mm``
+    is tried.  No strategy that moves P2 rigidly in the plane can succeed
+    beyond it, so the simulation must never beat it.
+    """
+    g = np.arange(-search_mm, search_mm + 1e-9, step_mm)
+    shifts = [(x, y) for x in g for y in g if x * x + y * y <= search_mm ** 2]
+
+    def any_fit(angle):
+        return any(fits(fixed_mm, moving_mm, sign * angle, s, clearance_mm) for s in shifts)
+
+    lo, hi = 0.0, 10.0
+    if any_fit(hi):
+        return hi
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if any_fit(mid) else (lo, mid)
+    return lo
+
+
+def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig = SweepConfig(), seed: int = 0,
+                   progress=None) -> dict:
+    """Success rate of the guarded mating at each injected rotation error.
+
+    Each trial turns P2 by the angle with a random sign and adds a random
+    translation within ``cfg.translation_residual_mm``.  Success: the robot's
+    own verdict is "correct" (the piece went in).
+    """
+    fixed, moving = mating_pair(cfg)
+    rng = np.random.default_rng(seed)
+    out = {}
+    total = len(angles_deg) * trials
+    done = 0
+    for a in angles_deg:
+        ok = 0
+        verdicts = {v.value: 0 for v in Verdict}
+        for k in range(trials):
+            sign = rng.choice([-1.0, 1.0])
+            r = cfg.translation_residual_mm * np.sqrt(rng.uniform())
+            phi = rng.uniform(0, 2 * np.pi)
+            att = attempt_mating(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg.scene, cfg.move,
+                                 seed=int(rng.integers(1 << 31)))
+            verdicts[att.verdict.value] += 1
+            ok += att.verdict == Verdict.CORRECT
+            done += 1
+            if progress:
+                progress(done, total)
+        out[a] = {"success_rate": ok / trials, "verdicts": verdicts}
+    return out

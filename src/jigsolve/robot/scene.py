@@ -1,0 +1,169 @@
+"""MuJoCo scene from piece outlines (Burdea & Wolfson, III-A).
+
+Each piece outline (mm) becomes a thin wooden prism.  MuJoCo collides convex
+shapes only, so a non-convex outline is split exactly into convex parts: a
+constrained Delaunay triangulation (shapely), whose neighbouring parts are
+merged while their union stays convex (Hertel-Mehlhorn).  Each part is a
+prism mesh, which MuJoCo's convex hull reproduces exactly.
+
+The fixed piece P1 lies free on the table, held by a magnet-like force (the
+paper's electromagnet, about 4 N).  The moving piece P2 hangs from a Cartesian
+robot (x, y, z slides and a yaw hinge, like the IBM 7565 without its pitch
+axis) whose servos are compliant: position actuators with damping, an
+impedance.  A force-torque sensor at the gripper is the robot's only sense of
+the world, beside its own joint encoders.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Physical parameters; lengths in mm, masses from density in kg/m^3, forces in N."""
+
+    thickness_mm: float = 3.0
+    density: float = 700.0          # wood
+    friction: float = 0.4
+    clearance_mm: float = 0.3       # gap between the mating sides
+    magnet_n: float = 4.0           # force holding P1 on the table (III-A)
+    timestep: float = 0.0005        # s; chosen by tests/robot: penetration far below the clearance
+    kp_xy: float = 400.0            # N/m: compliant in the plane
+    kp_z: float = 400.0
+    kp_yaw: float = 2.0             # N m / rad
+    damping_ratio: float = 1.0
+    simplify_mm: float = 0.05       # outline simplification before the convex partition
+
+
+def check_outline(outline: np.ndarray, name: str = "outline") -> Polygon:
+    """The outline as a valid polygon; ValueError naming it when it self-intersects or is degenerate."""
+    p = np.asarray(outline, float)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) < 3 or not np.isfinite(p).all():
+        raise ValueError(f"{name}: need an (n, 2) finite outline with n >= 3, got shape {p.shape}")
+    poly = Polygon(p)
+    if not poly.is_valid:
+        raise ValueError(f"{name}: the outline intersects itself ({shapely.is_valid_reason(poly)})")
+    if poly.area <= 0:
+        raise ValueError(f"{name}: the outline encloses no area")
+    return poly
+
+
+def _is_convex(poly: Polygon, tol: float = 1e-9) -> bool:
+    return poly.convex_hull.area - poly.area <= tol * max(poly.area, 1.0)
+
+
+def convex_parts(poly: Polygon) -> list[Polygon]:
+    """Exact partition of a simple polygon into convex polygons (triangulate, then merge while convex)."""
+    tris = [t for t in shapely.constrained_delaunay_triangles(poly).geoms if t.area > 0]
+    parts = list(tris)
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(parts)):
+            for j in range(i + 1, len(parts)):
+                a, b = parts[i], parts[j]
+                if a.intersection(b).length <= 0:   # share an edge, not just a vertex
+                    continue
+                u = shapely.union(a, b)
+                if u.geom_type == "Polygon" and _is_convex(u):
+                    parts[i] = shapely.normalize(u.simplify(0))
+                    del parts[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return parts
+
+
+def prism_vertices(part: Polygon, thickness: float) -> np.ndarray:
+    """Vertices (k, 3) of a convex part extruded from z = 0 to ``thickness`` (same units)."""
+    xy = np.asarray(part.exterior.coords)[:-1]
+    return np.vstack([np.c_[xy, np.zeros(len(xy))], np.c_[xy, np.full(len(xy), thickness)]])
+
+
+def _mesh_assets(name: str, parts: list[Polygon], t_m: float) -> tuple[str, list[str]]:
+    assets, names = [], []
+    for k, part in enumerate(parts):
+        v = prism_vertices(part, t_m)
+        n = f"{name}_{k}"
+        assets.append(f'<mesh name="{n}" vertex="{" ".join(f"{x:.7f}" for x in v.ravel())}"/>')
+        names.append(n)
+    return "\n".join(assets), names
+
+
+def piece_parts_m(outline_mm: np.ndarray, cfg: SceneConfig, name: str, shrink_mm: float) -> list[Polygon]:
+    """Convex parts (in metres, about the outline's centroid) of an outline shrunk by ``shrink_mm``."""
+    poly = check_outline(outline_mm, name)
+    poly = poly.buffer(-shrink_mm, join_style="mitre").simplify(cfg.simplify_mm)
+    if poly.geom_type != "Polygon" or poly.is_empty:
+        raise ValueError(f"{name}: the outline vanishes when shrunk by the clearance")
+    return convex_parts(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)))
+
+
+def pair_scene_xml(fixed_mm: np.ndarray, moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
+    """MJCF of P1 (``fixed_mm``, world frame) and P2 (``moving_mm`` in its own frame about its centroid).
+
+    Returns the XML and P2's centroid offset (m) used as the gripper's origin.
+    Each outline is shrunk by half the clearance, so mating sides leave
+    ``clearance_mm`` between them.
+    """
+    t = cfg.thickness_mm * 1e-3
+    p1 = piece_parts_m(fixed_mm, cfg, "fixed piece", cfg.clearance_mm / 2)
+    p2 = piece_parts_m(moving_mm, cfg, "moving piece", cfg.clearance_mm / 2)
+    c2 = np.asarray(shapely.union_all(p2).centroid.coords[0])
+    p2 = [shapely.affinity.translate(p, -c2[0], -c2[1]) for p in p2]
+    a1, n1 = _mesh_assets("p1", p1, t)
+    a2, n2 = _mesh_assets("p2", p2, t)
+    m2 = cfg.density * t * sum(p.area for p in p2)   # kg
+    m1 = cfg.density * t * sum(p.area for p in p1)
+
+    def damp(kp, mass):
+        return 2 * cfg.damping_ratio * np.sqrt(kp * mass)
+
+    g1 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n1)
+    g2 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n2)
+    # Links of the Cartesian robot are light; the servo sees the piece's mass (and the links').
+    link_mass, inertia = 0.02, 1e-6
+    mz = m2 + link_mass
+    xml = f"""<mujoco model="jigsolve pair">
+  <option timestep="{cfg.timestep}" gravity="0 0 -9.81" cone="elliptic" impratio="5"/>
+  <default><geom friction="{cfg.friction} 0.005 0.0001" condim="4" solref="0.002 1" solimp="0.95 0.99 0.0005"/></default>
+  <asset>{a1}
+{a2}</asset>
+  <worldbody>
+    <geom name="table" type="plane" size="0.2 0.2 0.01" pos="0 0 0"/>
+    <body name="p1" pos="0 0 0"><freejoint name="p1"/>{g1}</body>
+    <body name="rx" pos="{c2[0]} {c2[1]} 0">
+      <joint name="x" type="slide" axis="1 0 0" damping="{damp(cfg.kp_xy, mz + 2 * link_mass):.5f}"/>
+      <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+      <body name="ry"><joint name="y" type="slide" axis="0 1 0" damping="{damp(cfg.kp_xy, mz + link_mass):.5f}"/>
+        <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+        <body name="rz"><joint name="z" type="slide" axis="0 0 1" damping="{damp(cfg.kp_z, mz):.5f}"/>
+          <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+          <body name="p2"><joint name="yaw" type="hinge" axis="0 0 1" damping="{damp(cfg.kp_yaw, 1e-5):.6f}"/>
+            <site name="gripper" pos="0 0 {t}"/>
+            {g2}
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <position name="x" joint="x" kp="{cfg.kp_xy}"/>
+    <position name="y" joint="y" kp="{cfg.kp_xy}"/>
+    <position name="z" joint="z" kp="{cfg.kp_z}"/>
+    <position name="yaw" joint="yaw" kp="{cfg.kp_yaw}"/>
+  </actuator>
+  <sensor>
+    <force name="finger_force" site="gripper"/>
+    <torque name="finger_torque" site="gripper"/>
+    <jointpos name="enc_x" joint="x"/><jointpos name="enc_y" joint="y"/>
+    <jointpos name="enc_z" joint="z"/><jointpos name="enc_yaw" joint="yaw"/>
+  </sensor>
+</mujoco>"""
+    return xml, c2

@@ -1,0 +1,83 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Polygon
+
+from jigsolve.robot import controllers
+from jigsolve.robot.controllers import attempt_mating
+from jigsolve.robot.experiments import SweepConfig, fits, geometric_bound, mating_pair
+from jigsolve.robot.scene import SceneConfig, check_outline, convex_parts
+from jigsolve.synth.cut import Cut, CutConfig
+from jigsolve.verify import Verdict
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return mating_pair(SweepConfig())
+
+
+def test_convex_partition_reproduces_the_outline(pair):
+    for outline in pair:
+        poly = Polygon(outline)
+        parts = convex_parts(poly)
+        assert 1 < len(parts) < len(outline)
+        assert all(p.convex_hull.area - p.area < 1e-9 * p.area for p in parts)
+        assert shapely.symmetric_difference(shapely.union_all(parts), poly).area < 1e-9 * poly.area
+        assert sum(p.area for p in parts) == pytest.approx(poly.area, rel=1e-9)  # no overlaps
+
+
+def test_bad_outlines_are_named():
+    with pytest.raises(ValueError, match="fixed piece: the outline intersects itself"):
+        check_outline(np.array([[0, 0], [1, 1], [1, 0], [0, 1.0]]), "fixed piece")
+    with pytest.raises(ValueError, match="moving piece: need"):
+        check_outline(np.zeros((2, 2)), "moving piece")
+
+
+def test_true_mating_goes_in_and_a_wrong_one_is_blocked(pair):
+    fixed, moving = pair
+    ok = attempt_mating(fixed, moving)
+    assert ok.verdict == Verdict.CORRECT
+    # the clearance is kept: penetration far below it
+    assert ok.truth["max_penetration_mm"] < SceneConfig().clearance_mm / 3
+    # a wrong mating: another piece of the cut (its tabs overlap P1) at P2's place
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
+    other = cut.piece_outline(1, 0, 60) * 25.0
+    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    assert not fits(fixed, other, 0.0)
+    assert attempt_mating(fixed, other).verdict == Verdict.INCORRECT
+
+
+def test_decision_never_reads_the_ground_truth(pair, monkeypatch):
+    # With every read of the simulator's body state made to fail, and the truth field blanked,
+    # the attempt still runs and gives the same verdict and force trace: the decision uses only
+    # the sensors (finger force, joint encoders).
+    fixed, moving = pair
+    a = attempt_mating(fixed, moving, (0, 0, 0.5), seed=3)
+
+    def no_body(self, name):
+        raise AssertionError("the decision read the simulator's body state")
+
+    monkeypatch.setattr(controllers.mujoco.MjData, "body", no_body)
+    monkeypatch.setattr(controllers, "simulator_truth", lambda data: {})
+    b = attempt_mating(fixed, moving, (0, 0, 0.5), seed=3)
+    assert b.truth == {} and a.truth
+    assert a.verdict == b.verdict == Verdict.CORRECT
+    np.testing.assert_array_equal(a.trace["fz_n"], b.trace["fz_n"])  # same seed, same trace
+    c = attempt_mating(fixed, moving, (0, 0, 0.5), seed=4)
+    assert not np.array_equal(a.trace["fz_n"], c.trace["fz_n"])      # the noise is real
+
+
+def test_verdicts_unchanged_when_the_time_step_is_halved(pair):
+    fixed, moving = pair
+    half = replace(SceneConfig(), timestep=SceneConfig().timestep / 2)
+    for err in [(0, 0, 0), (0.05, 0, 0.5), (0, 0, 3.0)]:
+        assert attempt_mating(fixed, moving, err).verdict == attempt_mating(fixed, moving, err, half).verdict
+
+
+def test_simulation_never_beats_the_geometric_bound(pair):
+    fixed, moving = pair
+    bound = geometric_bound(fixed, moving, sign=1, search_mm=0.6, step_mm=0.1, iters=6)
+    assert 0 < bound < 10
+    assert attempt_mating(fixed, moving, (0, 0, bound + 0.5)).verdict != Verdict.CORRECT
