@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/solve.py --part synthetic [--seeds104 20 --seeds1000 5]
     .venv/bin/python benchmarks/solve.py --part real
+    .venv/bin/python benchmarks/solve.py --part missing    # synthetic sets with pieces missing, grid given
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
 """
@@ -65,6 +66,22 @@ def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool 
                                                            **{k: round(v, 2) for k, v in asm.timings.items()}}}
 
 
+def missing(seed: int, drop: int) -> dict:
+    """A 6 x 8 puzzle with a corner and ``drop - 1`` random other pieces removed, solved with the grid given."""
+    out = OUT / f"missing_{drop}_{seed}"
+    shutil.rmtree(out, ignore_errors=True)
+    synth = make_synth(SynthConfig(cut=CutConfig(6, 8), scan=ScanConfig(px=150, per_sheet=24), seed=seed))
+    synth.write(out, workers=2)
+    pieces = list(extract_pieces(collect_inputs([str(out)])[0], workers=2).solution.pieces)
+    rng = np.random.default_rng(seed)
+    corner = next(p for p in pieces if p.kind == "corner")
+    rest = [p for p in pieces if p.id != corner.id]
+    keep = [rest[i] for i in sorted(rng.choice(len(rest), len(rest) - drop + 1, replace=False))]
+    asm = assemble(keep, AssemblyConfig(rows=6, cols=8), workers=2)
+    pz = score(asm.solution, synth.truth, truth_dir=out).puzzles[0]
+    return {"seed": seed, "missing": drop, "present": len(keep), "in_right_cell": pz.correct_cells}
+
+
 def real(folder: str, extra: list[str]) -> dict:
     out = OUT / ("real_" + folder.replace("/", "_"))
     t = time.perf_counter()
@@ -83,7 +100,7 @@ def real(folder: str, extra: list[str]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "real"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real"], default="all")
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
@@ -107,6 +124,14 @@ def main() -> None:
                             "heuristic_frame_as_good": sum(bool(r["heuristic_frame_as_good"]) for r in runs),
                             "max_seconds": max(r["seconds_total"] for r in runs), "details": runs}
             print(f"{name}: {report[name]['perfect']} of {len(runs)} perfect", flush=True)
+    if args.part in ("all", "missing"):
+        report["missing"] = []
+        for drop in (1, 4, 8, 15):
+            for seed in (1, 2, 3):
+                r = missing(seed, drop)
+                report["missing"].append(r)
+                print(f"6 x 8 with {drop} missing, seed {seed}: {r['in_right_cell']} of {r['present']} present "
+                      "pieces in their cells", flush=True)
     if args.part in ("all", "real"):
         report["real"] = {}
         for folder, extra in REAL.items():

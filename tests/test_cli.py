@@ -23,6 +23,9 @@ def _run(capsys, *argv):
     (["generate", "--rows", "x"], "invalid int value"),
     (["score", "missing.json", "other.json"], "missing.json: no such file"),
     (["nonsense"], "invalid choice"),
+    (["robot", "sweep", "--angles", "x"], "--angles must be comma-separated degrees"),
+    (["robot", "sweep", "--angles", "90"], "between 0 and 45"),
+    (["robot", "sweep", "--trials", "0"], "--trials must be at least 1"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, needle):
     code, out, err = _run(capsys, *argv)
@@ -141,3 +144,9 @@ def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
     cv2.imwrite(str(empty), np.zeros((50, 50, 3), np.uint8))
     code, _, err = _run(capsys, "solve", str(empty), "--out", str(tmp_path / "none"), "--quiet")
     assert code == 2 and "nothing to assemble" in err
+
+
+def test_robot_sweep_json(capsys):
+    code, out, err = _run(capsys, "robot", "sweep", "--angles", "0,4", "--trials", "2", "--json")
+    assert code == 0
+    assert json.loads(out) == {"0": 1.0, "4": 0.0}   # 4 degrees is past the geometric bound of this pair
