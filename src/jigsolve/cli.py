@@ -434,7 +434,7 @@ def cmd_robot_sweep(args: argparse.Namespace) -> int:
     angles = _angles(args.angles)
     if args.trials < 1:
         raise UsageError(f"--trials must be at least 1, got {args.trials}")
-    cfg = SweepConfig()
+    cfg = SweepConfig(strategy=args.strategy)
     if args.quiet or args.json:
         res = rotation_sweep(angles, args.trials, cfg, seed=args.seed)
     else:
@@ -445,7 +445,7 @@ def cmd_robot_sweep(args: argparse.Namespace) -> int:
         print(json.dumps({f"{a:g}": r["success_rate"] for a, r in res.items()}))
         return 0
     sc = cfg.scene
-    print(f"guarded mating of two {cfg.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance "
+    print(f"{args.strategy} mating of two {cfg.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance "
           f"{sc.clearance_mm:g} mm; {args.trials} trials per angle, random sign, translation error up to "
           f"{cfg.translation_residual_mm:g} mm")
     for a, r in res.items():
@@ -568,6 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: %(default)s)")
     rs.add_argument("--trials", type=int, default=20, help="trials per angle (default: %(default)s)")
     rs.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    rs.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
+                    help="guarded: the guarded move down alone; transition: then transition moves that remove "
+                    "the translation error (default: %(default)s)")
     rs.add_argument("--json", action="store_true", help="print one JSON object: angle -> success rate")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
     rs.set_defaults(func=cmd_robot_sweep)

@@ -6,7 +6,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from jigsolve.robot import controllers
-from jigsolve.robot.controllers import attempt_mating
+from jigsolve.robot.controllers import attempt_mating, search_mating
 from jigsolve.robot.experiments import SweepConfig, fits, geometric_bound, mating_pair
 from jigsolve.robot.scene import SceneConfig, check_outline, convex_parts
 from jigsolve.synth.cut import Cut, CutConfig
@@ -81,3 +81,24 @@ def test_simulation_never_beats_the_geometric_bound(pair):
     bound = geometric_bound(fixed, moving, sign=1, search_mm=0.6, step_mm=0.1, iters=6)
     assert 0 < bound < 10
     assert attempt_mating(fixed, moving, (0, 0, bound + 0.5)).verdict != Verdict.CORRECT
+
+
+def test_transition_moves_remove_the_translation_error(pair):
+    fixed, moving = pair
+    err = (0.4, -0.3, 1.0)   # past the clearance: the guarded move alone is blocked
+    assert attempt_mating(fixed, moving, err).verdict == Verdict.INCORRECT
+    r = search_mating(fixed, moving, err, seed=1)
+    assert r.verdict == Verdict.CORRECT and r.slides >= 1
+    assert abs(r.truth["p2_bottom_mm"]) < 0.1          # the simulator agrees: P2 is down on the table
+    # halving the time step gives the same verdict
+    half = replace(SceneConfig(), timestep=SceneConfig().timestep / 2)
+    assert search_mating(fixed, moving, err, half, seed=1).verdict == Verdict.CORRECT
+
+
+def test_transition_moves_do_not_force_a_wrong_mating(pair):
+    fixed, moving = pair
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
+    other = cut.piece_outline(1, 0, 60) * 25.0
+    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    r = search_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
+    assert r.verdict == Verdict.INCORRECT and r.slides > 3

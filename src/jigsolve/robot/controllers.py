@@ -1,15 +1,23 @@
 """Force-guided moves of the Cartesian robot (Burdea & Wolfson, III-B).
 
-Implemented: raw positioning over the proposed pose and the guarded move
-down until the finger force shows contact.  Where the contact happens tells
-a mating that went in (the piece reaches the table) from one blocked by the
-fixed piece (the piece rests on it).  The decision reads only the sensed
-finger force (with a noise model) and the robot's own joint encoders; the
-simulator's ground truth goes into a separate field it never reads.
+Two strategies, both deciding from the sensed finger force (with a noise
+model) and the robot's own joint encoders only; the simulator's ground truth
+goes into a separate field that is never read by a decision:
 
-Not yet implemented (issue #7): the transition moves along P1G1 that remove
-translation error, the tilted fine assembly with the elbow-hit rotation
-correction, and the pitch axis.
+- :func:`attempt_mating`: raw positioning over the proposed pose and a guarded
+  move down until the finger force shows contact.  Contact near the table:
+  the piece went in; near the fixed piece's top: it is blocked.
+- :func:`search_mating`: when the guarded move is blocked, transition moves
+  remove the translation error.  The robot presses P2 lightly on P1's top and
+  slides it along P1G1 (away from P1's centre of gravity) until contact with
+  P1's top is lost and P2 drops; a piece that dropped into its place interlocks,
+  so pulling it on away from P1 meets a rising force, while one that dropped
+  beside P1 slides on freely.  Slides are repeated at lateral offsets across
+  P1G1 (0, +d, -d, +2d, ...) until one interlocks.
+
+Not implemented (issue #7): the tilted approach with the pitch axis, and the
+fine assembly that tells a left from a right elbow hit by the force-torque
+pattern to correct the rotation.
 """
 
 from __future__ import annotations
@@ -41,6 +49,21 @@ class GuardedMoveConfig:
 
 
 @dataclass(frozen=True)
+class TransitionConfig:
+    """The transition moves of :func:`search_mating`; lengths in mm, forces in N."""
+
+    press_mm: float = 0.5            # z commanded this far below the contact: a light press (kp_z x press)
+    back_mm: float = 0.6             # each slide starts this far towards P1 from the proposed pose
+    slide_mm: float = 2.5            # and goes at most this far away from P1
+    speed_mm_s: float = 10.0
+    lateral_step_mm: float = 0.1     # offsets across P1G1 between slides
+    lateral_range_mm: float = 0.6    # largest offset tried
+    pull_mm: float = 0.4             # after a drop, pull on this far away from P1
+    interlock_force_n: float = 0.08  # resistance to the pull that means interlocked
+    home_fraction: float = 0.1       # after a drop, the z encoder must show the piece this near the table
+
+
+@dataclass(frozen=True)
 class Attempt:
     """One mating attempt: the verdict from sensing, and, apart, what the simulator knows."""
 
@@ -48,12 +71,143 @@ class Attempt:
     contact_height_mm: float | None          # from the z encoder at contact
     trace: dict = field(repr=False)          # time, commanded z, sensed force (N), encoder z (mm)
     truth: dict = field(default_factory=dict)  # simulator state; never read by the decision
+    slides: int = 0                          # transition slides made (search_mating)
 
 
 def simulator_truth(data) -> dict:
     """What the simulator knows of the pieces (mm); kept beside the verdict, never used to reach it."""
     return {"p2_bottom_mm": float(data.body("p2").xpos[2] * 1e3), "p1_z_mm": float(data.body("p1").xpos[2] * 1e3),
             "max_penetration_mm": float(max([-c.dist for c in data.contact[: data.ncon]], default=0.0) * 1e3)}
+
+
+class PairSim:
+    """The two-piece scene with the robot's motion primitives; positions in mm and radians, forces in N.
+
+    Only :meth:`force` (the finger force-torque sensor, with noise) and
+    :meth:`encoders` (the robot's joints) are senses; everything else the
+    robot does is command.
+    """
+
+    def __init__(self, fixed_mm: np.ndarray, moving_mm: np.ndarray, scene: SceneConfig, move: GuardedMoveConfig,
+                 seed: int):
+        xml, _ = pair_scene_xml(fixed_mm, moving_mm, scene)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        self.scene, self.move = scene, move
+        self.rng = np.random.default_rng(seed)
+        self.t_mm = scene.thickness_mm
+        self._p1 = self.model.body("p1").id
+        self._f = self.model.sensor("finger_force").adr[0]
+        self._enc = [self.model.sensor(n).adr[0] for n in ("enc_x", "enc_y", "enc_z", "enc_yaw")]
+        self.tare = np.zeros(3)
+        self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "z_enc_mm": []}
+
+    def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float) -> None:
+        """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts."""
+        q = [x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3, yaw]
+        for name, v in zip(("x", "y", "z", "yaw"), q):
+            self.data.qpos[self.model.joint(name).qposadr[0]] = v
+        self.data.ctrl[:] = q
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self) -> None:
+        self.data.xfrc_applied[self._p1, 2] = -self.scene.magnet_n   # the magnet holding P1 down (III-A)
+        mujoco.mj_step(self.model, self.data)
+        if not np.isfinite(self.data.qpos).all() or np.abs(self.data.qvel).max() > 1e3:
+            raise SimulationUnstable(f"simulation diverged at t = {self.data.time:.4f} s")
+
+    def _raw_force(self) -> np.ndarray:
+        # The sensor reads in the gripper's frame, which turns with the yaw joint: back to the table's axes.
+        f = self.data.sensordata[self._f: self._f + 3].copy()
+        c, s = np.cos(self.data.sensordata[self._enc[3]]), np.sin(self.data.sensordata[self._enc[3]])
+        f[:2] = [c * f[0] - s * f[1], s * f[0] + c * f[1]]
+        return f
+
+    def force(self) -> np.ndarray:
+        """Finger force (N, table axes, z up), tared, with sensor noise."""
+        return self._raw_force() - self.tare + self.rng.normal(0.0, self.move.force_noise_n, 3)
+
+    def encoders(self) -> np.ndarray:
+        """Joint positions: x, y, z in mm, yaw in radians."""
+        e = np.array([self.data.sensordata[a] for a in self._enc])
+        e[:3] *= 1e3
+        return e
+
+    def command(self) -> np.ndarray:
+        c = self.data.ctrl.copy()
+        c[:3] *= 1e3
+        return c
+
+    def settle(self, seconds: float) -> None:
+        for _ in range(int(seconds / self.scene.timestep)):
+            self.step()
+
+    def tare_sensor(self) -> None:
+        """Zero the force sensor on what it reads now (the piece's weight hanging free)."""
+        self.tare = self._raw_force()
+
+    def _log(self, f: np.ndarray, u: np.ndarray | None = None) -> None:
+        tr = self.trace
+        tr["t"].append(self.data.time)
+        tr["z_cmd_mm"].append(self.data.ctrl[2] * 1e3)
+        tr["fz_n"].append(float(f[2]))
+        tr["fu_n"].append(float(f[:2] @ u) if u is not None else 0.0)
+        tr["z_enc_mm"].append(float(self.data.sensordata[self._enc[2]] * 1e3))
+
+    def guarded_down(self, z_end_mm: float, speed_mm_s: float, force_n: float) -> float | None:
+        """Lower until the vertical finger force changes by ``force_n``: the z encoder there (mm), or None."""
+        dz = speed_mm_s * 1e-3 * self.scene.timestep
+        while self.data.ctrl[2] > z_end_mm * 1e-3:
+            self.data.ctrl[2] -= dz
+            self.step()
+            f = self.force()
+            self._log(f)
+            if abs(f[2]) > force_n:
+                return float(self.encoders()[2])
+        return None
+
+    def slide(self, direction: np.ndarray, distance_mm: float, speed_mm_s: float, stop,
+              press_mm: float | None = None) -> bool:
+        """Move the gripper along ``direction`` (unit, plane) until ``stop(force, encoders)`` or the distance.
+
+        With ``press_mm`` the z set point follows the z encoder that far below it: force control that keeps
+        a light press on whatever is underneath, and lets the piece go down when it loses contact.
+        """
+        d = np.asarray(direction, float) * speed_mm_s * 1e-3 * self.scene.timestep
+        n = int(distance_mm / (speed_mm_s * self.scene.timestep))
+        for _ in range(max(1, n)):
+            self.data.ctrl[:2] += d
+            if press_mm is not None:
+                self.data.ctrl[2] = self.data.sensordata[self._enc[2]] - press_mm * 1e-3
+            self.step()
+            f = self.force()
+            self._log(f, direction)
+            if stop(f, self.encoders()):
+                return True
+        return False
+
+    def finish_trace(self) -> dict:
+        return {k: np.array(v) for k, v in self.trace.items()}
+
+
+def _verdict_from_height(h_mm: float | None, t_mm: float, move: GuardedMoveConfig) -> Verdict:
+    if h_mm is None:
+        return Verdict.UNDECIDABLE
+    h = h_mm / t_mm
+    if h < move.seated_fraction:
+        return Verdict.CORRECT
+    if h > move.blocked_fraction:
+        return Verdict.INCORRECT
+    return Verdict.UNDECIDABLE
+
+
+def _start(fixed_mm, moving_mm, error, scene, move, seed) -> PairSim:
+    """Raw positioning over the proposed pose with the robot's error, then tare the sensor."""
+    sim = PairSim(fixed_mm, moving_mm, scene, move, seed)
+    sim.place(error[0], error[1], scene.thickness_mm + move.start_gap_mm, np.deg2rad(error[2]))
+    sim.settle(move.settle_s)
+    sim.tare_sensor()
+    return sim
 
 
 def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -76,62 +230,69 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     -------
     Attempt
     """
-    xml, _ = pair_scene_xml(fixed_mm, moving_mm, scene)
-    model = mujoco.MjModel.from_xml_string(xml)
-    data = mujoco.MjData(model)
-    rng = np.random.default_rng(seed)
-    t = scene.thickness_mm * 1e-3
-    p1 = model.body("p1").id
-    f_adr = model.sensor("finger_force").adr[0]
-    z_adr = model.sensor("enc_z").adr[0]
-    target = np.array([error[0] * 1e-3, error[1] * 1e-3, t + move.start_gap_mm * 1e-3, np.deg2rad(error[2])])
-    data.qpos[model.joint("x").qposadr[0]] = target[0]
-    data.qpos[model.joint("y").qposadr[0]] = target[1]
-    data.qpos[model.joint("z").qposadr[0]] = target[2]
-    data.qpos[model.joint("yaw").qposadr[0]] = target[3]
-    data.ctrl[:] = target
-    mujoco.mj_forward(model, data)
+    sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
+    # Command a little below the table: the compliant servo presses and the contact shows.
+    h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
+    return Attempt(_verdict_from_height(h, scene.thickness_mm, move), h, sim.finish_trace(),
+                   simulator_truth(sim.data))
 
-    def step():
-        data.xfrc_applied[p1, 2] = -scene.magnet_n   # the magnet holding P1 down (III-A)
-        mujoco.mj_step(model, data)
-        if not np.isfinite(data.qpos).all() or np.abs(data.qvel).max() > 1e3:
-            raise SimulationUnstable(f"simulation diverged at t = {data.time:.4f} s")
 
-    def sensed_fz() -> float:
-        # Force on the piece from the gripper, in the site frame (z up): weight held plus contact.
-        return float(data.sensordata[f_adr + 2]) + rng.normal(0.0, move.force_noise_n)
+def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                  scene: SceneConfig = SceneConfig(), move: GuardedMoveConfig = GuardedMoveConfig(),
+                  trans: TransitionConfig = TransitionConfig(), seed: int = 0) -> Attempt:
+    """The guarded move, then transition moves that remove the translation error when it is blocked.
 
-    for _ in range(int(move.settle_s / scene.timestep)):
-        step()
-    tare = np.mean([sensed_fz() for _ in range(20)])
-    times, zc, fz, enc = [], [], [], []
-    z_cmd = target[2]
-    contact = None
-    z_end = -0.5e-3  # command a little below the table: the servo presses, the contact shows
-    dz = move.speed_mm_s * 1e-3 * scene.timestep
-    while z_cmd > z_end:
-        z_cmd -= dz
-        data.ctrl[2] = z_cmd
-        step()
-        f = sensed_fz() - tare
-        times.append(data.time)
-        zc.append(z_cmd * 1e3)
-        fz.append(f)
-        enc.append(float(data.sensordata[z_adr]) * 1e3)
-        # Contact: the gripper's pull on the piece changes as something below takes its weight.
-        if abs(f) > move.contact_force_n:
-            contact = enc[-1]
+    Same parameters as :func:`attempt_mating`.  The direction P1G1 comes from
+    the proposed pose (P1's centroid to P2's), as the robot's plan knows it.
+    """
+    from shapely.geometry import Polygon
+
+    sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
+    t = scene.thickness_mm
+    h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
+    verdict = _verdict_from_height(h, t, move)
+    if verdict != Verdict.INCORRECT:
+        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
+    g1 = np.asarray(Polygon(fixed_mm).centroid.coords[0])
+    g2 = np.asarray(Polygon(moving_mm).centroid.coords[0])
+    u = (g2 - g1) / np.linalg.norm(g2 - g1)      # along P1G1, away from P1
+    v = np.array([-u[1], u[0]])
+    start = sim.command()[:2]                    # where the robot put P2 (proposed pose + its error)
+    k_max = int(round(trans.lateral_range_mm / trans.lateral_step_mm))
+    offsets = [0.0] + [s * k * trans.lateral_step_mm for k in range(1, k_max + 1) for s in (1, -1)]
+    slides = 0
+    for off in offsets:
+        # Lift clear, go back towards P1 (so P2 overlaps it), press lightly on its top.
+        sim.data.ctrl[2] = (t + 0.5) * 1e-3
+        sim.settle(0.02)
+        xy = start - trans.back_mm * u + off * v
+        sim.data.ctrl[:2] = xy * 1e-3
+        sim.settle(0.03)
+        sim.tare_sensor()
+        hc = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
+        if hc is None:
+            continue
+        if hc / t < move.seated_fraction:        # it went straight in at this offset
+            verdict, h = Verdict.CORRECT, hc
             break
-    trace = {"t": np.array(times), "z_cmd_mm": np.array(zc), "fz_n": np.array(fz), "z_enc_mm": np.array(enc)}
-    truth = simulator_truth(data)
-    if contact is None:
-        return Attempt(Verdict.UNDECIDABLE, None, trace, truth)
-    h = contact / scene.thickness_mm
-    if h < move.seated_fraction:
-        verdict = Verdict.CORRECT
-    elif h > move.blocked_fraction:
-        verdict = Verdict.INCORRECT
+        sim.data.ctrl[2] = (hc - trans.press_mm) * 1e-3
+        sim.settle(0.02)
+        slides += 1
+        dropped = sim.slide(u, trans.back_mm + trans.slide_mm, trans.speed_mm_s,
+                            lambda f, e: e[2] < move.seated_fraction * t,   # contact with P1's top lost
+                            press_mm=trans.press_mm)
+        if not dropped:
+            continue
+        # Down onto the table under the light press; only a piece that reaches it is tested for interlock.
+        sim.data.ctrl[2] = -trans.press_mm * 1e-3
+        sim.settle(0.04)
+        if sim.encoders()[2] > trans.home_fraction * t:
+            continue
+        interlocked = sim.slide(u, trans.pull_mm, trans.speed_mm_s,
+                                lambda f, e: abs(f[:2] @ u) > trans.interlock_force_n, press_mm=trans.press_mm)
+        if interlocked:
+            verdict, h = Verdict.CORRECT, float(sim.encoders()[2])
+            break
     else:
-        verdict = Verdict.UNDECIDABLE
-    return Attempt(verdict, contact, trace, truth)
+        verdict = Verdict.INCORRECT
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data), slides)

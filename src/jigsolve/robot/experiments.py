@@ -10,8 +10,11 @@ from shapely import affinity
 
 from ..synth.cut import Cut, CutConfig
 from ..verify.protocol import Verdict
-from .controllers import GuardedMoveConfig, attempt_mating
+from .controllers import GuardedMoveConfig, TransitionConfig, attempt_mating, search_mating
 from .scene import SceneConfig, check_outline
+
+
+STRATEGIES = ("guarded", "transition")
 
 
 @dataclass(frozen=True)
@@ -21,9 +24,22 @@ class SweepConfig:
     cell_mm: float = 25.0              # grid cell of the cut, mm (the piece size without tabs)
     cut_seed: int = 0
     samples: int = 60                  # outline points per side
-    translation_residual_mm: float = 0.05   # radius of the random translation error added to each trial
+    translation_residual_mm: float = 0.3    # radius of the random translation error added to each trial
+    strategy: str = "transition"       # "guarded" (the guarded move alone) or "transition" (then transition moves)
     scene: SceneConfig = field(default_factory=SceneConfig)
     move: GuardedMoveConfig = field(default_factory=GuardedMoveConfig)
+    transition: TransitionConfig = field(default_factory=TransitionConfig)
+
+    def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise ValueError(f"unknown strategy {self.strategy!r}; choose from {', '.join(STRATEGIES)}")
+
+
+def mate(fixed_mm: np.ndarray, moving_mm: np.ndarray, error, cfg: "SweepConfig", seed: int):
+    """One mating attempt with the configured strategy."""
+    if cfg.strategy == "guarded":
+        return attempt_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, seed=seed)
+    return search_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, seed=seed)
 
 
 def mating_pair(cfg: SweepConfig = SweepConfig()) -> tuple[np.ndarray, np.ndarray]:
@@ -85,8 +101,7 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
             sign = rng.choice([-1.0, 1.0])
             r = cfg.translation_residual_mm * np.sqrt(rng.uniform())
             phi = rng.uniform(0, 2 * np.pi)
-            att = attempt_mating(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg.scene, cfg.move,
-                                 seed=int(rng.integers(1 << 31)))
+            att = mate(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg, seed=int(rng.integers(1 << 31)))
             verdicts[att.verdict.value] += 1
             ok += att.verdict == Verdict.CORRECT
             done += 1
