@@ -453,6 +453,48 @@ def cmd_robot_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_robot_assemble(args: argparse.Namespace) -> int:
+    from .model import read_solution
+    from .robot.assembly import assemble_in_simulation, draw_assembly
+    from .robot.experiments import SweepConfig
+
+    if args.pieces is not None and args.pieces < 1:
+        raise UsageError(f"--pieces must be at least 1, got {args.pieces}")
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise UsageError(f"--out must name a .png file, got {out}")
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists; pass --force to replace it")
+    try:
+        sol = read_solution(args.solution)
+    except (OSError, ValueError) as e:
+        raise UsageError(str(e)) from None
+    cfg = SweepConfig(strategy=args.strategy, cell_mm=args.cell_mm)
+    try:
+        if args.quiet:
+            results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed)
+        else:
+            update, bar = _progress("matings")
+            with bar:
+                results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed, progress=update)
+    except ValueError as e:
+        raise UsageError(f"{args.solution}: {e}") from None
+    counts: dict[str, int] = {}
+    for r in results:
+        v = r.verdict.value if r.verdict else "first piece / no placed neighbour"
+        counts[v] = counts.get(v, 0) + 1
+        if not args.quiet:
+            with_ = f"with piece {r.neighbour}" if r.neighbour is not None else "placed alone"
+            print(f"piece {r.piece} at ({r.row}, {r.col}) {with_}: {v}"
+                  + (f" after {r.slides} transition slides" if r.slides else ""))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    import cv2
+    cv2.imwrite(str(out), draw_assembly(results, outlines))
+    print(f"{len(results)} pieces, verdicts {counts}; wrote {out} (top-down drawing: green correct, red "
+          "incorrect, yellow undecidable, grey not mated)")
+    return 0 if all(r.verdict in (None,) or r.verdict.value == "correct" for r in results) else 1
+
+
 # ---------------------------------------------------------------- main -----
 
 def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:
@@ -574,6 +616,21 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("--json", action="store_true", help="print one JSON object: angle -> success rate")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
     rs.set_defaults(func=cmd_robot_sweep)
+    ra = rsub.add_parser("assemble", help="assemble a solved puzzle piece by piece in simulation",
+                         description="Mate every piece of SOLUTION.json, in row-major order, with a neighbour "
+                         "placed before it, at the pose the solution gives it plus a random robot error; report "
+                         "each mating's verdict and write a top-down drawing of the result. Exit code 0 when every "
+                         "mating is verified correct, 1 otherwise, 2 for unusable input.")
+    ra.add_argument("solution", metavar="SOLUTION.json", help="a solution written by jigsolve solve")
+    ra.add_argument("--pieces", type=int, default=None, help="only the first N pieces (default: all)")
+    ra.add_argument("--out", default="robot_assembly.png", help="the drawing to write (default: %(default)s)")
+    ra.add_argument("--cell-mm", type=float, default=25.0, help="size of a grid cell in mm (default: %(default)s)")
+    ra.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
+                    help="mating strategy (default: %(default)s)")
+    ra.add_argument("--seed", type=int, default=0, help="random seed of the robot errors (default: %(default)s)")
+    ra.add_argument("--force", action="store_true", help="replace an existing drawing")
+    ra.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
+    ra.set_defaults(func=cmd_robot_assemble)
     r.set_defaults(func=lambda a: (r.print_help(), 2)[1])
     return p
 

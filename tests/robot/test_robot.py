@@ -102,3 +102,30 @@ def test_transition_moves_do_not_force_a_wrong_mating(pair):
     other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
     r = search_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
     assert r.verdict == Verdict.INCORRECT and r.slides > 3
+
+
+def test_assembling_a_solution_checks_every_mating_and_catches_a_swap():
+    from jigsolve.model import PuzzleSolution, Solution
+    from jigsolve.robot.assembly import assemble_in_simulation, draw_assembly
+    from jigsolve.synth import SynthConfig, make_synth
+
+    truth = make_synth(SynthConfig(cut=CutConfig(2, 3), seed=4)).truth
+    results, outlines = assemble_in_simulation(truth, seed=1)
+    assert [r.verdict for r in results[1:]] == [Verdict.CORRECT] * 5 and results[0].neighbour is None
+    assert draw_assembly(results, outlines).shape[2] == 3
+    # Swap the pieces of two cells (keeping each cell's transform): a wrong solution.
+    pz = truth.puzzles[0]
+    pl = sorted(pz.placements, key=lambda p: (p.row, p.col))
+    a, b = pl[1], pl[4]
+    src = {p.id: np.asarray(p.outline, float).mean(axis=0) for p in truth.pieces}
+
+    def put(piece, cell):  # ``piece`` at ``cell``'s place: its centre where that cell's piece had its centre
+        T = cell.transform.copy()
+        T[:, 2] = cell.transform[:, :2] @ src[cell.piece] + cell.transform[:, 2] - T[:, :2] @ src[piece]
+        return replace(cell, piece=piece, transform=T)
+
+    swapped = [put(b.piece, p) if p is a else put(a.piece, p) if p is b else p for p in pl]
+    wrong = Solution((PuzzleSolution(pz.rows, pz.cols, tuple(swapped)),), truth.pieces, (), (), truth.stats)
+    res, _ = assemble_in_simulation(wrong, seed=1)
+    bad = {r.piece for r in res if r.verdict == Verdict.INCORRECT}
+    assert bad and bad <= {a.piece, b.piece} | {r.piece for r in res if r.neighbour in (a.piece, b.piece)}

@@ -5,8 +5,10 @@ model) and the robot's own joint encoders only; the simulator's ground truth
 goes into a separate field that is never read by a decision:
 
 - :func:`attempt_mating`: raw positioning over the proposed pose and a guarded
-  move down until the finger force shows contact.  Contact near the table:
-  the piece went in; near the fixed piece's top: it is blocked.
+  move down until the finger force shows contact.  Contact near the fixed
+  piece's top: it is blocked.  Contact near the table: the piece went down,
+  and a pull away from P1 tells a mated piece (it resists: the tab is held by
+  the blank's neck) from one that merely lies beside P1.
 - :func:`search_mating`: when the guarded move is blocked, transition moves
   remove the translation error.  The robot presses P2 lightly on P1's top and
   slides it along P1G1 (away from P1's centre of gravity) until contact with
@@ -233,8 +235,28 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
     # Command a little below the table: the compliant servo presses and the contact shows.
     h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
-    return Attempt(_verdict_from_height(h, scene.thickness_mm, move), h, sim.finish_trace(),
-                   simulator_truth(sim.data))
+    verdict = _verdict_from_height(h, scene.thickness_mm, move)
+    if verdict == Verdict.CORRECT and not _interlocked(sim, _away_from(fixed_mm, moving_mm), TransitionConfig()):
+        verdict = Verdict.INCORRECT   # down on the table but not held by P1: it is not mated with it
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
+
+
+def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
+    """Unit vector along P1G1, from P1's centre of gravity towards P2's, from the proposed pose."""
+    from shapely.geometry import Polygon
+
+    g1 = np.asarray(Polygon(fixed_mm).centroid.coords[0])
+    g2 = np.asarray(Polygon(moving_mm).centroid.coords[0])
+    return (g2 - g1) / max(float(np.linalg.norm(g2 - g1)), 1e-12)
+
+
+def _interlocked(sim: PairSim, u: np.ndarray, trans: TransitionConfig) -> bool:
+    """Pull P2, down on the table, away from P1: a mated piece resists (the tab held by the blank's neck)."""
+    sim.data.ctrl[2] = -trans.press_mm * 1e-3
+    sim.settle(0.02)
+    sim.tare_sensor()
+    return sim.slide(u, trans.pull_mm, trans.speed_mm_s, lambda f, e: abs(f[:2] @ u) > trans.interlock_force_n,
+                     press_mm=trans.press_mm)
 
 
 def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -245,18 +267,18 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
     Same parameters as :func:`attempt_mating`.  The direction P1G1 comes from
     the proposed pose (P1's centroid to P2's), as the robot's plan knows it.
     """
-    from shapely.geometry import Polygon
-
     sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
     t = scene.thickness_mm
+    u = _away_from(fixed_mm, moving_mm)
+    v = np.array([-u[1], u[0]])
     h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
     verdict = _verdict_from_height(h, t, move)
-    if verdict != Verdict.INCORRECT:
+    if verdict == Verdict.CORRECT:
+        if not _interlocked(sim, u, trans):
+            verdict = Verdict.INCORRECT   # down on the table but not held by P1: not mated with it
         return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
-    g1 = np.asarray(Polygon(fixed_mm).centroid.coords[0])
-    g2 = np.asarray(Polygon(moving_mm).centroid.coords[0])
-    u = (g2 - g1) / np.linalg.norm(g2 - g1)      # along P1G1, away from P1
-    v = np.array([-u[1], u[0]])
+    if verdict == Verdict.UNDECIDABLE:
+        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
     start = sim.command()[:2]                    # where the robot put P2 (proposed pose + its error)
     k_max = int(round(trans.lateral_range_mm / trans.lateral_step_mm))
     offsets = [0.0] + [s * k * trans.lateral_step_mm for k in range(1, k_max + 1) for s in (1, -1)]
@@ -272,9 +294,11 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
         hc = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
         if hc is None:
             continue
-        if hc / t < move.seated_fraction:        # it went straight in at this offset
-            verdict, h = Verdict.CORRECT, hc
-            break
+        if hc / t < move.seated_fraction:        # it went straight down at this offset: held by P1?
+            if _interlocked(sim, u, trans):
+                verdict, h = Verdict.CORRECT, hc
+                break
+            continue
         sim.data.ctrl[2] = (hc - trans.press_mm) * 1e-3
         sim.settle(0.02)
         slides += 1
@@ -288,9 +312,7 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
         sim.settle(0.04)
         if sim.encoders()[2] > trans.home_fraction * t:
             continue
-        interlocked = sim.slide(u, trans.pull_mm, trans.speed_mm_s,
-                                lambda f, e: abs(f[:2] @ u) > trans.interlock_force_n, press_mm=trans.press_mm)
-        if interlocked:
+        if _interlocked(sim, u, trans):
             verdict, h = Verdict.CORRECT, float(sim.encoders()[2])
             break
     else:
