@@ -42,6 +42,7 @@ class PairCost:
         else:
             self.dense = cand.dense
         self.overrides: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
+        self.confirmed: dict[tuple[int, int], tuple[int, int]] = {}   # side -> its verified mate
         self._cache: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
 
     def __call__(self, a: tuple[int, int], b: tuple[int, int]) -> float:
@@ -49,6 +50,8 @@ class PairCost:
         key = (a, b) if a <= b else (b, a)
         if key in self.overrides:
             return self.overrides[key]
+        if self.confirmed and (self.confirmed.get(a, b) != b or self.confirmed.get(b, a) != a):
+            return BIG  # one of the two sides is verified to mate another side
         # The beam asks for the same matings over and over: keep answers as Python floats.
         hit = self._cache.get(key)
         if hit is None:
@@ -72,6 +75,16 @@ class PairCost:
     def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
         """Feedback from verification (Fig. 1): fix the cost of one mating."""
         self.overrides[(a, b) if a <= b else (b, a)] = value
+
+    def confirm(self, a: tuple[int, int], b: tuple[int, int]) -> None:
+        """A mating verified correct (Fig. 1): its cost becomes 0, and every other mating of either side
+        "almost infinity" (the rest of its row and column of the score matrix)."""
+        self.set(a, b, 0.0)
+        self.confirmed[a], self.confirmed[b] = b, a
+
+    def reject(self, a: tuple[int, int], b: tuple[int, int]) -> None:
+        """A mating verified incorrect (Fig. 1): "almost infinity"."""
+        self.set(a, b, BIG)
 
     def flats(self, pid: int) -> list[int]:
         return [k for k, kind in enumerate(self.kinds[pid]) if kind == "flat"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from ..match import MatchConfig, all_pairs
+from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
 from .interior import beam_fill, BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
@@ -110,19 +110,25 @@ class Assembly:
 
 
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
-             rejected: tuple = (), stats: dict | None = None) -> Assembly:
+             rejected: tuple = (), stats: dict | None = None,
+             matching: tuple[Candidates, PairCost] | None = None) -> Assembly:
     """Solve one puzzle from its pieces: match all sides, the frame by ATSP, the interior by beam search, poses.
 
     Pieces that cannot be placed are listed in ``unplaced`` with the reason;
     ``complete`` is True when every cell of the grid is filled and no piece
-    is left over.
+    is left over.  ``matching`` passes the candidates and a cost (with the
+    verification loop's feedback in it) from an earlier call instead of
+    matching again.
     """
     timings: dict[str, float] = {}
     messages: list[str] = []
     by_id = {p.id: p for p in pieces}
     t0 = time.perf_counter()
-    cand = all_pairs(pieces, cfg.match, workers=workers)
-    cost = PairCost(pieces, cand)
+    if matching is None:
+        cand = all_pairs(pieces, cfg.match, workers=workers)
+        cost = PairCost(pieces, cand)
+    else:
+        cand, cost = matching
     timings["match"] = time.perf_counter() - t0
     flats = {p.id: cost.flats(p.id) for p in pieces}
     corners = {p for p, f in flats.items() if len(f) == 2}

@@ -1,14 +1,15 @@
 """What a verifier is (Burdea & Wolfson, Fig. 1).
 
-The solver proposes matings of its global solution; a verifier (a robot, a
-person, a simulation) tries each and answers correct, incorrect or
-undecidable.  The feedback loop then sets the mating's score to 0 (correct)
-or "almost infinity" (incorrect) and solves again.
+The solver proposes the matings of its global solution; a verifier (a robot,
+a person, a simulation) tries each and answers correct, incorrect or
+undecidable.  The feedback loop (:mod:`jigsolve.verify.loop`) then sets the
+mating's score to 0 (correct, with "almost infinity" for every other mating of
+its two sides) or to "almost infinity" (incorrect) and solves again.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol
 
@@ -21,17 +22,23 @@ class Verdict(str, Enum):
     UNDECIDABLE = "undecidable"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Mating:
-    """Two pieces and the proposed pose of ``moving`` relative to ``fixed``.
+    """A proposed mating: two pieces and where the solution puts each.
 
-    ``fixed`` and ``moving`` are outlines (n, 2) in mm in their own frames;
-    ``pose`` (2 x 3) maps the moving piece's frame into the fixed piece's.
+    ``fixed_pose`` and ``moving_pose`` (2 x 3) map each piece's scan pixels
+    into the assembled picture (the solution's placements); ``fixed_side`` and
+    ``moving_side`` are the sides (front view) the solution mates;
+    ``mm_per_px`` scales the assembled picture to the physical puzzle.
     """
 
-    fixed: np.ndarray
-    moving: np.ndarray
-    pose: np.ndarray = field(default_factory=lambda: np.array([[1.0, 0, 0], [0, 1.0, 0]]))
+    fixed: int
+    moving: int
+    fixed_side: int
+    moving_side: int
+    fixed_pose: np.ndarray
+    moving_pose: np.ndarray
+    mm_per_px: float = 0.1
 
 
 class Verifier(Protocol):

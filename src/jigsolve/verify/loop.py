@@ -1,0 +1,105 @@
+"""The verification feedback loop (Burdea & Wolfson, Fig. 1).
+
+Solve; verify the matings of the proposed *global* solution; feed the
+verdicts back into the score matrix (correct: 0, and "almost infinity" for
+the rest of that row and column; incorrect: "almost infinity"); solve again,
+until every mating of the solution is verified correct, the solver proposes
+no mating it has not tried, or the rounds run out.  Matching runs once; only
+the global assembly is repeated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..assemble import AssemblyConfig, assemble
+from ..assemble.sides import OPPOSITE, RIGHT, BOTTOM, STEP, PairCost, facing
+from ..match import all_pairs
+from ..model import Piece
+from .protocol import Mating, Verdict, Verifier
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    max_rounds: int = 6
+    cell_mm: float = 25.0   # physical size of a grid cell, for the verifier
+
+
+@dataclass(frozen=True)
+class LoopRound:
+    round: int
+    matings: int        # matings in this round's solution
+    verified: int       # of them, newly verified this round
+    correct: int        # of the new ones
+    incorrect: int
+    undecidable: int
+    all_correct: bool   # every mating of this round's solution verified correct
+
+
+@dataclass
+class LoopResult:
+    assembly: object                         # the last round's Assembly
+    rounds: list[LoopRound] = field(default_factory=list)
+    verdicts: dict = field(default_factory=dict)   # ((piece, side), (piece, side)) -> Verdict
+
+
+def solution_matings(cells: dict) -> list[tuple[tuple[int, int], tuple[int, int], int]]:
+    """The solution's matings: ((piece, side), (piece, side), direction) for each right and lower neighbour."""
+    out = []
+    for (r, c), (pid, o) in sorted(cells.items()):
+        for d in (RIGHT, BOTTOM):
+            dr, dc = STEP[d]
+            nb = cells.get((r + dr, c + dc))
+            if nb is not None:
+                out.append(((pid, facing(o, d)), (nb[0], facing(nb[1], OPPOSITE[d])), d))
+    return out
+
+
+def _key(a, b):
+    return (a, b) if a <= b else (b, a)
+
+
+def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConfig = AssemblyConfig(),
+                      loop: LoopConfig = LoopConfig(), workers: int = 1, progress=None) -> LoopResult:
+    """Solve, verify the global solution's matings, feed the verdicts back, solve again (Fig. 1).
+
+    Parameters
+    ----------
+    pieces : list of Piece
+    verifier : Verifier
+        Tries a :class:`Mating` and answers a :class:`Verdict`.
+    progress : callable, optional
+        ``progress(round, done, total)`` per verified mating.
+    """
+    cand = all_pairs(pieces, cfg.match, workers=workers)
+    cost = PairCost(pieces, cand)
+    result = LoopResult(None)
+    for k in range(loop.max_rounds):
+        asm = assemble(pieces, cfg, workers=workers, matching=(cand, cost))
+        result.assembly = asm
+        if asm.cells is None or not asm.solution.puzzles:
+            break
+        poses = {pl.piece: pl.transform for pl in asm.solution.puzzles[0].placements}
+        pitch = float(asm.solution.stats.get("assembly", {}).get("pitch_px") or 1.0)
+        matings = solution_matings(asm.cells)
+        new = [m for m in matings if _key(m[0], m[1]) not in result.verdicts]
+        counts = {v: 0 for v in Verdict}
+        for i, (a, b, _) in enumerate(new):
+            v = verifier.verify(Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch))
+            result.verdicts[_key(a, b)] = v
+            counts[v] += 1
+            if v == Verdict.CORRECT:
+                cost.confirm(a, b)
+            elif v == Verdict.INCORRECT:
+                cost.reject(a, b)
+            if progress:
+                progress(k + 1, i + 1, len(new))
+        all_correct = all(result.verdicts[_key(a, b)] == Verdict.CORRECT for a, b, _ in matings)
+        result.rounds.append(LoopRound(k + 1, len(matings), len(new), counts[Verdict.CORRECT],
+                                       counts[Verdict.INCORRECT], counts[Verdict.UNDECIDABLE], all_correct))
+        if all_correct or not new:
+            break
+    else:
+        # Rounds ran out: solve once more with the last feedback (its new matings are unverified).
+        result.assembly = assemble(pieces, cfg, workers=workers, matching=(cand, cost))
+    return result

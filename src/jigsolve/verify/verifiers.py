@@ -1,0 +1,96 @@
+"""Verifiers: the simulated robot, and an oracle from the ground truth for testing the loop."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import Solution
+from .protocol import Mating, Verdict
+
+
+class OracleVerifier:
+    """Answers from the ground truth: correct when the two pieces are neighbours there and the solution
+    puts one where the truth puts it relative to the other (turn within ``max_turn_deg``, shift within
+    ``max_shift`` of a piece's size).  For testing and measuring the feedback loop itself: it reads the
+    truth, so it is no sensing verifier."""
+
+    def __init__(self, truth: Solution, to_truth: dict[int, int], max_turn_deg: float = 10.0,
+                 max_shift: float = 0.2):
+        self.to_truth = to_truth
+        self.cell, self.pose = {}, {}
+        for k, pz in enumerate(truth.puzzles):
+            for pl in pz.placements:
+                self.cell[pl.piece] = (k, pl.row, pl.col)
+                self.pose[pl.piece] = pl.transform
+        self.centre = {p.id: np.asarray(p.outline, float).mean(axis=0) for p in truth.pieces if p.outline is not None}
+        sizes = [np.ptp(np.asarray(p.outline, float), axis=0).mean() for p in truth.pieces if p.outline is not None]
+        self.size = float(np.median(sizes)) if sizes else 1.0
+        self.max_turn, self.max_shift = np.deg2rad(max_turn_deg), max_shift
+        self.calls = 0
+
+    @staticmethod
+    def _relative(ta: np.ndarray, tb: np.ndarray) -> np.ndarray:
+        """inv(tb) o ta: piece a's scan pixels into piece b's scan pixels."""
+        A = np.vstack([ta, [0, 0, 1]])
+        B = np.vstack([tb, [0, 0, 1]])
+        return (np.linalg.inv(B) @ A)[:2]
+
+    def verify(self, mating: Mating) -> Verdict:
+        self.calls += 1
+        a, b = self.to_truth.get(mating.fixed), self.to_truth.get(mating.moving)
+        if a is None or b is None or a not in self.cell or b not in self.cell:
+            return Verdict.UNDECIDABLE
+        (ka, ra, ca), (kb, rb, cb) = self.cell[a], self.cell[b]
+        if ka != kb or abs(ra - rb) + abs(ca - cb) != 1:
+            return Verdict.INCORRECT
+        sol = self._relative(mating.fixed_pose, mating.moving_pose)
+        tru = self._relative(self.pose[a], self.pose[b])
+        turn = np.arctan2(sol[1, 0], sol[0, 0]) - np.arctan2(tru[1, 0], tru[0, 0])
+        turn = abs((turn + np.pi) % (2 * np.pi) - np.pi)
+        # where each puts piece a's centre, in b's scan pixels
+        c = np.append(self.centre.get(a, np.zeros(2)), 1.0)
+        shift = float(np.linalg.norm(sol @ c - tru @ c))
+        ok = turn < self.max_turn and shift < self.max_shift * self.size
+        return Verdict.CORRECT if ok else Verdict.INCORRECT
+
+
+@dataclass
+class RobotVerifier:
+    """The simulated robot tries each mating with the physical pieces.
+
+    ``outlines_px`` are the pieces' true shapes in their scans' pixels (from
+    the generator's ground truth, keyed by the solution's piece ids): the
+    simulated world is built from them, placed where the solution's poses put
+    them, while the robot decides from its sensors only.
+    """
+
+    outlines_px: dict[int, np.ndarray]
+    strategy: str = "transition"
+    error_mm: float = 0.2
+    error_deg: float = 0.5
+    seed: int = 0
+    calls: int = field(default=0, init=False)
+
+    def verify(self, mating: Mating) -> Verdict:
+        from ..robot.experiments import SweepConfig, mate
+
+        if mating.fixed not in self.outlines_px or mating.moving not in self.outlines_px:
+            return Verdict.UNDECIDABLE
+
+        def placed(pid, pose):
+            pts = np.asarray(self.outlines_px[pid], float)
+            return (pts @ pose[:, :2].T + pose[:, 2]) * mating.mm_per_px
+
+        rng = np.random.default_rng([self.seed, self.calls])
+        self.calls += 1
+        r = self.error_mm * np.sqrt(rng.uniform())
+        phi = rng.uniform(0, 2 * np.pi)
+        err = (r * np.cos(phi), r * np.sin(phi), rng.uniform(-self.error_deg, self.error_deg))
+        try:
+            att = mate(placed(mating.fixed, mating.fixed_pose), placed(mating.moving, mating.moving_pose), err,
+                       SweepConfig(strategy=self.strategy), seed=int(rng.integers(1 << 31)))
+        except ValueError:  # an outline the scene cannot build (e.g. it self-intersects where placed)
+            return Verdict.UNDECIDABLE
+        return att.verdict
