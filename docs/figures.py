@@ -1,6 +1,7 @@
 """Make the README's figures: simulated scans beside real ones from ../shared/data.
 
-Run from the project's root:  .venv/bin/python docs/figures.py  (and --solved after benchmarks/solve.py --part real)
+Run from the project's root:  .venv/bin/python docs/figures.py  (and --solved after benchmarks/solve.py --part real;
+--robot for the force traces of two simulated matings)
 Writes docs/img/real_vs_synthetic.jpg and docs/img/overlays.jpg (small, committed: the README shows them).
 """
 
@@ -83,7 +84,8 @@ def solved_figure() -> None:
     panels = []
     for name, label in [("real_horses-numbered-104", "horses-numbered-104 (backs, numbered in order)"),
                         ("real_starwars-48", "starwars-48"), ("real_bluesclues-24_puzzle1_2.jpg", "bluesclues-24"),
-                        ("real_toystory-48", "toystory-48 (wrong)")]:
+                        ("real_toystory-48", "toystory-48"), ("real_toystory-back-48",
+                                                              "toystory-back-48 (33 of 48; 2 misplaced)")]:
         path = out / name / "solution.png"
         if not path.exists():
             raise SystemExit(f"{path} is missing: run benchmarks/solve.py --part real first")
@@ -94,3 +96,29 @@ def solved_figure() -> None:
 
 if __name__ == "__main__" and len(__import__("sys").argv) > 1 and __import__("sys").argv[1] == "--solved":
     solved_figure()
+
+
+def robot_figure() -> None:
+    """docs/img/robot_traces.png: force traces of a blocked-then-searched mating and of a wrong one (Fig. 13)."""
+    from shapely.geometry import Polygon
+
+    from jigsolve.robot.controllers import search_mating
+    from jigsolve.robot.experiments import SweepConfig, mating_pair
+    from jigsolve.robot.plot import plot_traces
+    from jigsolve.synth.cut import Cut
+
+    fixed, moving = mating_pair(SweepConfig())
+    ok = search_mating(fixed, moving, (0.3, -0.2, 2.0), seed=1)
+    other = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed)).piece_outline(1, 0, 60) * 25.0
+    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    bad = search_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
+    a = plot_traces(ok.trace, title=f"true mating, robot error 0.36 mm and 2 deg: {ok.verdict.value} after "
+                    f"{ok.slides} transition slides")
+    b = plot_traces(bad.trace, title=f"wrong piece: {bad.verdict.value} after {bad.slides} slides")
+    out = ROOT / "docs" / "img" / "robot_traces.png"
+    cv2.imwrite(str(out), np.hstack([a, np.full((a.shape[0], 10, 3), 255, np.uint8), b]))
+    print(f"wrote {out} ({out.stat().st_size // 1024} KiB)")
+
+
+if __name__ == "__main__" and len(__import__("sys").argv) > 1 and __import__("sys").argv[1] == "--robot":
+    robot_figure()

@@ -252,11 +252,12 @@ def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
 
 def _interlocked(sim: PairSim, u: np.ndarray, trans: TransitionConfig) -> bool:
     """Pull P2, down on the table, away from P1: a mated piece resists (the tab held by the blank's neck)."""
-    sim.data.ctrl[2] = -trans.press_mm * 1e-3
+    # No press while pulling: friction on the table under a press would feel like a held tab.
+    sim.data.ctrl[2] = sim.data.sensordata[sim._enc[2]]
     sim.settle(0.02)
     sim.tare_sensor()
     return sim.slide(u, trans.pull_mm, trans.speed_mm_s, lambda f, e: abs(f[:2] @ u) > trans.interlock_force_n,
-                     press_mm=trans.press_mm)
+                     press_mm=0.0)
 
 
 def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float, float, float] = (0.0, 0.0, 0.0),
