@@ -15,7 +15,8 @@ from dataclasses import replace
 import numpy as np
 from shapely.geometry import Polygon
 
-from jigsolve.robot.experiments import SweepConfig, geometric_bound, mate, mating_pair, rotation_sweep
+from jigsolve.robot.experiments import (SweepConfig, four_piece_assembly, geometric_bound, mate, mating_pair,
+                                         rotation_sweep)
 from jigsolve.synth.cut import Cut, CutConfig
 
 
@@ -58,6 +59,10 @@ def main() -> None:
                       for s in (1, -1)}
     never_beats = all(rate == 0 for r in res.values() for a, rate in r["success_rate"].items()
                       if float(a) > max(bound.values()))
+    t0 = time.perf_counter()
+    four = [four_piece_assembly(base, seed=k) for k in range(args.trials)]
+    four_secs = (time.perf_counter() - t0) / max(1, len(four))
+    four_ok = sum(f["success"] for f in four)
     sc = base.scene
     print(f"two {base.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance {sc.clearance_mm:g} mm, "
           f"{args.trials} trials per angle (random sign, translation error up to {base.translation_residual_mm} mm):")
@@ -69,7 +74,17 @@ def main() -> None:
           f"+{bound_no_shift[1]:.2f} / -{bound_no_shift[-1]:.2f} deg; simulation never beats it: {never_beats}")
     for strategy, r in res.items():
         print(f"verdicts, {strategy}: true matings {r['confusion']['true']}, wrong matings {r['confusion']['wrong']}")
+    mis = [f["corner_misfit_mm"] for f in four]
+    print(f"four-piece 2 x 2 blocks (transition moves, robot error up to 0.3 mm and 1 deg): {four_ok} of {len(four)} "
+          f"assembled; the fourth piece met a corner misalignment of {min(mis):.2f} to {max(mis):.2f} mm "
+          f"(worst-case bound {four[0]['misfit_bound_mm']:.2f} mm); {four_secs:.1f} s per block")
+    fails = [f for f in four if not f["success"]]
+    if fails:
+        print("  failed blocks (verdicts of P2, P3, P4; misalignment): "
+              + "; ".join(f"{f['verdicts']} {f['corner_misfit_mm']:.2f} mm" for f in fails))
     print(json.dumps({"benchmark": "robot", "trials": args.trials, "strategies": res,
+                      "four_piece": {"assembled": four_ok, "trials": len(four), "seconds_per_block": round(four_secs, 2),
+                                     "blocks": four},
                       "geometric_bound_deg": {"plus": round(bound[1], 2), "minus": round(bound[-1], 2)},
                       "geometric_bound_no_shift_deg": {"plus": round(bound_no_shift[1], 2),
                                                        "minus": round(bound_no_shift[-1], 2)},

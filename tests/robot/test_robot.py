@@ -60,7 +60,7 @@ def test_decision_never_reads_the_ground_truth(pair, monkeypatch):
         raise AssertionError("the decision read the simulator's body state")
 
     monkeypatch.setattr(controllers.mujoco.MjData, "body", no_body)
-    monkeypatch.setattr(controllers, "simulator_truth", lambda data: {})
+    monkeypatch.setattr(controllers, "simulator_truth", lambda sim: {})
     b = attempt_mating(fixed, moving, (0, 0, 0.5), seed=3)
     assert b.truth == {} and a.truth
     assert a.verdict == b.verdict == Verdict.CORRECT
@@ -129,3 +129,13 @@ def test_assembling_a_solution_checks_every_mating_and_catches_a_swap():
     res, _ = assemble_in_simulation(wrong, seed=1)
     bad = {r.piece for r in res if r.verdict == Verdict.INCORRECT}
     assert bad and bad <= {a.piece, b.piece} | {r.piece for r in res if r.neighbour in (a.piece, b.piece)}
+
+
+def test_four_piece_block_and_the_misalignment_the_fourth_piece_meets():
+    from jigsolve.robot.experiments import four_piece_assembly, moved
+
+    r = four_piece_assembly(seed=3)
+    assert r["verdicts"] == ["correct"] * 3 and r["success"]
+    assert 0 <= r["corner_misfit_mm"] <= r["misfit_bound_mm"]
+    square = np.array([[0, 0], [2, 0], [2, 2], [0, 2.0]])
+    np.testing.assert_allclose(moved(square, (1.0, 0.0, np.pi / 2)), [[3, 0], [3, 2], [1, 2], [1, 0]], atol=1e-12)

@@ -76,10 +76,19 @@ class Attempt:
     slides: int = 0                          # transition slides made (search_mating)
 
 
-def simulator_truth(data) -> dict:
-    """What the simulator knows of the pieces (mm); kept beside the verdict, never used to reach it."""
-    return {"p2_bottom_mm": float(data.body("p2").xpos[2] * 1e3), "p1_z_mm": float(data.body("p1").xpos[2] * 1e3),
-            "max_penetration_mm": float(max([-c.dist for c in data.contact[: data.ncon]], default=0.0) * 1e3)}
+def simulator_truth(sim: "PairSim") -> dict:
+    """What the simulator knows of the pieces (mm, rad); kept beside the verdict, never used to reach it.
+
+    ``p2_motion`` is the rigid motion (dx, dy, dyaw about P2's centroid) from the pose it was proposed at
+    to where P2 now is: the world after the attempt, from which the next scene of a chain is built.
+    """
+    data, model = sim.data, sim.model
+    b = data.body("p2")
+    c2 = model.body_pos[model.body("rx").id]
+    return {"p2_bottom_mm": float(b.xpos[2] * 1e3), "p1_z_mm": float(data.body("p1").xpos[2] * 1e3),
+            "max_penetration_mm": float(max([-c.dist for c in data.contact[: data.ncon]], default=0.0) * 1e3),
+            "p2_motion": (float((b.xpos[0] - c2[0]) * 1e3), float((b.xpos[1] - c2[1]) * 1e3),
+                          float(np.arctan2(b.xmat[3], b.xmat[0])))}
 
 
 class PairSim:
@@ -98,7 +107,8 @@ class PairSim:
         self.scene, self.move = scene, move
         self.rng = np.random.default_rng(seed)
         self.t_mm = scene.thickness_mm
-        self._p1 = self.model.body("p1").id
+        self._fixed = [self.model.body(i).id for i in range(self.model.nbody)
+                       if self.model.body(i).name.startswith("p1")]
         self._f = self.model.sensor("finger_force").adr[0]
         self._enc = [self.model.sensor(n).adr[0] for n in ("enc_x", "enc_y", "enc_z", "enc_yaw")]
         self.tare = np.zeros(3)
@@ -113,7 +123,7 @@ class PairSim:
         mujoco.mj_forward(self.model, self.data)
 
     def step(self) -> None:
-        self.data.xfrc_applied[self._p1, 2] = -self.scene.magnet_n   # the magnet holding P1 down (III-A)
+        self.data.xfrc_applied[self._fixed, 2] = -self.scene.magnet_n   # magnets holding the fixed pieces (III-A)
         mujoco.mj_step(self.model, self.data)
         if not np.isfinite(self.data.qpos).all() or np.abs(self.data.qvel).max() > 1e3:
             raise SimulationUnstable(f"simulation diverged at t = {self.data.time:.4f} s")
@@ -221,7 +231,9 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     ----------
     fixed_mm, moving_mm : ndarray (n, 2)
         Outlines in mm, both in P1's frame: ``moving_mm`` where the proposed
-        pose puts P2.
+        pose puts P2.  ``fixed_mm`` may be a list of outlines (pieces already
+        on the table); the first is P1, whose centre of gravity G1 sets the
+        direction P1G1.
     error : (dx_mm, dy_mm, dyaw_deg)
         Positioning error of the robot on top of the proposed pose (about P2's
         centre of gravity, where the gripper holds it).
@@ -238,13 +250,15 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     verdict = _verdict_from_height(h, scene.thickness_mm, move)
     if verdict == Verdict.CORRECT and not _interlocked(sim, _away_from(fixed_mm, moving_mm), TransitionConfig()):
         verdict = Verdict.INCORRECT   # down on the table but not held by P1: it is not mated with it
-    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
 
 
 def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
     """Unit vector along P1G1, from P1's centre of gravity towards P2's, from the proposed pose."""
     from shapely.geometry import Polygon
 
+    if np.asarray(fixed_mm[0]).ndim == 2:   # several fixed pieces: P1 is the first
+        fixed_mm = fixed_mm[0]
     g1 = np.asarray(Polygon(fixed_mm).centroid.coords[0])
     g2 = np.asarray(Polygon(moving_mm).centroid.coords[0])
     return (g2 - g1) / max(float(np.linalg.norm(g2 - g1)), 1e-12)
@@ -277,9 +291,9 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
     if verdict == Verdict.CORRECT:
         if not _interlocked(sim, u, trans):
             verdict = Verdict.INCORRECT   # down on the table but not held by P1: not mated with it
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
+        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
     if verdict == Verdict.UNDECIDABLE:
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data))
+        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
     start = sim.command()[:2]                    # where the robot put P2 (proposed pose + its error)
     k_max = int(round(trans.lateral_range_mm / trans.lateral_step_mm))
     offsets = [0.0] + [s * k * trans.lateral_step_mm for k in range(1, k_max + 1) for s in (1, -1)]
@@ -318,4 +332,4 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
             break
     else:
         verdict = Verdict.INCORRECT
-    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim.data), slides)
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), slides)

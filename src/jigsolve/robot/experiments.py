@@ -109,3 +109,59 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
                 progress(done, total)
         out[a] = {"success_rate": ok / trials, "verdicts": verdicts}
     return out
+
+
+def moved(outline_mm: np.ndarray, motion: tuple[float, float, float], centre=None) -> np.ndarray:
+    """Points turned by motion[2] (rad) about ``centre`` (default: the outline's centroid, where the robot
+    holds a piece), then shifted by motion[:2] (mm)."""
+    from shapely.geometry import Polygon
+
+    c = np.asarray(Polygon(outline_mm).centroid.coords[0]) if centre is None else np.asarray(centre, float)
+    a = motion[2]
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    return (np.asarray(outline_mm, float) - c) @ R.T + c + np.asarray(motion[:2])
+
+
+def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3, error_deg: float = 1.0,
+                        seed: int = 0) -> dict:
+    """Assemble a 2 x 2 block (III-C): P2 right of P1, P3 below P1, then P4 into the corner they leave.
+
+    Each piece is mated with every piece placed before it on the table (they
+    stay where the previous matings left them), with a random robot error.
+    The fourth piece must fit two pieces whose own placement errors add up; the
+    misalignment it meets (where P2 and P3 put their common corner with it) is
+    reported beside the appendix's worst-case bound for pieces free to move
+    within the clearance.
+    """
+    from .uncertainty import fourth_piece_misfit
+
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(cfg.cut_seed))
+    o = {rc: cut.piece_outline(*rc, cfg.samples) * cfg.cell_mm for rc in cut.cells}
+    rng = np.random.default_rng(seed)
+
+    def err():
+        r = error_mm * np.sqrt(rng.uniform())
+        phi = rng.uniform(0, 2 * np.pi)
+        return (r * np.cos(phi), r * np.sin(phi), rng.uniform(-error_deg, error_deg))
+
+    placed = [o[(0, 0)]]
+    verdicts, motions = [], {}
+    for rc in [(0, 1), (1, 0), (1, 1)]:
+        att = mate(placed if len(placed) > 1 else placed[0], o[rc], err(), cfg, seed=int(rng.integers(1 << 31)))
+        verdicts.append(att.verdict.value)
+        motions[rc] = att.truth["p2_motion"]
+        placed.append(moved(o[rc], motions[rc]))
+    # The centre vertex, shared by all four pieces: where P2 and P3 now put it.
+    v = cut.piece_corners(1, 1)[0] * cfg.cell_mm
+
+    def carry(rc):
+        from shapely.geometry import Polygon
+
+        c = np.asarray(Polygon(o[rc]).centroid.coords[0])
+        return moved(v[None], motions[rc], centre=c)[0]
+
+    misfit = float(np.linalg.norm(carry((0, 1)) - carry((1, 0))))
+    clear = cfg.scene.clearance_mm
+    bound = fourth_piece_misfit(cfg.cell_mm, clear, 2 * clear / cfg.cell_mm)
+    return {"verdicts": verdicts, "success": all(x == Verdict.CORRECT.value for x in verdicts),
+            "corner_misfit_mm": round(misfit, 4), "misfit_bound_mm": round(bound, 4)}

@@ -105,39 +105,48 @@ def piece_parts_m(outline_mm: np.ndarray, cfg: SceneConfig, name: str, shrink_mm
     return convex_parts(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)))
 
 
-def pair_scene_xml(fixed_mm: np.ndarray, moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
-    """MJCF of P1 (``fixed_mm``, world frame) and P2 (``moving_mm`` in its own frame about its centroid).
+def pair_scene_xml(fixed_mm, moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
+    """MJCF of the fixed piece(s) (``fixed_mm``, one outline or a list, world frame) and the moving piece P2
+    (``moving_mm``, world frame, held by the robot at its centroid).
 
-    Returns the XML and P2's centroid offset (m) used as the gripper's origin.
-    Each outline is shrunk by half the clearance, so mating sides leave
-    ``clearance_mm`` between them.
+    Returns the XML and P2's centroid (m), the gripper's origin.  Each outline
+    is shrunk by half the clearance, so mating sides leave ``clearance_mm``
+    between them.  Fixed bodies are named p1, p1_1, p1_2, ...
     """
     t = cfg.thickness_mm * 1e-3
-    p1 = piece_parts_m(fixed_mm, cfg, "fixed piece", cfg.clearance_mm / 2)
+    fixed_list = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
+    fixed_parts = [piece_parts_m(f, cfg, "fixed piece" if k == 0 else f"fixed piece {k + 1}", cfg.clearance_mm / 2)
+                   for k, f in enumerate(fixed_list)]
     p2 = piece_parts_m(moving_mm, cfg, "moving piece", cfg.clearance_mm / 2)
     c2 = np.asarray(shapely.union_all(p2).centroid.coords[0])
     p2 = [shapely.affinity.translate(p, -c2[0], -c2[1]) for p in p2]
-    a1, n1 = _mesh_assets("p1", p1, t)
+    assets, bodies = [], []
+    for k, parts in enumerate(fixed_parts):
+        name = "p1" if k == 0 else f"p1_{k}"
+        a_k, n_k = _mesh_assets(name, parts, t)
+        assets.append(a_k)
+        geoms = "".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n_k)
+        bodies.append(f'<body name="{name}" pos="0 0 0"><freejoint name="{name}"/>{geoms}</body>')
     a2, n2 = _mesh_assets("p2", p2, t)
     m2 = cfg.density * t * sum(p.area for p in p2)   # kg
-    m1 = cfg.density * t * sum(p.area for p in p1)
 
     def damp(kp, mass):
         return 2 * cfg.damping_ratio * np.sqrt(kp * mass)
 
-    g1 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n1)
     g2 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n2)
     # Links of the Cartesian robot are light; the servo sees the piece's mass (and the links').
     link_mass, inertia = 0.02, 1e-6
     mz = m2 + link_mass
-    xml = f"""<mujoco model="jigsolve pair">
+    fixed_bodies = "\n    ".join(bodies)
+    fixed_assets = "\n".join(assets)
+    xml = f"""<mujoco model="jigsolve mating">
   <option timestep="{cfg.timestep}" gravity="0 0 -9.81" cone="elliptic" impratio="5"/>
   <default><geom friction="{cfg.friction} 0.005 0.0001" condim="4" solref="0.002 1" solimp="0.95 0.99 0.0005"/></default>
-  <asset>{a1}
+  <asset>{fixed_assets}
 {a2}</asset>
   <worldbody>
-    <geom name="table" type="plane" size="0.2 0.2 0.01" pos="0 0 0"/>
-    <body name="p1" pos="0 0 0"><freejoint name="p1"/>{g1}</body>
+    <geom name="table" type="plane" size="0.4 0.4 0.01" pos="0 0 0"/>
+    {fixed_bodies}
     <body name="rx" pos="{c2[0]} {c2[1]} 0">
       <joint name="x" type="slide" axis="1 0 0" damping="{damp(cfg.kp_xy, mz + 2 * link_mass):.5f}"/>
       <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>

@@ -1,0 +1,67 @@
+"""Verification loop benchmark (Fig. 1): `--similar` puzzles, which shape matching alone gets wrong.
+
+    .venv/bin/python benchmarks/verify.py [--seeds 3] [--rounds 8] [--robot-seeds 1 --robot-rounds 3]
+
+The oracle verifier answers from the ground truth (it measures the loop itself); the robot verifier
+simulates every mating with the true piece shapes and decides from its sensors.  Ends with one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+from pathlib import Path
+
+from jigsolve.score import match_pieces, score
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.verify import LoopConfig, OracleVerifier, RobotVerifier, verification_loop
+from jigsolve.vision import collect_inputs, extract_pieces
+
+OUT = Path(__file__).resolve().parents[1] / "bench-out" / "verify"
+
+
+def run(seed: int, kind: str, rounds: int) -> dict:
+    out = OUT / f"similar_{seed}"
+    shutil.rmtree(out, ignore_errors=True)
+    synth = make_synth(SynthConfig(cut=CutConfig(8, 13, similar=True), scan=ScanConfig(per_sheet=30), seed=seed))
+    synth.write(out, workers=2)
+    res = extract_pieces(collect_inputs([str(out)])[0], workers=2)
+    to_truth = match_pieces(res.solution, synth.truth, truth_dir=out)
+    if kind == "oracle":
+        verifier = OracleVerifier(synth.truth, to_truth)
+    else:
+        shapes = {p.id: p for p in synth.truth.pieces}
+        verifier = RobotVerifier({s: shapes[t].outline for s, t in to_truth.items()})
+    t0 = time.perf_counter()
+    loop = verification_loop(res.solution.pieces, verifier, loop=LoopConfig(max_rounds=rounds), workers=2)
+    secs = time.perf_counter() - t0
+    first = loop.rounds[0]
+    final = score(loop.assembly.solution, synth.truth, truth_dir=out)
+    return {"seed": seed, "verifier": kind, "rounds": len(loop.rounds), "verifications": verifier.calls,
+            "first_round_correct_matings": f"{first.correct}/{first.matings}",
+            "final_neighbour_accuracy": round(final.neighbour_accuracy, 4), "final_perfect": final.perfect,
+            "per_round": [r.__dict__ for r in loop.rounds], "seconds": round(secs, 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--robot-seeds", type=int, default=1)
+    ap.add_argument("--robot-rounds", type=int, default=3)
+    args = ap.parse_args()
+    runs = []
+    for kind, n, rounds in (("oracle", args.seeds, args.rounds), ("robot", args.robot_seeds, args.robot_rounds)):
+        for seed in range(n):
+            r = run(seed, kind, rounds)
+            runs.append(r)
+            print(f"similar 8 x 13 seed {seed}, {kind}: first solution {r['first_round_correct_matings']} matings "
+                  f"correct; after {r['rounds']} rounds ({r['verifications']} verifications, {r['seconds']} s) "
+                  f"neighbour accuracy {r['final_neighbour_accuracy']}", flush=True)
+    print(json.dumps({"benchmark": "verify", "runs": runs}))
+
+
+if __name__ == "__main__":
+    main()
