@@ -76,6 +76,26 @@ def grid_allowed(rows: int, cols: int, frame_pieces, interior: list[int], flats:
     return lambda cell: table.get(cell, inside)
 
 
+def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[int], flats: dict, cost: PairCost,
+                    cand: Candidates, beam: BeamConfig, progress=None) -> tuple[dict, float]:
+    """:func:`beam_fill` over the whole grid, scanned row by row and, on the grid turned a quarter, column by
+    column; the cheaper wins.  With pieces missing, which cells a row-major scan reaches before their
+    neighbours matters (a piece whose only present neighbour comes later is placed blind)."""
+    best = None
+    for R, C in ((rows, cols), (cols, rows)):
+        cells, c = beam_fill({}, [(r, k) for r in range(R) for k in range(C)],
+                             grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
+        if (R, C) != (rows, cols):
+            # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
+            # (c, R - 1 - r) and each piece's orientation advances by one.
+            cells = {(k, R - 1 - r): (pid, (o + 1) % 4) for (r, k), (pid, o) in cells.items()}
+        if best is None or c < best[1]:
+            best = (cells, c)
+        if rows == cols:
+            break  # a square grid turned a quarter is the same problem
+    return best
+
+
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
                  unplaced: list[dict], messages: list[str]) -> Frame:
     """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit."""
@@ -159,8 +179,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         # out) in frame cells, so that the interior pins the frame down as it goes.
         messages.append(f"{len(seq) - len(frame_ids)} of {len(seq)} frame cells have no piece: "
                         "frame and interior are filled together")
-        cells, beam_cost = beam_fill({}, [(r, c) for r in range(R) for c in range(C)],
-                                     grid_allowed(R, C, frame_ids, interior, flats), cost, cand, cfg.beam, progress)
+        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, cfg.beam, progress)
         frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
     else:
         if len(seq) != len(frame.cycle):

@@ -67,7 +67,7 @@ class RobotVerifier:
     """
 
     outlines_px: dict[int, np.ndarray]
-    strategy: str = "transition"
+    config: "SweepConfig | None" = None   # scene, moves and strategy (default: SweepConfig())
     error_mm: float = 0.2
     error_deg: float = 0.5
     seed: int = 0
@@ -90,7 +90,7 @@ class RobotVerifier:
         err = (r * np.cos(phi), r * np.sin(phi), rng.uniform(-self.error_deg, self.error_deg))
         try:
             att = mate(placed(mating.fixed, mating.fixed_pose), placed(mating.moving, mating.moving_pose), err,
-                       SweepConfig(strategy=self.strategy), seed=int(rng.integers(1 << 31)))
+                       self.config or SweepConfig(), seed=int(rng.integers(1 << 31)))
         except ValueError:  # an outline the scene cannot build (e.g. it self-intersects where placed)
             return Verdict.UNDECIDABLE
         return att.verdict
