@@ -449,7 +449,8 @@ def cmd_robot_sweep(args: argparse.Namespace) -> int:
           f"{sc.clearance_mm:g} mm; {args.trials} trials per angle, random sign, translation error up to "
           f"{cfg.translation_residual_mm:g} mm")
     for a, r in res.items():
-        print(f"  {a:5.2f} deg: success {r['success_rate']:.0%}  {r['verdicts']}")
+        print(f"  {a:5.2f} deg: success {r['success_rate']:.0%}  {r['verdicts']}"
+              + (f"  ({r['unstable']} unstable simulations, no verdict)" if r["unstable"] else ""))
     return 0
 
 
@@ -481,7 +482,7 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
         raise UsageError(f"{args.solution}: {e}") from None
     counts: dict[str, int] = {}
     for r in results:
-        v = r.verdict.value if r.verdict else "first piece / no placed neighbour"
+        v = r.verdict.value if r.verdict else (r.note or "first piece / no placed neighbour")
         counts[v] = counts.get(v, 0) + 1
         if not args.quiet:
             with_ = f"with piece {r.neighbour}" if r.neighbour is not None else "placed alone"

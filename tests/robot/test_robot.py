@@ -139,3 +139,22 @@ def test_four_piece_block_and_the_misalignment_the_fourth_piece_meets():
     assert 0 <= r["corner_misfit_mm"] <= r["misfit_bound_mm"]
     square = np.array([[0, 0], [2, 0], [2, 2], [0, 2.0]])
     np.testing.assert_allclose(moved(square, (1.0, 0.0, np.pi / 2)), [[3, 0], [3, 2], [1, 2], [1, 0]], atol=1e-12)
+
+
+def test_pose_outside_the_work_envelope_is_refused(pair):
+    fixed, moving = pair
+    with pytest.raises(ValueError, match="outside the robot's work envelope"):
+        attempt_mating(fixed, moving + 500.0)
+    # the puzzle's place on the table does not matter: the scene is built about P1
+    assert attempt_mating(fixed + 120.0, moving + 120.0).verdict == Verdict.CORRECT
+
+
+def test_an_unstable_simulation_is_reported_not_judged(pair, monkeypatch):
+    fixed, moving = pair
+    monkeypatch.setattr(controllers.PairSim, "step", lambda self: (_ for _ in ()).throw(
+        controllers.SimulationUnstable("diverged")))
+    with pytest.raises(controllers.SimulationUnstable):
+        attempt_mating(fixed, moving)
+    from jigsolve.robot.experiments import rotation_sweep
+    res = rotation_sweep([0.0], trials=2)
+    assert res[0.0]["unstable"] == 2 and sum(res[0.0]["verdicts"].values()) == 0

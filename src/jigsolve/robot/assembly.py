@@ -17,6 +17,7 @@ import numpy as np
 
 from ..model import Solution
 from ..verify.protocol import Verdict
+from .controllers import SimulationUnstable
 from .experiments import SweepConfig, mate
 
 
@@ -28,6 +29,7 @@ class MatingResult:
     neighbour: int | None      # the piece it was mated with; None for the first piece or one with no placed neighbour
     verdict: Verdict | None
     slides: int = 0
+    note: str = ""             # why there is no verdict (e.g. the simulation was unstable)
 
 
 def assembled_outlines_mm(solution: Solution, cell_mm: float) -> dict[int, np.ndarray]:
@@ -69,8 +71,12 @@ def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(),
             r = error_mm * np.sqrt(rng.uniform())
             phi = rng.uniform(0, 2 * np.pi)
             err = (r * np.cos(phi), r * np.sin(phi), rng.uniform(-error_deg, error_deg))
-            att = mate(outlines[nb], outlines[pl.piece], err, cfg, seed=int(rng.integers(1 << 31)))
-            results.append(MatingResult(pl.piece, pl.row, pl.col, nb, att.verdict, att.slides))
+            try:
+                att = mate(outlines[nb], outlines[pl.piece], err, cfg, seed=int(rng.integers(1 << 31)))
+            except SimulationUnstable as e:
+                results.append(MatingResult(pl.piece, pl.row, pl.col, nb, None, 0, f"simulation unstable: {e}"))
+            else:
+                results.append(MatingResult(pl.piece, pl.row, pl.col, nb, att.verdict, att.slides))
         at[(pl.row, pl.col)] = pl.piece
         if progress:
             progress(k + 1, len(order))

@@ -101,7 +101,15 @@ class PairSim:
 
     def __init__(self, fixed_mm: np.ndarray, moving_mm: np.ndarray, scene: SceneConfig, move: GuardedMoveConfig,
                  seed: int):
-        xml, _ = pair_scene_xml(fixed_mm, moving_mm, scene)
+        # The scene is built about P1's centre of gravity: where the puzzle lies on the table does not matter.
+        fixed_list = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
+        origin = np.asarray(fixed_list[0], float).mean(axis=0)
+        fixed_list = [np.asarray(f, float) - origin for f in fixed_list]
+        reach = float(np.abs(np.vstack(fixed_list + [np.asarray(moving_mm, float) - origin])).max())
+        if reach > scene.reach_mm:
+            raise ValueError(f"a piece lies {reach:.0f} mm from the fixed piece, outside the robot's work envelope "
+                             f"of +-{scene.reach_mm:g} mm")
+        xml, _ = pair_scene_xml(fixed_list, np.asarray(moving_mm, float) - origin, scene)
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.scene, self.move = scene, move
@@ -112,7 +120,9 @@ class PairSim:
         self._f = self.model.sensor("finger_force").adr[0]
         self._enc = [self.model.sensor(n).adr[0] for n in ("enc_x", "enc_y", "enc_z", "enc_yaw")]
         self.tare = np.zeros(3)
-        self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "z_enc_mm": []}
+        self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "tz_nmm": [],
+                                       "z_enc_mm": []}
+        self._tq = self.model.sensor("finger_torque").adr[0]
 
     def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float) -> None:
         """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts."""
@@ -139,6 +149,10 @@ class PairSim:
         """Finger force (N, table axes, z up), tared, with sensor noise."""
         return self._raw_force() - self.tare + self.rng.normal(0.0, self.move.force_noise_n, 3)
 
+    def torque_z(self) -> float:
+        """Finger torque about the vertical (N mm), with sensor noise (the force noise times 1 mm)."""
+        return float(self.data.sensordata[self._tq + 2] * 1e3 + self.rng.normal(0.0, self.move.force_noise_n))
+
     def encoders(self) -> np.ndarray:
         """Joint positions: x, y, z in mm, yaw in radians."""
         e = np.array([self.data.sensordata[a] for a in self._enc])
@@ -164,6 +178,7 @@ class PairSim:
         tr["z_cmd_mm"].append(self.data.ctrl[2] * 1e3)
         tr["fz_n"].append(float(f[2]))
         tr["fu_n"].append(float(f[:2] @ u) if u is not None else 0.0)
+        tr["tz_nmm"].append(self.torque_z())
         tr["z_enc_mm"].append(float(self.data.sensordata[self._enc[2]] * 1e3))
 
     def guarded_down(self, z_end_mm: float, speed_mm_s: float, force_n: float) -> float | None:

@@ -10,7 +10,7 @@ from shapely import affinity
 
 from ..synth.cut import Cut, CutConfig
 from ..verify.protocol import Verdict
-from .controllers import GuardedMoveConfig, TransitionConfig, attempt_mating, search_mating
+from .controllers import GuardedMoveConfig, SimulationUnstable, TransitionConfig, attempt_mating, search_mating
 from .scene import SceneConfig, check_outline
 
 
@@ -97,17 +97,23 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
     for a in angles_deg:
         ok = 0
         verdicts = {v.value: 0 for v in Verdict}
+        unstable = 0
         for k in range(trials):
             sign = rng.choice([-1.0, 1.0])
             r = cfg.translation_residual_mm * np.sqrt(rng.uniform())
             phi = rng.uniform(0, 2 * np.pi)
-            att = mate(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg, seed=int(rng.integers(1 << 31)))
-            verdicts[att.verdict.value] += 1
-            ok += att.verdict == Verdict.CORRECT
+            try:
+                att = mate(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg,
+                           seed=int(rng.integers(1 << 31)))
+            except SimulationUnstable:
+                unstable += 1   # reported as such, never as a verdict
+            else:
+                verdicts[att.verdict.value] += 1
+                ok += att.verdict == Verdict.CORRECT
             done += 1
             if progress:
                 progress(done, total)
-        out[a] = {"success_rate": ok / trials, "verdicts": verdicts}
+        out[a] = {"success_rate": ok / trials, "verdicts": verdicts, "unstable": unstable}
     return out
 
 

@@ -38,6 +38,7 @@ class SceneConfig:
     kp_yaw: float = 2.0             # N m / rad
     damping_ratio: float = 1.0
     simplify_mm: float = 0.05       # outline simplification before the convex partition
+    reach_mm: float = 150.0         # work envelope: x and y within this of the fixed piece's centre
 
 
 def check_outline(outline: np.ndarray, name: str = "outline") -> Polygon:
@@ -115,6 +116,8 @@ def pair_scene_xml(fixed_mm, moving_mm: np.ndarray, cfg: SceneConfig = SceneConf
     """
     t = cfg.thickness_mm * 1e-3
     fixed_list = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
+    if cfg.reach_mm < 1.5 * cfg.thickness_mm:
+        raise ValueError(f"work envelope {cfg.reach_mm} mm is too small")
     fixed_parts = [piece_parts_m(f, cfg, "fixed piece" if k == 0 else f"fixed piece {k + 1}", cfg.clearance_mm / 2)
                    for k, f in enumerate(fixed_list)]
     p2 = piece_parts_m(moving_mm, cfg, "moving piece", cfg.clearance_mm / 2)
