@@ -68,3 +68,15 @@ def test_no_corners_in_a_circle():
     circle = np.stack([100 * np.cos(t), -100 * np.sin(t)], axis=1)
     with pytest.raises(ValueError, match="corners"):
         find_breakpoints(circle)
+
+
+@pytest.mark.parametrize("image, centre", [("04.jpg", (1363, 1851)), ("03.jpg", (1351, 754))])
+def test_edge_pieces_whose_tabs_look_like_corners_keep_their_straight_side(shared_data, image, centre):
+    # tart-324: two edge pieces (checked by eye) whose tab tips made a bigger rectangle than their true
+    # corners; the straight-side bonus keeps the true corners, so the frame has its 64 edge pieces.
+    from jigsolve.vision import extract_pieces
+
+    res = extract_pieces([str(shared_data / "tart-324" / image)])
+    piece = min(res.solution.pieces, key=lambda p: np.hypot(p.centroid[0] - centre[0], p.centroid[1] - centre[1]))
+    assert np.hypot(piece.centroid[0] - centre[0], piece.centroid[1] - centre[1]) < 20
+    assert piece.kind == "edge", [s.kind for s in piece.sides]

@@ -34,6 +34,8 @@ class CornerConfig:
     weight_sides: float = 1.0      # weight of unequal opposite sides
     max_angle_error: float = 25.0  # worst quadrilateral angle accepted, degrees
     max_aspect: float = 2.0        # longest over shortest pair of opposite sides
+    weight_straight: float = 0.3   # bonus per side that runs straight between its corners (a frame side)
+    straight_deviation: float = 0.04  # ... farthest from its chord as a fraction of the chord
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +119,26 @@ def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: 
     return x
 
 
+def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float) -> np.ndarray:
+    """(k, k) bool: the boundary from candidate a to candidate b (in boundary order) stays within
+    ``max_dev`` of its chord's length from the chord."""
+    n, k = len(p), len(cand)
+    out = np.zeros((k, k), bool)
+    for a in range(k):
+        for b in range(k):
+            if a == b:
+                continue
+            i, j = cand[a], cand[b]
+            seg = p[np.arange(i, j + (n if j < i else 0) + 1) % n]
+            chord = seg[-1] - seg[0]
+            L = float(np.linalg.norm(chord))
+            if L < 1e-9 or len(seg) < 3:
+                continue
+            normal = np.array([-chord[1], chord[0]]) / L
+            out[a, b] = np.abs((seg - seg[0]) @ normal).max() <= max_dev * L
+    return out
+
+
 def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> Breakpoints:
     """The four corners of a piece boundary.
 
@@ -152,8 +174,12 @@ def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> 
     opp1 = np.minimum(lengths[:, 0], lengths[:, 2]) / np.maximum(lengths[:, 0], lengths[:, 2])
     opp2 = np.minimum(lengths[:, 1], lengths[:, 3]) / np.maximum(lengths[:, 1], lengths[:, 3])
     aspect = (lengths[:, 0] + lengths[:, 2]) / np.maximum(lengths[:, 1] + lengths[:, 3], 1e-12)
+    # A frame piece's straight side runs between two true corners: a corner moved onto the foot of a
+    # neighbouring tab bends it (tart-324), so straight sides earn a bonus.
+    straight = _straight_pairs(p, cand, cfg.straight_deviation)
+    n_straight = sum(straight[combos[:, k], combos[:, (k + 1) % 4]] for k in range(4))
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
-             - cfg.weight_sides * (2 - opp1 - opp2))
+             - cfg.weight_sides * (2 - opp1 - opp2) + cfg.weight_straight * n_straight)
     score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
     best = int(np.argmax(score))
     if not np.isfinite(score[best]):
