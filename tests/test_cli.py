@@ -150,3 +150,19 @@ def test_robot_sweep_json(capsys):
     code, out, err = _run(capsys, "robot", "sweep", "--angles", "0,4", "--trials", "2", "--json")
     assert code == 0
     assert json.loads(out) == {"0": 1.0, "4": 0.0}   # 4 degrees is past the geometric bound of this pair
+
+
+def test_robot_assemble_a_solution_and_bad_inputs(capsys, tmp_path):
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+
+    make_synth(SynthConfig(cut=CutConfig(2, 2), scan=ScanConfig(px=120, per_sheet=4), seed=1)).write(tmp_path)
+    out = tmp_path / "robot.png"
+    code, text, err = _run(capsys, "robot", "assemble", str(tmp_path / "ground_truth.json"), "--out", str(out),
+                           "--quiet")
+    assert code == 0 and out.exists() and "'correct': 3" in text
+    code, _, err = _run(capsys, "robot", "assemble", str(tmp_path / "ground_truth.json"), "--out", str(out))
+    assert code == 2 and "pass --force" in err                      # nothing overwritten silently
+    code, _, err = _run(capsys, "robot", "assemble", str(tmp_path / "nope.json"), "--out", str(tmp_path / "a.png"))
+    assert code == 2 and "nope.json" in err
+    code, _, err = _run(capsys, "robot", "assemble", str(tmp_path / "ground_truth.json"), "--out", "x.jpg")
+    assert code == 2 and ".png" in err
