@@ -155,3 +155,25 @@ def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
         cost = PairCost(present, all_pairs(present))
         assemble_frame([p.id for p in present if p.kind != "interior"],
                        {p.id for p in present if p.kind == "corner"}, cost)
+
+
+def test_extra_pieces_from_another_puzzle_and_a_piece_scanned_twice(tmp_path):
+    from dataclasses import replace
+
+    a = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=150, per_sheet=30), seed=2))
+    b = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=9))
+    a.write(tmp_path / "a")
+    b.write(tmp_path / "b")
+    pa = list(extract_pieces(collect_inputs([str(tmp_path / "a")])[0]).solution.pieces)
+    pb = list(extract_pieces(collect_inputs([str(tmp_path / "b")])[0]).solution.pieces)
+    extra = [replace(p, id=1000 + k) for k, p in
+             enumerate([p for p in pb if p.kind == "interior"][:2] + [p for p in pb if p.kind == "edge"][:1])]
+    twice = replace([p for p in pa if p.kind == "interior"][0], id=2000)
+    for pieces, strangers in ((pa + extra, {1000, 1001, 1002}), (pa + [twice], {2000})):
+        asm = assemble(pieces, AssemblyConfig(rows=5, cols=6))
+        assert not asm.complete
+        sc = score(asm.solution, a.truth, truth_dir=tmp_path / "a")
+        assert sc.puzzles[0].correct_cells == 30, sc.as_dict()      # the puzzle's own pieces all in place
+        left = {u["piece"] for u in asm.solution.unplaced}
+        assert left == strangers or (strangers == {2000} and len(left) == 1), asm.solution.unplaced
+        assert all(u["reason"] for u in asm.solution.unplaced)

@@ -264,17 +264,20 @@ def frame_beam(M: np.ndarray, is_corner: np.ndarray, rows: int, cols: int, kbest
     runs of equal length.  When the unconstrained cycle breaks that, this
     search builds the cycle position by position from a corner, corners only at
     positions 0, cols - 1, cols + rows - 2 and 2 cols + rows - 3, keeping the
-    ``kbest`` cheapest partial cycles.  Returns indices into ``M``, or None when
-    the pieces do not fit the grid.
+    ``kbest`` cheapest partial cycles.  With more frame pieces than the frame
+    has cells (pieces of another puzzle mixed in), the cheapest cycle leaves the
+    extra ones out.  Returns indices into ``M`` (one per frame cell), or None
+    when the pieces cannot fill the grid's frame.
     """
-    n = len(M)
+    n_pos = 2 * (rows + cols) - 4
     corner_pos = {0, cols - 1, cols + rows - 2, 2 * cols + rows - 3}
-    if n != 2 * (rows + cols) - 4 or int(is_corner.sum()) != 4:
-        return None
     corners = np.flatnonzero(is_corner)
-    beam = [(0.0, [int(corners[0])], 1 << int(corners[0]))]
-    for k in range(1, n):
-        allowed = corners if k in corner_pos else np.flatnonzero(~is_corner)
+    edges = np.flatnonzero(~is_corner)
+    if len(corners) < 4 or len(edges) < n_pos - 4:
+        return None
+    beam = [(0.0, [int(c)], 1 << int(c)) for c in corners[: 1 if len(corners) == 4 else len(corners)]]
+    for k in range(1, n_pos):
+        allowed = corners if k in corner_pos else edges
         nxt = []
         for cost, seq, used in beam:
             free = [int(j) for j in allowed if not used >> int(j) & 1]

@@ -188,6 +188,11 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
                        for (cell, outward), pid in zip(seq, frame.cycle)}
         for pid in frame.cycle[len(seq):]:
             unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
+        in_cycle = set(frame.cycle)
+        for pid in frame_ids:
+            if pid not in in_cycle and all(u["piece"] != pid for u in unplaced):
+                unplaced.append({"piece": pid, "reason": f"frame piece left out: the {R} x {C} frame is cheaper "
+                                 "without it (a piece of another puzzle?)"})
         cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
     cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
     if swaps:
