@@ -85,7 +85,7 @@ def solved_figure() -> None:
     for name, label in [("real_horses-numbered-104", "horses-numbered-104 (backs, numbered in order)"),
                         ("real_starwars-48", "starwars-48"), ("real_bluesclues-24_puzzle1_2.jpg", "bluesclues-24"),
                         ("real_toystory-48", "toystory-48"), ("real_toystory-back-48",
-                                                              "toystory-back-48 (33 of 48; 2 misplaced)")]:
+                                                              "toystory-back-48 (33 of 48 present)")]:
         path = out / name / "solution.png"
         if not path.exists():
             raise SystemExit(f"{path} is missing: run benchmarks/solve.py --part real first")
