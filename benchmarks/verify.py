@@ -40,7 +40,7 @@ def run(seed: int, kind: str, rounds: int) -> dict:
     first = loop.rounds[0]
     final = score(loop.assembly.solution, synth.truth, truth_dir=out)
     return {"seed": seed, "verifier": kind, "rounds": len(loop.rounds), "verifications": verifier.calls,
-            "first_round_correct_matings": f"{first.correct}/{first.matings}",
+            "first_round_judged_correct": f"{first.correct}/{first.matings}",
             "final_neighbour_accuracy": round(final.neighbour_accuracy, 4), "final_perfect": final.perfect,
             "per_round": [r.__dict__ for r in loop.rounds], "seconds": round(secs, 1)}
 
@@ -57,8 +57,8 @@ def main() -> None:
         for seed in range(n):
             r = run(seed, kind, rounds)
             runs.append(r)
-            print(f"similar 8 x 13 seed {seed}, {kind}: first solution {r['first_round_correct_matings']} matings "
-                  f"correct; after {r['rounds']} rounds ({r['verifications']} verifications, {r['seconds']} s) "
+            print(f"similar 8 x 13 seed {seed}, {kind}: first solution: {r['first_round_judged_correct']} matings judged correct "
+                  f"by the verifier; after {r['rounds']} rounds ({r['verifications']} verifications, {r['seconds']} s) "
                   f"neighbour accuracy {r['final_neighbour_accuracy']}", flush=True)
     print(json.dumps({"benchmark": "verify", "runs": runs}))
 
