@@ -57,8 +57,9 @@ def main() -> None:
         for seed in range(n):
             r = run(seed, kind, rounds)
             runs.append(r)
-            print(f"similar 8 x 13 seed {seed}, {kind}: first solution: {r['first_round_judged_correct']} matings judged correct "
-                  f"by the verifier; after {r['rounds']} rounds ({r['verifications']} verifications, {r['seconds']} s) "
+            judged = r["first_round_judged_correct"]
+            print(f"similar 8 x 13 seed {seed}, {kind}: first solution: {judged} matings judged correct by the "
+                  f"verifier; after {r['rounds']} rounds ({r['verifications']} verifications, {r['seconds']} s) "
                   f"neighbour accuracy {r['final_neighbour_accuracy']}", flush=True)
     print(json.dumps({"benchmark": "verify", "runs": runs}))
 
