@@ -490,9 +490,20 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
                   + (f" after {r.slides} transition slides" if r.slides else ""))
     out.parent.mkdir(parents=True, exist_ok=True)
     import cv2
-    cv2.imwrite(str(out), draw_assembly(results, outlines))
-    print(f"{len(results)} pieces, verdicts {counts}; wrote {out} (top-down drawing: green correct, red "
-          "incorrect, yellow undecidable, grey not mated)")
+
+    from .robot.assembly import final_outlines
+    from .robot.render import render_final_state
+
+    img = None if args.drawing else render_final_state(
+        final_outlines(results, outlines), {r.piece: r.verdict.value if r.verdict else None for r in results})
+    how = "MuJoCo offscreen rendering of the final state"
+    if img is None:
+        img, how = draw_assembly(results, outlines), "top-down drawing"
+    else:
+        img = img[..., ::-1]
+    cv2.imwrite(str(out), img)
+    print(f"{len(results)} pieces, verdicts {counts}; wrote {out} ({how}: green correct, red incorrect, yellow "
+          "undecidable, grey not mated)")
     return 0 if all(r.verdict in (None,) or r.verdict.value == "correct" for r in results) else 1
 
 
@@ -629,7 +640,9 @@ def build_parser() -> argparse.ArgumentParser:
     ra.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
                     help="mating strategy (default: %(default)s)")
     ra.add_argument("--seed", type=int, default=0, help="random seed of the robot errors (default: %(default)s)")
-    ra.add_argument("--force", action="store_true", help="replace an existing drawing")
+    ra.add_argument("--force", action="store_true", help="replace an existing picture")
+    ra.add_argument("--drawing", action="store_true", help="draw the pieces instead of rendering with MuJoCo "
+                    "(the default falls back to the drawing where OpenGL is missing)")
     ra.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     ra.set_defaults(func=cmd_robot_assemble)
     r.set_defaults(func=lambda a: (r.print_help(), 2)[1])

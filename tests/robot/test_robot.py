@@ -158,3 +158,16 @@ def test_an_unstable_simulation_is_reported_not_judged(pair, monkeypatch):
     from jigsolve.robot.experiments import rotation_sweep
     res = rotation_sweep([0.0], trials=2)
     assert res[0.0]["unstable"] == 2 and sum(res[0.0]["verdicts"].values()) == 0
+
+
+def test_final_state_is_rendered_offscreen_with_verdict_colours(pair):
+    from jigsolve.robot.render import render_final_state
+
+    fixed, moving = pair
+    img = render_final_state({1: fixed, 2: moving}, {1: None, 2: "correct"}, width=320, height=240)
+    if img is None:
+        pytest.skip("no OpenGL context for MuJoCo's offscreen renderer on this machine")
+    assert img.shape == (240, 320, 3)
+    # the moving piece (right half) is green, the fixed one (left half) grey
+    right, left = img[100:140, 200:240].reshape(-1, 3).mean(axis=0), img[100:140, 80:120].reshape(-1, 3).mean(axis=0)
+    assert right[1] > right[0] + 40 and abs(float(left[1]) - float(left[0])) < 25

@@ -30,6 +30,7 @@ class MatingResult:
     verdict: Verdict | None
     slides: int = 0
     note: str = ""             # why there is no verdict (e.g. the simulation was unstable)
+    motion: tuple = (0.0, 0.0, 0.0)   # where the simulation left the piece, from its proposed pose (for pictures)
 
 
 def assembled_outlines_mm(solution: Solution, cell_mm: float) -> dict[int, np.ndarray]:
@@ -76,7 +77,8 @@ def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(),
             except SimulationUnstable as e:
                 results.append(MatingResult(pl.piece, pl.row, pl.col, nb, None, 0, f"simulation unstable: {e}"))
             else:
-                results.append(MatingResult(pl.piece, pl.row, pl.col, nb, att.verdict, att.slides))
+                results.append(MatingResult(pl.piece, pl.row, pl.col, nb, att.verdict, att.slides,
+                                            motion=att.truth.get("p2_motion", (0.0, 0.0, 0.0))))
         at[(pl.row, pl.col)] = pl.piece
         if progress:
             progress(k + 1, len(order))
@@ -103,3 +105,10 @@ def draw_assembly(results: list[MatingResult], outlines: dict[int, np.ndarray], 
         cv2.putText(img, str(r.piece), (int(c[0]) - 8, int(c[1]) + 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
                     (255, 255, 255), 1, cv2.LINE_AA)
     return img
+
+
+def final_outlines(results: list[MatingResult], outlines: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
+    """Each assembled piece's outline where its mating left it in the simulation."""
+    from .experiments import moved
+
+    return {r.piece: moved(outlines[r.piece], r.motion) for r in results}
