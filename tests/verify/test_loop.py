@@ -43,7 +43,8 @@ def test_loop_with_an_oracle_mends_a_wrong_solution(similar_set):
     first = out.rounds[0]
     assert first.incorrect > 0                       # shape alone was wrong here
     final = score(out.assembly.solution, synth.truth, truth_dir=d)
-    assert final.neighbour_accuracy > first.correct / first.matings + 0.2
+    # with a verifier that is right, the loop ends with every mating verified correct: the true solution
+    assert out.rounds[-1].all_correct and final.perfect, [r.__dict__ for r in out.rounds]
     # every verdict went into the scores: no mating is verified twice
     assert sum(r.verified for r in out.rounds) == len(out.verdicts) == oracle.calls
 

@@ -126,6 +126,7 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     empty_cost = cfg.empty_penalty * float(np.median(best_scores)) if best_scores else 1.0
     rank = {cell: k for k, cell in enumerate(order)}
     in_grid = set(order) | set(fixed)
+    feedback = bool(cost.overrides or cost.confirmed)
     beam = [_State(0.0, 0, None, None, None, None)]
     for step, cell in enumerate(order):
         r, c = cell
@@ -150,11 +151,16 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                     if pid in ok and o in ok[pid] and not st.used & bit[pid] and (pid, o) not in seen:
                         seen.add((pid, o))
                         cands.append((pid, o))
-            if not cands:  # no candidate among the neighbours' best mates: try every free piece
-                cands = [(p, o) for p, turns in ok.items() if not st.used & bit[p] for o in turns]
             base = st.cost + empty_cost * n_empty
-            for pid, o in cands:
-                expanded.append((base + neighbour_cost(placed, cost, cell, pid, o), st, pid, o))
+            scored = [(neighbour_cost(placed, cost, cell, pid, o), pid, o) for pid, o in cands]
+            if not scored or (feedback and min(x[0] for x in scored) >= BIG):
+                # No candidate among the neighbours' best mates, or (with verification feedback) all of them
+                # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
+                # (measured on the 104s) for states that are wrong anyway.
+                scored = [(neighbour_cost(placed, cost, cell, p, o), p, o)
+                          for p, turns in ok.items() if not st.used & bit[p] for o in turns]
+            for mating_cost, pid, o in scored:
+                expanded.append((base + mating_cost, st, pid, o))
             if st.skips < free_cells:
                 expanded.append((st.cost + empty_cost * max(1, len(decided)), st, None, None))
         if not expanded:
