@@ -119,21 +119,24 @@ def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: 
     return x
 
 
-def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float) -> np.ndarray:
+def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float, min_chord: float = 0.0,
+                    max_arc: float = 0.45) -> np.ndarray:
     """(k, k) bool: the boundary from candidate a to candidate b (in boundary order) stays within
-    ``max_dev`` of its chord's length from the chord."""
+    ``max_dev`` of its chord's length from the chord.  Only chords of at least ``min_chord`` px over at
+    most ``max_arc`` of the boundary are tested: no side of a piece is shorter or longer."""
     n, k = len(p), len(cand)
     out = np.zeros((k, k), bool)
     for a in range(k):
         for b in range(k):
-            if a == b:
-                continue
             i, j = cand[a], cand[b]
-            seg = p[np.arange(i, j + (n if j < i else 0) + 1) % n]
-            chord = seg[-1] - seg[0]
-            L = float(np.linalg.norm(chord))
-            if L < 1e-9 or len(seg) < 3:
+            span = (j - i) % n
+            if a == b or span > max_arc * n or span < 3:
                 continue
+            chord = p[j] - p[i]
+            L = float(np.linalg.norm(chord))
+            if L < max(min_chord, 1e-9):
+                continue
+            seg = p[np.arange(i, i + span + 1) % n]
             normal = np.array([-chord[1], chord[0]]) / L
             out[a, b] = np.abs((seg - seg[0]) @ normal).max() <= max_dev * L
     return out
@@ -176,7 +179,7 @@ def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> 
     aspect = (lengths[:, 0] + lengths[:, 2]) / np.maximum(lengths[:, 1] + lengths[:, 3], 1e-12)
     # A frame piece's straight side runs between two true corners: a corner moved onto the foot of a
     # neighbouring tab bends it (tart-324), so straight sides earn a bonus.
-    straight = _straight_pairs(p, cand, cfg.straight_deviation)
+    straight = _straight_pairs(p, cand, cfg.straight_deviation, min_chord=0.4 * size)
     n_straight = sum(straight[combos[:, k], combos[:, (k + 1) % 4]] for k in range(4))
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
              - cfg.weight_sides * (2 - opp1 - opp2) + cfg.weight_straight * n_straight)
