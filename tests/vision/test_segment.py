@@ -64,3 +64,13 @@ def test_boundary_of_a_plain_piece_is_not_cut_by_dark_print_at_its_edge():
     b = piece_boundary(seg.distance, blob, seg.lab)
     left = b[(b[:, 1] > 60) & (b[:, 1] < 140) & (b[:, 0] < 100)]
     assert len(left) and np.abs(left[:, 0] - 49.5).max() < 4.0, left[:, 0].max()
+
+
+def test_hysteresis_mask_equals_scikit_image():
+    from skimage.filters import apply_hysteresis_threshold
+
+    from jigsolve.vision.segment import hysteresis_mask
+
+    img = cv2.GaussianBlur(np.random.default_rng(0).uniform(0, 1, (300, 400)).astype(np.float32), (0, 0), 3)
+    for low, high in [(0.45, 0.55), (0.48, 0.52), (0.5, 0.5)]:
+        np.testing.assert_array_equal(hysteresis_mask(img, low, high), apply_hysteresis_threshold(img, low, high))
