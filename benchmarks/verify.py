@@ -1,6 +1,7 @@
 """Verification loop benchmark (Fig. 1): `--similar` puzzles, which shape matching alone gets wrong.
 
     .venv/bin/python benchmarks/verify.py [--seeds 3] [--rounds 8] [--robot-seeds 1 --robot-rounds 3]
+                                          [--robot-clearance 0.3]
 
 The oracle verifier answers from the ground truth (it measures the loop itself); the robot verifier
 simulates every mating with the true piece shapes and decides from its sensors.  Ends with one JSON line.
@@ -12,8 +13,12 @@ import argparse
 import json
 import shutil
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from jigsolve.robot.controllers import TransitionConfig
+from jigsolve.robot.experiments import SweepConfig
+from jigsolve.robot.scene import SceneConfig
 from jigsolve.score import match_pieces, score
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.verify import LoopConfig, OracleVerifier, RobotVerifier, verification_loop
@@ -22,7 +27,7 @@ from jigsolve.vision import collect_inputs, extract_pieces
 OUT = Path(__file__).resolve().parents[1] / "bench-out" / "verify"
 
 
-def run(seed: int, kind: str, rounds: int) -> dict:
+def run(seed: int, kind: str, rounds: int, clearance_mm: float = 0.3) -> dict:
     out = OUT / f"similar_{seed}"
     shutil.rmtree(out, ignore_errors=True)
     synth = make_synth(SynthConfig(cut=CutConfig(8, 13, similar=True), scan=ScanConfig(per_sheet=30), seed=seed))
@@ -33,13 +38,18 @@ def run(seed: int, kind: str, rounds: int) -> dict:
         verifier = OracleVerifier(synth.truth, to_truth)
     else:
         shapes = {p.id: p for p in synth.truth.pieces}
-        verifier = RobotVerifier({s: shapes[t].outline for s, t in to_truth.items()})
+        # A tighter clearance needs finer lateral steps in the transition moves (half the clearance).
+        cfg = SweepConfig(scene=replace(SceneConfig(), clearance_mm=clearance_mm),
+                          transition=replace(TransitionConfig(), lateral_step_mm=min(0.1, clearance_mm / 2)))
+        verifier = RobotVerifier({s: shapes[t].outline for s, t in to_truth.items()}, cfg,
+                                 error_mm=min(0.2, clearance_mm), error_deg=min(0.5, 2 * clearance_mm))
     t0 = time.perf_counter()
     loop = verification_loop(res.solution.pieces, verifier, loop=LoopConfig(max_rounds=rounds), workers=2)
     secs = time.perf_counter() - t0
     first = loop.rounds[0]
     final = score(loop.assembly.solution, synth.truth, truth_dir=out)
-    return {"seed": seed, "verifier": kind, "rounds": len(loop.rounds), "verifications": verifier.calls,
+    return {"seed": seed, "verifier": kind, "clearance_mm": clearance_mm if kind == "robot" else None,
+            "rounds": len(loop.rounds), "verifications": verifier.calls,
             "first_round_judged_correct": f"{first.correct}/{first.matings}",
             "final_neighbour_accuracy": round(final.neighbour_accuracy, 4), "final_perfect": final.perfect,
             "per_round": [r.__dict__ for r in loop.rounds], "seconds": round(secs, 1)}
@@ -51,11 +61,12 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--robot-seeds", type=int, default=1)
     ap.add_argument("--robot-rounds", type=int, default=3)
+    ap.add_argument("--robot-clearance", type=float, default=0.3, help="mm between mating sides in the simulation")
     args = ap.parse_args()
     runs = []
     for kind, n, rounds in (("oracle", args.seeds, args.rounds), ("robot", args.robot_seeds, args.robot_rounds)):
         for seed in range(n):
-            r = run(seed, kind, rounds)
+            r = run(seed, kind, rounds, args.robot_clearance)
             runs.append(r)
             judged = r["first_round_judged_correct"]
             print(f"similar 8 x 13 seed {seed}, {kind}: first solution: {judged} matings judged correct by the "
