@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import SceneConfig, _mesh_assets, piece_parts_m
+from .scene import SceneConfig, prism_mesh_assets, piece_parts_m
 
 # RGBA per verdict for the rendering (the drawing uses the same hues)
 RGBA = {"correct": (0.31, 0.67, 0.24, 1), "incorrect": (0.82, 0.16, 0.16, 1), "undecidable": (0.86, 0.67, 0.16, 1),
@@ -20,7 +20,7 @@ def final_state_xml(outlines_mm: dict[int, np.ndarray], colour: dict[int, str | 
     assets, bodies = [], []
     for pid, outline in outlines_mm.items():
         parts = piece_parts_m(np.asarray(outline) - centre, cfg, f"piece {pid}", cfg.clearance_mm / 2)
-        a, names = _mesh_assets(f"q{pid}", parts, t)
+        a, names = prism_mesh_assets(f"q{pid}", parts, t)
         assets.append(a)
         rgba = " ".join(f"{c:g}" for c in RGBA.get(colour.get(pid), RGBA[None]))
         bodies.append(f'<body name="q{pid}">' + "".join(f'<geom type="mesh" mesh="{n}" rgba="{rgba}"/>' for n in names)

@@ -87,7 +87,8 @@ def prism_vertices(part: Polygon, thickness: float) -> np.ndarray:
     return np.vstack([np.c_[xy, np.zeros(len(xy))], np.c_[xy, np.full(len(xy), thickness)]])
 
 
-def _mesh_assets(name: str, parts: list[Polygon], t_m: float) -> tuple[str, list[str]]:
+def prism_mesh_assets(name: str, parts: list[Polygon], t_m: float) -> tuple[str, list[str]]:
+    """MJCF <mesh> assets, one prism of thickness ``t_m`` (m) per convex part, and their names."""
     assets, names = [], []
     for k, part in enumerate(parts):
         v = prism_vertices(part, t_m)
@@ -106,7 +107,7 @@ def piece_parts_m(outline_mm: np.ndarray, cfg: SceneConfig, name: str, shrink_mm
     return convex_parts(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)))
 
 
-def pair_scene_xml(fixed_mm, moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
+def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
     """MJCF of the fixed piece(s) (``fixed_mm``, one outline or a list, world frame) and the moving piece P2
     (``moving_mm``, world frame, held by the robot at its centroid).
 
@@ -126,11 +127,11 @@ def pair_scene_xml(fixed_mm, moving_mm: np.ndarray, cfg: SceneConfig = SceneConf
     assets, bodies = [], []
     for k, parts in enumerate(fixed_parts):
         name = "p1" if k == 0 else f"p1_{k}"
-        a_k, n_k = _mesh_assets(name, parts, t)
+        a_k, n_k = prism_mesh_assets(name, parts, t)
         assets.append(a_k)
         geoms = "".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n_k)
         bodies.append(f'<body name="{name}" pos="0 0 0"><freejoint name="{name}"/>{geoms}</body>')
-    a2, n2 = _mesh_assets("p2", p2, t)
+    a2, n2 = prism_mesh_assets("p2", p2, t)
     m2 = cfg.density * t * sum(p.area for p in p2)   # kg
 
     def damp(kp, mass):
