@@ -24,6 +24,9 @@ def _run(capsys, *argv):
     (["score", "missing.json", "other.json"], "missing.json: no such file"),
     (["nonsense"], "invalid choice"),
     (["robot", "sweep", "--angles", "x"], "--angles must be comma-separated degrees"),
+    (["solve", "nowhere", "--rows", "4"], "give both --rows and --cols"),
+    (["solve", "nowhere", "--rows", "1", "--cols", "5"], "--rows must be at least 2"),
+    (["solve", "nowhere", "--kbest", "0"], "--kbest must be at least 1"),
     (["robot", "sweep", "--angles", "90"], "between 0 and 45"),
     (["robot", "sweep", "--trials", "0"], "--trials must be at least 1"),
 ])

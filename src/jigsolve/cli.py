@@ -367,6 +367,13 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    if (args.rows is None) != (args.cols is None):
+        raise UsageError("give both --rows and --cols, or neither")
+    for name in ("rows", "cols"):
+        if getattr(args, name) is not None and getattr(args, name) < 2:
+            raise UsageError(f"--{name} must be at least 2, got {getattr(args, name)}")
+    if args.kbest < 1:
+        raise UsageError(f"--kbest must be at least 1, got {args.kbest}")
     out = Path(args.out)
     prepare_folder(out, args.force, _is_solve_output)
     asm, errors, timings = run_solve(args.inputs, out, vision_config_from_args(args), args.rows, args.cols,
@@ -595,7 +602,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "a partial one, 2 for unusable input.")
     v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
     _add_vision_options(v, "solved", "processes/threads (default: all cores)")
-    v.add_argument("--rows", type=int, default=None, help="rows of the puzzle (default: from the frame)")
+    v.add_argument("--rows", type=int, default=None, help="rows of the puzzle (default: from the frame; give "
+                   "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
     v.add_argument("--cols", type=int, default=None, help="columns of the puzzle (default: from the frame)")
     v.add_argument("--kbest", type=int, default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
