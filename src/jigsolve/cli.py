@@ -516,6 +516,13 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------- main -----
 
+def _add_strategy_option(p: argparse.ArgumentParser) -> None:
+    """The mating strategy option shared by the robot commands."""
+    p.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
+                   help="guarded: the guarded move down alone; transition: then transition moves that remove "
+                   "the translation error (default: %(default)s)")
+
+
 def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:
     """Options shared by the commands that run the vision stage (inspect, match, solve)."""
     p.add_argument("--out", default=out_default, help="output folder (default: %(default)s)")
@@ -630,9 +637,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: %(default)s)")
     rs.add_argument("--trials", type=int, default=20, help="trials per angle (default: %(default)s)")
     rs.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    rs.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
-                    help="guarded: the guarded move down alone; transition: then transition moves that remove "
-                    "the translation error (default: %(default)s)")
+    _add_strategy_option(rs)
     rs.add_argument("--json", action="store_true", help="print one JSON object: angle -> success rate")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
     rs.set_defaults(func=cmd_robot_sweep)
@@ -645,8 +650,7 @@ def build_parser() -> argparse.ArgumentParser:
     ra.add_argument("--pieces", type=int, default=None, help="only the first N pieces (default: all)")
     ra.add_argument("--out", default="robot_assembly.png", help="the drawing to write (default: %(default)s)")
     ra.add_argument("--cell-mm", type=float, default=25.0, help="size of a grid cell in mm (default: %(default)s)")
-    ra.add_argument("--strategy", default="transition", choices=("guarded", "transition"),
-                    help="mating strategy (default: %(default)s)")
+    _add_strategy_option(ra)
     ra.add_argument("--seed", type=int, default=0, help="random seed of the robot errors (default: %(default)s)")
     ra.add_argument("--force", action="store_true", help="replace an existing picture")
     ra.add_argument("--drawing", action="store_true", help="draw the pieces instead of rendering with MuJoCo "

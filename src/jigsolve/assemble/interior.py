@@ -200,14 +200,21 @@ def _lookup(state: _State, frame_cells: dict):
     return get
 
 
-def adjacent_costs(cells: dict, cost: PairCost):
-    """The mating cost of every adjacent placed pair (each once: right and lower neighbours)."""
+def adjacent_matings(cells: dict):
+    """Every adjacent placed pair once (right and lower neighbours), in ``cells``' order:
+    ((piece, side), (piece, side), direction from the first to the second)."""
     for (r, c), (pid, o) in cells.items():
         for direction in (RIGHT, BOTTOM):
             dr, dc = STEP[direction]
             nb = cells.get((r + dr, c + dc))
             if nb is not None:
-                yield cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction])))
+                yield (pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction])), direction
+
+
+def adjacent_costs(cells: dict, cost: PairCost):
+    """The mating cost of every adjacent placed pair (each once: right and lower neighbours)."""
+    for a, b, _ in adjacent_matings(cells):
+        yield cost(a, b)
 
 
 def total_cost(cells: dict, cost: PairCost) -> float:

@@ -66,8 +66,8 @@ def frame_orientation(flats: list[int], outward: tuple[int, ...]) -> int:
 def grid_allowed(rows: int, cols: int, frame_pieces, interior: list[int], flats: dict[int, list[int]]):
     """For :func:`beam_fill` over a whole grid: corners in corner cells, edge pieces in edge cells,
     each turned with its flat sides out, interior pieces anywhere inside in any turn."""
-    corners = [p for p in frame_pieces if p is not None and len(flats[p]) == 2]
-    edges = [p for p in frame_pieces if p is not None and len(flats[p]) == 1]
+    corners = [p for p in frame_pieces if len(flats[p]) == 2]
+    edges = [p for p in frame_pieces if len(flats[p]) == 1]
     inside = {p: (0, 1, 2, 3) for p in interior}
     table = {}
     for cell, outward in frame_cell_sequence(rows, cols):

@@ -18,7 +18,7 @@ import numpy as np
 from ..model import Solution
 from ..verify.protocol import Verdict
 from .controllers import SimulationUnstable
-from .experiments import SweepConfig, mate
+from .experiments import SweepConfig, mate, random_pose_error
 
 
 @dataclass(frozen=True)
@@ -69,9 +69,7 @@ def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(),
         if nb is None:
             results.append(MatingResult(pl.piece, pl.row, pl.col, None, None))
         else:
-            r = error_mm * np.sqrt(rng.uniform())
-            phi = rng.uniform(0, 2 * np.pi)
-            err = (r * np.cos(phi), r * np.sin(phi), rng.uniform(-error_deg, error_deg))
+            err = random_pose_error(rng, error_mm, error_deg)
             try:
                 att = mate(outlines[nb], outlines[pl.piece], err, cfg, seed=int(rng.integers(1 << 31)))
             except SimulationUnstable as e:

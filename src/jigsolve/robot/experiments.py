@@ -42,6 +42,18 @@ def mate(fixed_mm: np.ndarray, moving_mm: np.ndarray, error, cfg: "SweepConfig",
     return search_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, seed=seed)
 
 
+def random_shift(rng: np.random.Generator, radius_mm: float) -> tuple[float, float]:
+    """A translation error uniform over a disc of ``radius_mm``."""
+    r = radius_mm * np.sqrt(rng.uniform())
+    phi = rng.uniform(0, 2 * np.pi)
+    return r * np.cos(phi), r * np.sin(phi)
+
+
+def random_pose_error(rng: np.random.Generator, error_mm: float, error_deg: float) -> tuple[float, float, float]:
+    """A robot positioning error: a shift uniform over a disc, a turn uniform within +-``error_deg``."""
+    return (*random_shift(rng, error_mm), rng.uniform(-error_deg, error_deg))
+
+
 def mating_pair(cfg: SweepConfig = SweepConfig()) -> tuple[np.ndarray, np.ndarray]:
     """Outlines (mm, one frame) of two neighbouring pieces of a generated 2 x 2 cut: P1 left, P2 right."""
     cut = Cut(CutConfig(2, 2), np.random.default_rng(cfg.cut_seed))
@@ -100,11 +112,9 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
         unstable = 0
         for k in range(trials):
             sign = rng.choice([-1.0, 1.0])
-            r = cfg.translation_residual_mm * np.sqrt(rng.uniform())
-            phi = rng.uniform(0, 2 * np.pi)
+            shift = random_shift(rng, cfg.translation_residual_mm)
             try:
-                att = mate(fixed, moving, (r * np.cos(phi), r * np.sin(phi), sign * a), cfg,
-                           seed=int(rng.integers(1 << 31)))
+                att = mate(fixed, moving, (*shift, sign * a), cfg, seed=int(rng.integers(1 << 31)))
             except SimulationUnstable:
                 unstable += 1   # reported as such, never as a verdict
             else:
@@ -145,15 +155,11 @@ def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3,
     o = {rc: cut.piece_outline(*rc, cfg.samples) * cfg.cell_mm for rc in cut.cells}
     rng = np.random.default_rng(seed)
 
-    def err():
-        r = error_mm * np.sqrt(rng.uniform())
-        phi = rng.uniform(0, 2 * np.pi)
-        return (r * np.cos(phi), r * np.sin(phi), rng.uniform(-error_deg, error_deg))
-
     placed = [o[(0, 0)]]
     verdicts, motions = [], {}
     for rc in [(0, 1), (1, 0), (1, 1)]:
-        att = mate(placed if len(placed) > 1 else placed[0], o[rc], err(), cfg, seed=int(rng.integers(1 << 31)))
+        att = mate(placed if len(placed) > 1 else placed[0], o[rc], random_pose_error(rng, error_mm, error_deg),
+                   cfg, seed=int(rng.integers(1 << 31)))
         verdicts.append(att.verdict.value)
         motions[rc] = att.truth["p2_motion"]
         placed.append(moved(o[rc], motions[rc]))

@@ -13,7 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..assemble import AssemblyConfig, assemble
-from ..assemble.sides import OPPOSITE, RIGHT, BOTTOM, STEP, PairCost, facing
+from ..assemble.interior import adjacent_matings
+from ..assemble.sides import PairCost
 from ..match import all_pairs
 from ..model import Piece
 from .protocol import Mating, Verdict, Verifier
@@ -44,15 +45,9 @@ class LoopResult:
 
 
 def solution_matings(cells: dict) -> list[tuple[tuple[int, int], tuple[int, int], int]]:
-    """The solution's matings: ((piece, side), (piece, side), direction) for each right and lower neighbour."""
-    out = []
-    for (r, c), (pid, o) in sorted(cells.items()):
-        for d in (RIGHT, BOTTOM):
-            dr, dc = STEP[d]
-            nb = cells.get((r + dr, c + dc))
-            if nb is not None:
-                out.append(((pid, facing(o, d)), (nb[0], facing(nb[1], OPPOSITE[d])), d))
-    return out
+    """The solution's matings: ((piece, side), (piece, side), direction) for each right and lower neighbour,
+    in row-major order."""
+    return list(adjacent_matings(dict(sorted(cells.items()))))
 
 
 def _key(a, b):

@@ -74,7 +74,7 @@ class RobotVerifier:
     calls: int = field(default=0, init=False)
 
     def verify(self, mating: Mating) -> Verdict:
-        from ..robot.experiments import SweepConfig, mate
+        from ..robot.experiments import SweepConfig, mate, random_pose_error
 
         if mating.fixed not in self.outlines_px or mating.moving not in self.outlines_px:
             return Verdict.UNDECIDABLE
@@ -85,9 +85,7 @@ class RobotVerifier:
 
         rng = np.random.default_rng([self.seed, self.calls])
         self.calls += 1
-        r = self.error_mm * np.sqrt(rng.uniform())
-        phi = rng.uniform(0, 2 * np.pi)
-        err = (r * np.cos(phi), r * np.sin(phi), rng.uniform(-self.error_deg, self.error_deg))
+        err = random_pose_error(rng, self.error_mm, self.error_deg)
         try:
             att = mate(placed(mating.fixed, mating.fixed_pose), placed(mating.moving, mating.moving_pose), err,
                        self.config or SweepConfig(), seed=int(rng.integers(1 << 31)))
