@@ -265,7 +265,7 @@ def cmd_match(args: argparse.Namespace) -> int:
         sol = result.solution
         pieces = list(sol.pieces)
     try:
-        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k)
+        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k)
         cand = all_pairs(pieces, cfg, workers=_workers(args.workers), dask_address=args.dask)
     except ValueError as e:
         raise UsageError(f"jigsolve match: {e}") from None
@@ -596,7 +596,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_vision_options(m, "match", "threads/processes (default: all cores)")
     m.add_argument("--slack", type=int, default=0, help="samples left out at each end of a side, which may "
                    "then slide (default: %(default)s, measured best)")
-    m.add_argument("--top-k", type=int, default=10, help="candidates kept per side (default: %(default)s)")
+    m.add_argument("--top-k", type=int, default=None, help="candidates kept per side (default: as the solver keeps)")
     m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
                    "e.g. tcp://host:8786")
     m.set_defaults(func=cmd_match)

@@ -177,3 +177,76 @@ def test_extra_pieces_from_another_puzzle_and_a_piece_scanned_twice(tmp_path):
         left = {u["piece"] for u in asm.solution.unplaced}
         assert left == strangers or (strangers == {2000} and len(left) == 1), asm.solution.unplaced
         assert all(u["reason"] for u in asm.solution.unplaced)
+
+
+def test_grid_order_closes_blocks_early():
+    from jigsolve.assemble.solve import grid_order
+
+    order = grid_order(4, 5)
+    assert sorted(order) == [(r, c) for r in range(4) for c in range(5)]
+    assert order[:4] == [(0, 0), (1, 0), (0, 1), (1, 1)]
+    assert order[10:12] == [(2, 0), (2, 1)]
+
+
+def test_mating_motion_and_loop_closure(tmp_path):
+    from jigsolve.assemble.interior import grid_cost, loop_closure
+    from jigsolve.assemble.sides import BIG, PairCost
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=8))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    asm = assemble(pieces)
+    assert asm.complete
+    from jigsolve.match import all_pairs
+    cost = PairCost(pieces, all_pairs(pieces))
+    cells = asm.cells
+    # a mating's motion and the reverse one undo each other
+    (pid, o), (qid, qo) = cells[(1, 1)], cells[(1, 2)]
+    a, b = (pid, (o + 2) % 4), (qid, qo % 4)   # (1, 1)'s right side, (1, 2)'s left side
+    assert cost(a, b) < BIG
+    t1, x1, y1 = cost.mating_motion(a, b)
+    t2, x2, y2 = cost.mating_motion(b, a)
+    assert t1 + t2 == pytest.approx(0.0, abs=1e-12)
+    c, s = np.cos(t2), np.sin(t2)
+    assert c * x1 - s * y1 + x2 == pytest.approx(0.0, abs=1e-9)
+    assert s * x1 + c * y1 + y2 == pytest.approx(0.0, abs=1e-9)
+    # round every 2 x 2 block of the solved puzzle the two routes agree closely ...
+    errs = [loop_closure(cells.get, cost, (r, c), *cells[(r, c)], ((1, 1),))[0] for r in range(3) for c in range(4)]
+    assert max(errs) < 0.01
+    # ... and a piece turned half round in its cell (its sides still tab against blank) breaks them
+    turned = dict(cells)
+    for cell, (pid, o) in cells.items():
+        if cell[0] in (1, 2) and cell[1] in (1, 2, 3):
+            trial = {**cells, cell: (pid, (o + 2) % 4)}
+            if all(cost(x, y) < BIG for x, y in _matings_at(trial, cell)):
+                turned = trial
+                break
+    assert turned != cells, "no interior piece of this puzzle mates its neighbours turned half round"
+    assert grid_cost(turned, cost) - total_cost_of(turned, cost) > grid_cost(cells, cost) - total_cost_of(cells, cost)
+
+
+def _matings_at(cells, cell):
+    from jigsolve.assemble.interior import adjacent_matings
+    r, c = cell
+    near = {k: v for k, v in cells.items() if abs(k[0] - r) + abs(k[1] - c) <= 1}
+    return [(a, b) for a, b, _ in adjacent_matings(near)]
+
+
+def total_cost_of(cells, cost):
+    from jigsolve.assemble.interior import total_cost
+    return total_cost(cells, cost)
+
+
+def test_similar_pieces_need_the_loop_closure(tmp_path):
+    # --similar shapes: pair scores alone put the pieces wrong; with the 2 x 2 loop closure and the
+    # whole grid filled at once the puzzle comes out perfect (seed 3: measured, see benchmarks/solve.py).
+    from jigsolve.assemble.interior import BeamConfig
+
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 6, similar=True), scan=ScanConfig(px=150, per_sheet=20), seed=3))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    plain = assemble(pieces, AssemblyConfig(beam=BeamConfig(loop_weight=0.0), whole_grid_kbest=0))
+    assert not score(plain.solution, synth.truth, truth_dir=tmp_path).perfect
+    asm = assemble(pieces)
+    assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+    assert asm.solution.stats["assembly"]["whole_grid"]["kept"]

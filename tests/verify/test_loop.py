@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
 
+from jigsolve.assemble import AssemblyConfig
+from jigsolve.assemble.interior import BeamConfig
 from jigsolve.assemble.sides import BIG, PairCost
 from jigsolve.match import all_pairs
 from jigsolve.score import match_pieces, score
@@ -39,7 +41,9 @@ def test_loop_with_an_oracle_mends_a_wrong_solution(similar_set):
     synth, res, d = similar_set
     pieces = list(res.solution.pieces)
     oracle = OracleVerifier(synth.truth, match_pieces(res.solution, synth.truth, truth_dir=d))
-    out = verification_loop(pieces, oracle, loop=LoopConfig(max_rounds=8))
+    # The paper's solver, pair scores only (no loop closure, no whole-grid fill, which solve this set alone)
+    plain = AssemblyConfig(beam=BeamConfig(loop_weight=0.0), whole_grid_kbest=0)
+    out = verification_loop(pieces, oracle, plain, loop=LoopConfig(max_rounds=8))
     first = out.rounds[0]
     assert first.incorrect > 0                       # shape alone was wrong here
     final = score(out.assembly.solution, synth.truth, truth_dir=d)

@@ -11,6 +11,7 @@ each stage to a few thousand evaluations.
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +23,13 @@ from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, faci
 @dataclass(frozen=True)
 class BeamConfig:
     kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
-    per_side: int = 10    # candidate mates taken from each placed neighbour's side
+    per_side: int = 40    # at most this many candidate mates taken from each placed neighbour's side,
+    per_side_min: int = 10  # at least this many,
+    per_side_ratio: float = 2.5  # and between the two all scoring within this factor of the side's best
     spare_skips: int = 2  # cells that may stay empty beyond the missing pieces
     empty_penalty: float = 4.0  # cost of an adjacency with an empty cell, in median best scores
+    loop_weight: float = 1.5    # weight of the loop-closure error of each closed 2 x 2 block; 0: off
+    loop_cap: float = 3.0       # a block's error counts at most this many empty adjacencies
 
 
 class _State:
@@ -48,13 +53,74 @@ def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o:
     return total
 
 
-def mates_of(cand: Candidates, index: dict, piece_side: tuple[int, int], k: int) -> list[tuple[int, int]]:
-    """The ``k`` best (piece, side) mates of one piece side, from the candidate structure."""
+_DIAGONALS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
+
+
+def _compose(first, then):
+    """The rigid motion ``then`` after ``first``, each (rotation, tx, ty)."""
+    t1, x1, y1 = first
+    t2, x2, y2 = then
+    c, s = np.cos(t2), np.sin(t2)
+    return t1 + t2, c * x1 - s * y1 + x2, s * x1 + c * y1 + y2
+
+
+def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int,
+                 diagonals=_DIAGONALS, cap: float = np.inf) -> tuple[float, int]:
+    """Loop-closure error of piece ``pid`` with orientation ``o`` at ``cell``, summed over its 2 x 2 blocks
+    towards ``diagonals`` ((drow, dcol) of the block's diagonal cell) whose three other cells hold
+    pieces; also the number of those blocks with an empty cell.
+
+    Around a block X, A (beside X), D (diagonal), B (above or below X), the matings give X's pose in D's
+    frame twice, through A and through B; for the right pieces the two agree up to the fitting error,
+    for a wrong X that happens to fit A and B side by side they seldom do.  The paper scores each mating
+    alone; this uses what the grid adds.  The error is the RMS distance, over the corners of a square of
+    the typical side length L centred on X, between the two poses, divided by L (so it is in the units
+    of the side scores): sqrt(|dt|^2 + 2 L^2 sin^2(dtheta / 2)) / L, each block's at most ``cap``.
+    """
+    total, empty = 0.0, 0
+    r, c = cell
+    L = cost.side_length
+    for dr, dc in diagonals:
+        a, b, d = grid_get((r, c + dc)), grid_get((r + dr, c)), grid_get((r + dr, c + dc))
+        if a is None or b is None or d is None:
+            empty += 1
+            continue
+        h = RIGHT if dc > 0 else LEFT    # from X to A, and from B to D
+        v = BOTTOM if dr > 0 else TOP    # from X to B, and from A to D
+        xa = cost.mating_motion((pid, facing(o, h)), (a[0], facing(a[1], OPPOSITE[h])))
+        ad = cost.mating_motion((a[0], facing(a[1], v)), (d[0], facing(d[1], OPPOSITE[v])))
+        xb = cost.mating_motion((pid, facing(o, v)), (b[0], facing(b[1], OPPOSITE[v])))
+        bd = cost.mating_motion((b[0], facing(b[1], h)), (d[0], facing(d[1], OPPOSITE[h])))
+        if xa is None or ad is None or xb is None or bd is None:
+            continue  # a side that cannot mate: already BIG in the pair costs
+        t1, x1, y1 = _compose(xa, ad)
+        t2, x2, y2 = _compose(xb, bd)
+        sin_half = np.sin(0.5 * (t1 - t2))
+        err = float(np.sqrt((x1 - x2) ** 2 + (y1 - y2) ** 2 + 2.0 * L * L * sin_half * sin_half)) / L
+        total += min(err, cap)
+    return total, empty
+
+
+def mates_of(cand: Candidates, index: dict, piece_side: tuple[int, int], k: int, k_min: int | None = None,
+             ratio: float | None = None) -> list[tuple[int, int]]:
+    """The best (piece, side) mates of one piece side, from the candidate structure: the ``k`` best, or,
+    with ``k_min`` and ``ratio``, those scoring within ``ratio`` times the best, at least ``k_min`` and
+    at most ``k`` of them.
+
+    The adaptive count follows how ambiguous a side is: on distinctive shapes the true mate is the best
+    by far and one or two candidates do; on similar shapes (``--similar``) it is often not among the
+    first ten (measured: first for 25 % of sides, in the ten best for 70 %), and the loop closure of the
+    beam needs it among the candidates to pick it.
+    """
     i = index.get(piece_side)
     if i is None:
         return []
     t = cand.table
-    return [(int(t.piece[j]), int(t.side[j])) for j, _ in cand.for_side(i)[:k]]
+    found = cand.for_side(i)[:k]
+    if k_min is not None and ratio is not None and found:
+        limit = ratio * found[0][1]
+        found = found[:max(k_min, sum(1 for _, sc in found if sc <= limit))]
+    return [(int(t.piece[j]), int(t.side[j])) for j, _ in found]
 
 
 def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior: list[int], rows: int, cols: int,
@@ -110,7 +176,8 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
 
     def mates(ps):
         if ps not in mates_cache:
-            mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side) if m[0] in bit]
+            mates_cache[ps] = [m for m in mates_of(cand, index, ps, cfg.per_side, cfg.per_side_min,
+                                                   cfg.per_side_ratio) if m[0] in bit]
         return mates_cache[ps]
 
     # With fewer pieces than cells (pieces missing, or one taken for a frame piece), a cell may
@@ -122,8 +189,8 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     # Every grid adjacency is counted once, when the later of its two cells is decided: the
     # mating's score when both hold a piece, else ``empty_cost``.  So partial solutions with and
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
-    best_scores = [cand.for_side(i)[0][1] for i in range(len(t)) if cand.for_side(i)]
-    empty_cost = cfg.empty_penalty * float(np.median(best_scores)) if best_scores else 1.0
+    empty_cost = cfg.empty_penalty * cost.median_best
+
     rank = {cell: k for k, cell in enumerate(order)}
     in_grid = set(order) | set(fixed)
     feedback = bool(cost.overrides or cost.confirmed)
@@ -134,9 +201,15 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
         decided = [(r + dr, c + dc) for dr, dc in STEP.values()
                    if (r + dr, c + dc) in fixed or rank.get((r + dr, c + dc), step) < step]
         decided = [nb for nb in decided if nb in in_grid]
+        # The 2 x 2 blocks this cell closes (its three other cells decided), each counted once as well.
+        done = set(decided) | {(r + dr, c + dc) for dr, dc in _DIAGONALS
+                               if (r + dr, c + dc) in in_grid and ((r + dr, c + dc) in fixed
+                                                                   or rank.get((r + dr, c + dc), step) < step)}
+        blocks = tuple((dr, dc) for dr, dc in _DIAGONALS
+                       if {(r, c + dc), (r + dr, c), (r + dr, c + dc)} <= done) if cfg.loop_weight else ()
         expanded = []
         for st in beam:
-            placed = _lookup(st, fixed)
+            placed = _lookup(st, fixed, rank)
             n_empty = sum(placed(nb) is None for nb in decided)
             seen = set()
             cands = []
@@ -160,14 +233,33 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                 scored = [(neighbour_cost(placed, cost, cell, p, o), p, o)
                           for p, turns in ok.items() if not st.used & bit[p] for o in turns]
             for mating_cost, pid, o in scored:
-                expanded.append((base + mating_cost, st, pid, o))
+                # The loop closure comes later, for the few that may still make the beam (it only adds).
+                expanded.append((base + mating_cost, st, pid, o, placed if blocks and mating_cost < BIG else None))
             if st.skips < free_cells:
-                expanded.append((st.cost + empty_cost * max(1, len(decided)), st, None, None))
+                expanded.append((st.cost + empty_cost * (max(1, len(decided)) + cfg.loop_weight * len(blocks)),
+                                 st, None, None, None))
         if not expanded:
             break
         expanded.sort(key=lambda e: e[0])
-        beam = [_State(cst, st.used | bit[pid] if pid is not None else st.used, st, cell, pid, o,
-                       st.skips + (pid is None)) for cst, st, pid, o in expanded[: cfg.kbest]]
+        kept: list = []  # max-heap by cost (negated) of the KBEST best so far
+        for k, (lower, st, pid, o, placed) in enumerate(expanded):
+            if len(kept) >= cfg.kbest and lower >= -kept[0][0]:
+                break  # sorted by a lower bound: nothing later can enter
+            total = lower
+            if placed is not None:
+                # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
+                # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
+                # (a cap of one empty adjacency lost --similar seed 1).
+                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost)
+                total += cfg.loop_weight * (err + empty_cost * n_open)
+            item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
+            if len(kept) < cfg.kbest:
+                heapq.heappush(kept, item)
+            elif total < -kept[0][0]:
+                heapq.heapreplace(kept, item)
+        kept.sort(key=lambda e: (-e[0], -e[1]))
+        beam = [_State(-neg, st.used | bit[pid] if pid is not None else st.used, st, cell, pid, o,
+                       st.skips + (pid is None)) for neg, _, st, pid, o in kept]
         if progress:
             progress(step + 1, len(order))
     best = beam[0]
@@ -180,8 +272,9 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     return cells, best.cost
 
 
-def _lookup(state: _State, frame_cells: dict):
-    """A function (row, col) -> (piece, orientation) or None for the partial solution ``state``."""
+def _lookup(state: _State, frame_cells: dict, rank: dict):
+    """A function (row, col) -> (piece, orientation) or None for the partial solution ``state``;
+    ``rank`` gives each cell's place in the filling order."""
     chain: dict = {}
     st = state
     # Only the last row and a bit are ever looked up; walk back at most that far lazily.
@@ -190,10 +283,13 @@ def _lookup(state: _State, frame_cells: dict):
             return frame_cells[cell]
         if cell in chain:
             return chain[cell]
+        k = rank.get(cell)
+        if k is None:
+            return None
         nonlocal st
-        # The chain holds cells in decreasing row-major order: stop once past the one asked for
-        # (cells not yet filled, right and below, are never in it).
-        while st is not None and st.cell is not None and st.cell >= cell:
+        # The chain holds cells in decreasing filling order: stop once past the one asked for
+        # (cells not yet filled are never in it).
+        while st is not None and st.cell is not None and rank[st.cell] >= k:
             chain[st.cell] = (st.pid, st.o) if st.pid is not None else None
             st = st.parent
         return chain.get(cell)
@@ -220,6 +316,21 @@ def adjacent_costs(cells: dict, cost: PairCost):
 def total_cost(cells: dict, cost: PairCost) -> float:
     """Sum of the mating costs over all adjacent placed pairs."""
     return float(sum(adjacent_costs(cells, cost)))
+
+
+def grid_cost(cells: dict, cost: PairCost, cfg: BeamConfig = BeamConfig()) -> float:
+    """What the beam minimises, for a finished grid: every adjacent pair's mating cost plus
+    ``cfg.loop_weight`` times every 2 x 2 block's loop-closure error (blocks with an empty cell left
+    out), so that solutions found in different ways compare."""
+    total = total_cost(cells, cost)
+    loop_weight = cfg.loop_weight
+    if loop_weight:
+        cap = cfg.loop_cap * cfg.empty_penalty * cost.median_best
+        for (r, c), (pid, o) in cells.items():
+            # each block once, from its top-left cell
+            err, _ = loop_closure(cells.get, cost, (r, c), pid, o, ((1, 1),), cap)
+            total += loop_weight * err
+    return total
 
 
 def count_big(cells: dict, cost: PairCost) -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..match import Candidates
+from ..match.score import procrustes_2d
 from ..model import Piece
 from ..vision.sides import front_view_sides
 
@@ -41,6 +42,16 @@ class PairCost:
             self.dense = None
         else:
             self.dense = cand.dense
+        self.table = t
+        # The median over sides of their best candidate's score: the scale of a typical true mating.
+        best = np.full(len(t), np.inf)
+        np.minimum.at(best, cand.tab, cand.score)
+        np.minimum.at(best, cand.blank, cand.score)
+        best = best[np.isfinite(best)]
+        self.median_best = float(np.median(best)) if len(best) else 0.25
+        # Typical side length, px: the scale of the loop-closure error (see mating_motion).
+        self.side_length = float(np.median(t.arclength)) if len(t) else 1.0
+        self._motions: dict[tuple[tuple[int, int], tuple[int, int]], tuple[float, float, float] | None] = {}
         self.overrides: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
         self.confirmed: dict[tuple[int, int], tuple[int, int]] = {}   # side -> its verified mate
         self._cache: dict[tuple[tuple[int, int], tuple[int, int]], float] = {}
@@ -71,6 +82,26 @@ class PairCost:
         else:
             s = self.sparse.get((i, j), np.inf)  # not among either side's candidates
         return float(s) if np.isfinite(s) else BIG
+
+    def mating_motion(self, a: tuple[int, int], b: tuple[int, int]) -> tuple[float, float, float] | None:
+        """Rigid motion (rotation, rad; translation x, y, px) taking the frame of side a's piece onto side
+        b's piece when the two sides mate, or None when they cannot (flat, tab against tab...).
+
+        The least-squares fit of the whole sides (II-B 7), as the score, in each piece's front-view frame.
+        """
+        key = (a, b)
+        if key not in self._motions:
+            i, j = self.index.get(a), self.index.get(b)
+            if i is None or j is None or self.table.is_tab[i] == self.table.is_tab[j]:
+                self._motions[key] = None
+            elif self.table.is_tab[i]:
+                _, theta, t = procrustes_2d(self.table.points[i], self.table.points[j][::-1])
+                self._motions[key] = (theta, float(t[0]), float(t[1]))
+            else:
+                theta, tx, ty = self.mating_motion(b, a)
+                c, s = np.cos(theta), np.sin(theta)
+                self._motions[key] = (-theta, -(c * tx + s * ty), -(-s * tx + c * ty))
+        return self._motions[key]
 
     def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
         """Feedback from verification (Fig. 1): fix the cost of one mating."""

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .interior import beam_fill, BeamConfig, count_big, fill_interior, neighbour_cost, repair_by_swaps, total_cost
+from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost, repair_by_swaps,
+                       total_cost)
 from .pose import fit_poses, grid_pitch
 from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
@@ -21,6 +22,12 @@ class AssemblyConfig:
     rows: int | None = None
     cols: int | None = None
     repair: bool = True   # swap interior pieces after the beam while the total cost drops
+    # Up to whole_grid_limit pieces, also fill the whole grid at once with this KBEST and keep the cheaper of
+    # the two answers; 0: never.  The frame alone is chosen on pair scores, which similar shapes do not
+    # separate (--similar 8 x 13: 74-82 % of frame links right), and a wrong frame often shows no sign
+    # (no impossible mating, no swap); filled together with the interior, the loop closure pins it down.
+    whole_grid_kbest: int = 600
+    whole_grid_limit: int = 600   # pieces up to which that second try is made (it costs time)
 
 
 def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
@@ -76,6 +83,15 @@ def grid_allowed(rows: int, cols: int, frame_pieces, interior: list[int], flats:
     return lambda cell: table.get(cell, inside)
 
 
+def grid_order(rows: int, cols: int) -> list[tuple[int, int]]:
+    """The order in which :func:`whole_grid_beam` fills a grid: the first two rows column by column
+    ((0, 0), (1, 0), (0, 1), (1, 1), ...), then row by row.  So from the second cell pair on, every cell
+    but those of the first column closes a 2 x 2 block, and the loop closure checks the top row at once
+    instead of leaving it to pair scores alone."""
+    first = [(r, c) for c in range(cols) for r in range(min(2, rows))]
+    return first + [(r, c) for r in range(2, rows) for c in range(cols)]
+
+
 def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[int], flats: dict, cost: PairCost,
                     cand: Candidates, beam: BeamConfig, progress=None) -> tuple[dict, float]:
     """:func:`beam_fill` over the whole grid, scanned row by row and, on the grid turned a quarter, column by
@@ -83,8 +99,8 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
     neighbours matters (a piece whose only present neighbour comes later is placed blind)."""
     best = None
     for R, C in ((rows, cols), (cols, rows)):
-        cells, c = beam_fill({}, [(r, k) for r in range(R) for k in range(C)],
-                             grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
+        cells, c = beam_fill({}, grid_order(R, C), grid_allowed(R, C, frame_ids, interior, flats), cost, cand,
+                             beam, progress)
         if (R, C) != (rows, cols):
             # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
             # (c, R - 1 - r) and each piece's orientation advances by one.
@@ -197,6 +213,25 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
     if swaps:
         messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
+    whole_grid = None
+    if not gaps and cfg.whole_grid_kbest and len(pieces) <= cfg.whole_grid_limit and frame_ids and interior:
+        other, other_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand,
+                                            replace(cfg.beam, kbest=cfg.whole_grid_kbest), progress)
+        other, _ = repair_by_swaps(other, cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
+        mine, theirs = grid_cost(cells, cost, cfg.beam), grid_cost(other, cost, cfg.beam)
+        whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
+                      # the same answer found both ways (often turned half round) keeps the frame-first one
+                      "kept": bool(len(other) >= len(cells) and theirs < mine * (1.0 - 1e-6))}
+        if whole_grid["kept"]:
+            messages.append(f"frame and interior filled together (KBEST {cfg.whole_grid_kbest}) cost "
+                            f"{theirs:.4f} against {mine:.4f} frame first: kept")
+            cells, beam_cost = other, other_cost
+            frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
+            placed_now = {pid for pid, _ in cells.values()}
+            unplaced = [u for u in unplaced if u["piece"] not in placed_now]
+            for pid in frame_ids:
+                if pid not in placed_now and all(u["piece"] != pid for u in unplaced):
+                    unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
     timings["interior"] = time.perf_counter() - t0
     # Empty cells left by the beam take the pieces left over (those set aside from the frame
     # too), the cheapest first: by elimination a wrongly classed piece still finds its cell.
@@ -233,6 +268,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
             "interior_cost": round(beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
+            "grid_cost": round(grid_cost(cells, cost, cfg.beam), 6), "whole_grid": whole_grid,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),

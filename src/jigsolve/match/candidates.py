@@ -25,7 +25,7 @@ from .prefilter import PrefilterConfig, compatible, side_descriptors
 @dataclass(frozen=True)
 class MatchConfig:
     slack: int = 0             # samples left out at each end of a side; see side_score
-    top_k: int = 10            # candidates kept per side
+    top_k: int = 40            # candidates kept per side (the beam takes up to 40 on ambiguous sides)
     chunk: int = 512           # tabs per work unit
     dense_limit: int = 6000    # keep the dense matrix when tabs x blanks is at most this squared
     prefilter: PrefilterConfig = field(default_factory=PrefilterConfig)
