@@ -101,6 +101,40 @@ def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: i
     return total, empty
 
 
+def loop_unit(cost: PairCost, min_blocks: int = 8) -> float:
+    """Factor taking a loop-closure error into the units of the pair scores: the median best score over
+    the median loop error of blocks that are almost surely right, those closed by four mutual-best
+    matings (X's right and lower sides, and the right and lower neighbours' shared corner).
+
+    Real sides fit each other less exactly than they fit in pose: on the solved toystory-48 the loop
+    errors of the true blocks are 2.2 times the median best score (median; starwars-48 4.1, horses 1.6,
+    synthetic 1.1), so without this a real puzzle's loops would outweigh its pair scores and the
+    empty-cell cost.  Falls back to 1 with fewer than ``min_blocks`` such blocks.  Cached on ``cost``.
+    """
+    if cost.loop_unit is not None:
+        return cost.loop_unit
+    errs = []
+    for pid in cost.kinds:
+        for o in range(4):
+            a = cost.mutual_best((pid, facing(o, RIGHT)))
+            b = cost.mutual_best((pid, facing(o, BOTTOM)))
+            if a is None or b is None or a[0] == b[0]:
+                continue
+            oa, ob = (a[1] - LEFT) % 4, (b[1] - TOP) % 4
+            d = cost.mutual_best((a[0], facing(oa, BOTTOM)))
+            if d is None or d[0] in (pid, a[0], b[0]):
+                continue
+            od = (d[1] - TOP) % 4
+            if cost.mutual_best((b[0], facing(ob, RIGHT))) != (d[0], facing(od, LEFT)):
+                continue
+            grid = {(0, 0): (pid, o), (0, 1): (a[0], oa), (1, 0): (b[0], ob), (1, 1): (d[0], od)}
+            errs.append(loop_closure(grid.get, cost, (0, 0), pid, o, ((1, 1),))[0])
+    # each block is found from each of its four turns: no matter for a median
+    unit = cost.median_best / float(np.median(errs)) if len(errs) >= min_blocks and np.median(errs) > 0 else 1.0
+    cost.loop_unit = unit
+    return unit
+
+
 def mates_of(cand: Candidates, index: dict, piece_side: tuple[int, int], k: int, k_min: int | None = None,
              ratio: float | None = None) -> list[tuple[int, int]]:
     """The best (piece, side) mates of one piece side, from the candidate structure: the ``k`` best, or,
@@ -190,6 +224,7 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     # mating's score when both hold a piece, else ``empty_cost``.  So partial solutions with and
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
     empty_cost = cfg.empty_penalty * cost.median_best
+    unit = loop_unit(cost) if cfg.loop_weight else 1.0
 
     rank = {cell: k for k, cell in enumerate(order)}
     in_grid = set(order) | set(fixed)
@@ -250,8 +285,8 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                 # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
                 # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
                 # (a cap of one empty adjacency lost --similar seed 1).
-                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost)
-                total += cfg.loop_weight * (err + empty_cost * n_open)
+                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost / unit)
+                total += cfg.loop_weight * (err * unit + empty_cost * n_open)
             item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
             if len(kept) < cfg.kbest:
                 heapq.heappush(kept, item)
@@ -325,11 +360,12 @@ def grid_cost(cells: dict, cost: PairCost, cfg: BeamConfig = BeamConfig()) -> fl
     total = total_cost(cells, cost)
     loop_weight = cfg.loop_weight
     if loop_weight:
-        cap = cfg.loop_cap * cfg.empty_penalty * cost.median_best
+        unit = loop_unit(cost)
+        cap = cfg.loop_cap * cfg.empty_penalty * cost.median_best / unit
         for (r, c), (pid, o) in cells.items():
             # each block once, from its top-left cell
             err, _ = loop_closure(cells.get, cost, (r, c), pid, o, ((1, 1),), cap)
-            total += loop_weight * err
+            total += loop_weight * err * unit
     return total
 
 

@@ -47,8 +47,15 @@ class PairCost:
         best = np.full(len(t), np.inf)
         np.minimum.at(best, cand.tab, cand.score)
         np.minimum.at(best, cand.blank, cand.score)
-        best = best[np.isfinite(best)]
-        self.median_best = float(np.median(best)) if len(best) else 0.25
+        # and each side's best candidate (-1: none)
+        self.best_mate = np.full(len(t), -1)
+        for mine, other in ((cand.tab, cand.blank), (cand.blank, cand.tab)):
+            order = np.lexsort((cand.score, mine))
+            first = order[np.r_[True, np.diff(mine[order]) != 0]] if len(order) else order
+            self.best_mate[mine[first]] = other[first]
+        found = best[np.isfinite(best)]
+        self.median_best = float(np.median(found)) if len(found) else 0.25
+        self.loop_unit: float | None = None  # set by jigsolve.assemble.interior.loop_unit
         # Typical side length, px: the scale of the loop-closure error (see mating_motion).
         self.side_length = float(np.median(t.arclength)) if len(t) else 1.0
         self._motions: dict[tuple[tuple[int, int], tuple[int, int]], tuple[float, float, float] | None] = {}
@@ -102,6 +109,14 @@ class PairCost:
                 c, s = np.cos(theta), np.sin(theta)
                 self._motions[key] = (-theta, -(c * tx + s * ty), -(-s * tx + c * ty))
         return self._motions[key]
+
+    def mutual_best(self, a: tuple[int, int]) -> tuple[int, int] | None:
+        """The (piece, side) whose best candidate is side ``a`` and which is ``a``'s best, else None."""
+        i = self.index.get(a)
+        if i is None or self.best_mate[i] < 0 or self.best_mate[self.best_mate[i]] != i:
+            return None
+        j = self.best_mate[i]
+        return int(self.table.piece[j]), int(self.table.side[j])
 
     def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
         """Feedback from verification (Fig. 1): fix the cost of one mating."""

@@ -93,14 +93,16 @@ def grid_order(rows: int, cols: int) -> list[tuple[int, int]]:
 
 
 def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[int], flats: dict, cost: PairCost,
-                    cand: Candidates, beam: BeamConfig, progress=None) -> tuple[dict, float]:
+                    cand: Candidates, beam: BeamConfig, progress=None, zigzag: bool = True) -> tuple[dict, float]:
     """:func:`beam_fill` over the whole grid, scanned row by row and, on the grid turned a quarter, column by
     column; the cheaper wins.  With pieces missing, which cells a row-major scan reaches before their
-    neighbours matters (a piece whose only present neighbour comes later is placed blind)."""
+    neighbours matters (a piece whose only present neighbour comes later is placed blind).  ``zigzag``:
+    the first two rows column by column (:func:`grid_order`), else plainly row by row, which is what
+    the sets with pieces missing were measured with (zigzag put one of toystory-back-48's 33 wrong)."""
     best = None
     for R, C in ((rows, cols), (cols, rows)):
-        cells, c = beam_fill({}, grid_order(R, C), grid_allowed(R, C, frame_ids, interior, flats), cost, cand,
-                             beam, progress)
+        order = grid_order(R, C) if zigzag else [(r, k) for r in range(R) for k in range(C)]
+        cells, c = beam_fill({}, order, grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
         if (R, C) != (rows, cols):
             # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
             # (c, R - 1 - r) and each piece's orientation advances by one.
@@ -195,7 +197,8 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         # out) in frame cells, so that the interior pins the frame down as it goes.
         messages.append(f"{len(seq) - len(frame_ids)} of {len(seq)} frame cells have no piece: "
                         "frame and interior are filled together")
-        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, cfg.beam, progress)
+        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, cfg.beam, progress,
+                                           zigzag=False)
         frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
     else:
         if len(seq) != len(frame.cycle):
