@@ -1,6 +1,10 @@
 """Robot benchmark: success against rotation error beside the geometric bound, verdicts against truth, speed.
 
-    .venv/bin/python benchmarks/robot.py [--trials 20]
+    .venv/bin/python benchmarks/robot.py [--trials 20] [--strategies guarded,transition,fine]
+
+The guarded and transition strategies move P2 rigidly in the plane at its proposed turn, so they must never
+succeed beyond the geometric bound; the fine strategy turns P2 by up to its ``max_turn_deg``, so its bound is
+the geometric one plus that.
 
 Ends with one JSON line.
 """
@@ -41,13 +45,14 @@ def confusion(trials: int, cfg: SweepConfig, seed: int = 1) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=20)
-    ap.add_argument("--angles", default="0,0.5,1,1.5,2,3,4,5,6")
+    ap.add_argument("--angles", default="0,0.5,1,1.5,2,3,4,5,6,7,8")
+    ap.add_argument("--strategies", default="guarded,transition,fine")
     args = ap.parse_args()
     base = SweepConfig()
     angles = [float(a) for a in args.angles.split(",")]
     fixed, moving = mating_pair(base)
     res = {}
-    for strategy in ("guarded", "transition"):
+    for strategy in args.strategies.split(","):
         cfg = replace(base, strategy=strategy)
         t0 = time.perf_counter()
         sweep = rotation_sweep(angles, args.trials, cfg)
@@ -57,8 +62,10 @@ def main() -> None:
     bound = {s: geometric_bound(fixed, moving, base.scene.clearance_mm, sign=s) for s in (1, -1)}
     bound_no_shift = {s: geometric_bound(fixed, moving, base.scene.clearance_mm, sign=s, search_mm=0.0)
                       for s in (1, -1)}
-    never_beats = all(rate == 0 for r in res.values() for a, rate in r["success_rate"].items()
-                      if float(a) > max(bound.values()))
+    def limit(strategy):
+        return max(bound.values()) + (base.fine.max_turn_deg if strategy == "fine" else 0.0)
+    never_beats = all(rate == 0 for strategy, r in res.items() for a, rate in r["success_rate"].items()
+                      if float(a) > limit(strategy))
     t0 = time.perf_counter()
     four = [four_piece_assembly(base, seed=k) for k in range(args.trials)]
     four_secs = (time.perf_counter() - t0) / max(1, len(four))
@@ -71,7 +78,8 @@ def main() -> None:
         print(f"  {strategy:11s} " + "  ".join(f"{r['success_rate'][f'{a:g}']:5.0%}" for a in angles)
               + f"   {r['seconds_per_attempt']} s per attempt")
     print(f"geometric bound (best shift within 1 mm): +{bound[1]:.2f} / -{bound[-1]:.2f} deg; with no shift: "
-          f"+{bound_no_shift[1]:.2f} / -{bound_no_shift[-1]:.2f} deg; simulation never beats it: {never_beats}")
+          f"+{bound_no_shift[1]:.2f} / -{bound_no_shift[-1]:.2f} deg (fine: plus its {base.fine.max_turn_deg:g} deg of "
+          f"turning); simulation never beats it: {never_beats}")
     for strategy, r in res.items():
         print(f"verdicts, {strategy}: true matings {r['confusion']['true']}, wrong matings {r['confusion']['wrong']}")
     mis = [f["corner_misfit_mm"] for f in four]

@@ -6,7 +6,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from jigsolve.robot import controllers
-from jigsolve.robot.controllers import attempt_mating, search_mating
+from jigsolve.robot.controllers import attempt_mating, fine_mating, search_mating
 from jigsolve.robot.experiments import SweepConfig, fits, geometric_bound, mating_pair
 from jigsolve.robot.scene import SceneConfig, check_outline, convex_parts
 from jigsolve.synth.cut import Cut, CutConfig
@@ -67,6 +67,14 @@ def test_decision_never_reads_the_ground_truth(pair, monkeypatch):
     np.testing.assert_array_equal(a.trace["fz_n"], b.trace["fz_n"])  # same seed, same trace
     c = attempt_mating(fixed, moving, (0, 0, 0.5), seed=4)
     assert not np.array_equal(a.trace["fz_n"], c.trace["fz_n"])      # the noise is real
+    # the same for the fine assembly, which also reads the torque
+    monkeypatch.undo()
+    d = fine_mating(fixed, moving, (0.1, 0.0, 5.0), seed=3)
+    monkeypatch.setattr(controllers.mujoco.MjData, "body", no_body)
+    monkeypatch.setattr(controllers, "simulator_truth", lambda sim: {})
+    e = fine_mating(fixed, moving, (0.1, 0.0, 5.0), seed=3)
+    assert d.verdict == e.verdict == Verdict.CORRECT and d.turned_deg == e.turned_deg
+    np.testing.assert_array_equal(d.trace["tz_nmm"], e.trace["tz_nmm"])
 
 
 def test_verdicts_unchanged_when_the_time_step_is_halved(pair):
@@ -171,3 +179,24 @@ def test_final_state_is_rendered_offscreen_with_verdict_colours(pair):
     # the moving piece (right half) is green, the fixed one (left half) grey
     right, left = img[100:140, 200:240].reshape(-1, 3).mean(axis=0), img[100:140, 80:120].reshape(-1, 3).mean(axis=0)
     assert right[1] > right[0] + 40 and abs(float(left[1]) - float(left[0])) < 25
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_fine_assembly_turns_back_against_the_elbow_hit(pair, sign):
+    # 5 degrees: past the geometric bound (about 3.5), so no planar move at that turn can mate the pieces
+    fixed, moving = pair
+    err = (0.1, -0.1, sign * 5.0)
+    assert search_mating(fixed, moving, err, seed=1).verdict == Verdict.INCORRECT
+    r = fine_mating(fixed, moving, err, seed=1)
+    assert r.verdict == Verdict.CORRECT
+    assert -sign * r.turned_deg >= 1.5                   # turned against the error, from the torque alone
+    assert abs(r.truth["p2_bottom_mm"]) < 0.1            # the simulator agrees: down on the table
+
+
+def test_fine_assembly_does_not_force_a_wrong_mating(pair):
+    fixed, moving = pair
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
+    other = cut.piece_outline(1, 0, 60) * 25.0
+    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    r = fine_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
+    assert r.verdict == Verdict.INCORRECT

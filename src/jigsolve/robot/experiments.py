@@ -10,11 +10,12 @@ from shapely import affinity
 
 from ..synth.cut import Cut, CutConfig
 from ..verify.protocol import Verdict
-from .controllers import GuardedMoveConfig, SimulationUnstable, TransitionConfig, attempt_mating, search_mating
+from .controllers import (FineAssemblyConfig, GuardedMoveConfig, SimulationUnstable, TransitionConfig, attempt_mating,
+                          fine_mating, search_mating)
 from .scene import SceneConfig, check_outline
 
 
-STRATEGIES = ("guarded", "transition")
+STRATEGIES = ("guarded", "transition", "fine")
 
 
 @dataclass(frozen=True)
@@ -25,10 +26,12 @@ class SweepConfig:
     cut_seed: int = 0
     samples: int = 60                  # outline points per side
     translation_residual_mm: float = 0.3    # radius of the random translation error added to each trial
-    strategy: str = "transition"       # "guarded" (the guarded move alone) or "transition" (then transition moves)
+    strategy: str = "transition"       # "guarded" (the guarded move alone), "transition" (then transition moves)
+                                       # or "fine" (then rotation correction by elbow hits, transition again)
     scene: SceneConfig = field(default_factory=SceneConfig)
     move: GuardedMoveConfig = field(default_factory=GuardedMoveConfig)
     transition: TransitionConfig = field(default_factory=TransitionConfig)
+    fine: FineAssemblyConfig = field(default_factory=FineAssemblyConfig)
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -39,6 +42,8 @@ def mate(fixed_mm: np.ndarray, moving_mm: np.ndarray, error, cfg: "SweepConfig",
     """One mating attempt with the configured strategy."""
     if cfg.strategy == "guarded":
         return attempt_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, seed=seed)
+    if cfg.strategy == "fine":
+        return fine_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, cfg.fine, seed=seed)
     return search_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, seed=seed)
 
 
