@@ -12,6 +12,7 @@ each stage to a few thousand evaluations.
 from __future__ import annotations
 
 import heapq
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,11 +34,12 @@ class BeamConfig:
 
 
 class _State:
-    __slots__ = ("cost", "used", "parent", "cell", "pid", "o", "skips")
+    __slots__ = ("cost", "used", "parent", "cell", "pid", "o", "skips", "step")
 
-    def __init__(self, cost, used, parent, cell, pid, o, skips=0):
+    def __init__(self, cost, used, parent, cell, pid, o, skips=0, step=-1):
         self.cost, self.used, self.parent, self.cell, self.pid, self.o = cost, used, parent, cell, pid, o
         self.skips = skips  # cells left empty so far (pid None)
+        self.step = step    # the cell's place in the filling order (-1: the root)
 
 
 def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int) -> float:
@@ -60,12 +62,12 @@ def _compose(first, then):
     """The rigid motion ``then`` after ``first``, each (rotation, tx, ty)."""
     t1, x1, y1 = first
     t2, x2, y2 = then
-    c, s = np.cos(t2), np.sin(t2)
+    c, s = math.cos(t2), math.sin(t2)   # math, not NumPy: scalars in the beam's inner loop
     return t1 + t2, c * x1 - s * y1 + x2, s * x1 + c * y1 + y2
 
 
 def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int,
-                 diagonals=_DIAGONALS, cap: float = np.inf) -> tuple[float, int]:
+                 diagonals=_DIAGONALS, cap: float = np.inf, cache: dict | None = None) -> tuple[float, int]:
     """Loop-closure error of piece ``pid`` with orientation ``o`` at ``cell``, summed over its 2 x 2 blocks
     towards ``diagonals`` ((drow, dcol) of the block's diagonal cell) whose three other cells hold
     pieces; also the number of those blocks with an empty cell.
@@ -76,6 +78,7 @@ def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: i
     alone; this uses what the grid adds.  The error is the RMS distance, over the corners of a square of
     the typical side length L centred on X, between the two poses, divided by L (so it is in the units
     of the side scores): sqrt(|dt|^2 + 2 L^2 sin^2(dtheta / 2)) / L, each block's at most ``cap``.
+    ``cache``, a dict, keeps block errors between calls (the beam's partial solutions share most cells).
     """
     total, empty = 0.0, 0
     r, c = cell
@@ -85,6 +88,10 @@ def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: i
         if a is None or b is None or d is None:
             empty += 1
             continue
+        key = (pid, o, dr, dc, a, b, d)
+        if cache is not None and key in cache:
+            total += min(cache[key], cap)
+            continue
         h = RIGHT if dc > 0 else LEFT    # from X to A, and from B to D
         v = BOTTOM if dr > 0 else TOP    # from X to B, and from A to D
         xa = cost.mating_motion((pid, facing(o, h)), (a[0], facing(a[1], OPPOSITE[h])))
@@ -92,11 +99,14 @@ def loop_closure(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: i
         xb = cost.mating_motion((pid, facing(o, v)), (b[0], facing(b[1], OPPOSITE[v])))
         bd = cost.mating_motion((b[0], facing(b[1], h)), (d[0], facing(d[1], OPPOSITE[h])))
         if xa is None or ad is None or xb is None or bd is None:
-            continue  # a side that cannot mate: already BIG in the pair costs
-        t1, x1, y1 = _compose(xa, ad)
-        t2, x2, y2 = _compose(xb, bd)
-        sin_half = np.sin(0.5 * (t1 - t2))
-        err = float(np.sqrt((x1 - x2) ** 2 + (y1 - y2) ** 2 + 2.0 * L * L * sin_half * sin_half)) / L
+            err = 0.0  # a side that cannot mate: already BIG in the pair costs
+        else:
+            t1, x1, y1 = _compose(xa, ad)
+            t2, x2, y2 = _compose(xb, bd)
+            sin_half = math.sin(0.5 * (t1 - t2))
+            err = math.sqrt((x1 - x2) ** 2 + (y1 - y2) ** 2 + 2.0 * L * L * sin_half * sin_half) / L
+        if cache is not None:
+            cache[key] = err
         total += min(err, cap)
     return total, empty
 
@@ -225,6 +235,7 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
     empty_cost = cfg.empty_penalty * cost.median_best
     unit = loop_unit(cost) if cfg.loop_weight else 1.0
+    loop_cache: dict = {}
 
     rank = {cell: k for k, cell in enumerate(order)}
     in_grid = set(order) | set(fixed)
@@ -285,7 +296,8 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                 # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
                 # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
                 # (a cap of one empty adjacency lost --similar seed 1).
-                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost / unit)
+                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost / unit,
+                                           loop_cache)
                 total += cfg.loop_weight * (err * unit + empty_cost * n_open)
             item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
             if len(kept) < cfg.kbest:
@@ -294,7 +306,7 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                 heapq.heapreplace(kept, item)
         kept.sort(key=lambda e: (-e[0], -e[1]))
         beam = [_State(-neg, st.used | bit[pid] if pid is not None else st.used, st, cell, pid, o,
-                       st.skips + (pid is None)) for neg, _, st, pid, o in kept]
+                       st.skips + (pid is None), step) for neg, _, st, pid, o in kept]
         if progress:
             progress(step + 1, len(order))
     best = beam[0]
@@ -324,7 +336,7 @@ def _lookup(state: _State, frame_cells: dict, rank: dict):
         nonlocal st
         # The chain holds cells in decreasing filling order: stop once past the one asked for
         # (cells not yet filled are never in it).
-        while st is not None and st.cell is not None and rank[st.cell] >= k:
+        while st is not None and st.step >= k:
             chain[st.cell] = (st.pid, st.o) if st.pid is not None else None
             st = st.parent
         return chain.get(cell)

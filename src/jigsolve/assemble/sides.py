@@ -110,6 +110,16 @@ class PairCost:
                 self._motions[key] = (-theta, -(c * tx + s * ty), -(-s * tx + c * ty))
         return self._motions[key]
 
+    @property
+    def mutual_fraction(self) -> float:
+        """Fraction of the sides with candidates that are their best candidate's best: how well the pair
+        scores alone separate the mates (synthetic default pieces about 1, similar shapes far less)."""
+        has = self.best_mate >= 0
+        if not has.any():
+            return 1.0
+        i = np.flatnonzero(has)
+        return float(np.mean(self.best_mate[self.best_mate[i]] == i))
+
     def mutual_best(self, a: tuple[int, int]) -> tuple[int, int] | None:
         """The (piece, side) whose best candidate is side ``a`` and which is ``a``'s best, else None."""
         i = self.index.get(a)

@@ -28,6 +28,16 @@ class AssemblyConfig:
     # (no impossible mating, no swap); filled together with the interior, the loop closure pins it down.
     whole_grid_kbest: int = 600
     whole_grid_limit: int = 600   # pieces up to which that second try is made (it costs time)
+    # The loop closure (interior.loop_closure) and the whole-grid try: "on", "off", or "auto", on when the
+    # pair scores are ambiguous, fewer than ambiguous_below of the sides being their best candidate's best
+    # (synthetic default pieces 0.998 at 1000 pieces, horses-104 0.995; --similar 0.31-0.38, toystory-48
+    # 0.80, tart-324 0.53).  Where the pair scores separate the mates they cost time and change nothing.
+    loop_closure: str = "auto"
+    ambiguous_below: float = 0.95
+
+    def __post_init__(self) -> None:
+        if self.loop_closure not in ("auto", "on", "off"):
+            raise ValueError(f"loop_closure must be 'auto', 'on' or 'off', got {self.loop_closure!r}")
 
 
 def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
@@ -168,6 +178,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     else:
         cand, cost = matching
     timings["match"] = time.perf_counter() - t0
+    mutual = cost.mutual_fraction
+    loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below)
+    beam_cfg = cfg.beam if loops else replace(cfg.beam, loop_weight=0.0)
     flats = {p.id: cost.flats(p.id) for p in pieces}
     corners = {p for p, f in flats.items() if len(f) == 2}
     frame_ids = [p for p, f in flats.items() if f]
@@ -197,7 +210,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         # out) in frame cells, so that the interior pins the frame down as it goes.
         messages.append(f"{len(seq) - len(frame_ids)} of {len(seq)} frame cells have no piece: "
                         "frame and interior are filled together")
-        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, cfg.beam, progress,
+        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, beam_cfg, progress,
                                            zigzag=False)
         frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
     else:
@@ -212,16 +225,17 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             if pid not in in_cycle and all(u["piece"] != pid for u in unplaced):
                 unplaced.append({"piece": pid, "reason": f"frame piece left out: the {R} x {C} frame is cheaper "
                                  "without it (a piece of another puzzle?)"})
-        cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, cfg.beam, progress)
+        cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, beam_cfg, progress)
     cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
     if swaps:
         messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
     whole_grid = None
-    if not gaps and cfg.whole_grid_kbest and len(pieces) <= cfg.whole_grid_limit and frame_ids and interior:
+    if (not gaps and loops and cfg.whole_grid_kbest and len(pieces) <= cfg.whole_grid_limit and frame_ids
+            and interior):
         other, other_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand,
-                                            replace(cfg.beam, kbest=cfg.whole_grid_kbest), progress)
+                                            replace(beam_cfg, kbest=cfg.whole_grid_kbest), progress)
         other, _ = repair_by_swaps(other, cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
-        mine, theirs = grid_cost(cells, cost, cfg.beam), grid_cost(other, cost, cfg.beam)
+        mine, theirs = grid_cost(cells, cost, beam_cfg), grid_cost(other, cost, beam_cfg)
         whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
                       # the same answer found both ways (often turned half round) keeps the frame-first one
                       "kept": bool(len(other) >= len(cells) and theirs < mine * (1.0 - 1e-6))}
@@ -271,7 +285,8 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
             "interior_cost": round(beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
-            "grid_cost": round(grid_cost(cells, cost, cfg.beam), 6), "whole_grid": whole_grid,
+            "grid_cost": round(grid_cost(cells, cost, beam_cfg), 6), "whole_grid": whole_grid,
+            "mutual_best_fraction": round(mutual, 4), "loop_closure": loops,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -88,10 +89,20 @@ class Candidates:
 
     def for_side(self, i: int) -> list[tuple[int, float]]:
         """(other side, score) candidates of side ``i``, best first."""
-        sel = np.flatnonzero((self.tab == i) | (self.blank == i))
-        other = np.where(self.tab[sel] == i, self.blank[sel], self.tab[sel])
-        order = np.argsort(self.score[sel], kind="stable")
-        return [(int(other[j]), float(self.score[sel][j])) for j in order]
+        start, other, score = self._by_side
+        a, b = start[i], start[i + 1]
+        return [(int(j), float(sc)) for j, sc in zip(other[a:b], score[a:b])]
+
+    @cached_property
+    def _by_side(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every pair under both its sides, grouped by side, best first: (start offsets, other side, score)."""
+        mine = np.r_[self.tab, self.blank]
+        other = np.r_[self.blank, self.tab]
+        score = np.r_[self.score, self.score]
+        # by side, then score; equal scores in the pairs' order (as a stable argsort of each side's pairs)
+        order = np.lexsort((np.r_[np.arange(len(self.tab)), np.arange(len(self.tab))], score, mine))
+        start = np.searchsorted(mine[order], np.arange(len(self.table) + 1))
+        return start, other[order], score[order]
 
 
 def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blank_len: np.ndarray,
@@ -139,10 +150,10 @@ def _motion(table: SideTable, a: np.ndarray, b: np.ndarray, shift: np.ndarray, r
     """Translations of the best motions of pairs (a, b), given their shifts and rotations."""
     n = table.points.shape[1]
     m = n - 2 * slack
-    pc = table.points[a, slack: n - slack].mean(axis=1)
-    rev = table.points[b, ::-1]
-    idx = shift[:, None] + np.arange(m)[None, :]
-    qc = np.take_along_axis(rev, idx[..., None], axis=1).mean(axis=1)
+    pc = table.points[:, slack: n - slack].mean(axis=1)[a]   # each tab's core centroid, once per side
+    # The mean of each blank's window from cumulative sums: one gather per pair, not m.
+    cs = np.concatenate([np.zeros((len(table), 1, 2)), np.cumsum(table.points[:, ::-1], axis=1)], axis=1)
+    qc = (cs[b, shift + m] - cs[b, shift]) / m
     c, s = np.cos(rot), np.sin(rot)
     return qc - np.stack([c * pc[:, 0] - s * pc[:, 1], s * pc[:, 0] + c * pc[:, 1]], axis=1)
 

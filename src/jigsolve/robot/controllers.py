@@ -65,6 +65,9 @@ class TransitionConfig:
     pull_mm: float = 0.4             # after a drop, pull on this far away from P1
     interlock_force_n: float = 0.08  # resistance to the pull that means interlocked
     home_fraction: float = 0.1       # after a drop, the z encoder must show the piece this near the table
+    tilt_deg: float = 0.0            # pitch P2 this much, its edge nearest P1 down, for each slide (III-B's tilted
+                                     # approach), and tilt back once it drops; 0: level
+    tilt_back_s: float = 0.06        # time taken to tilt back, pressing lightly
 
 
 @dataclass(frozen=True)
@@ -123,7 +126,13 @@ class PairSim:
         if reach > scene.reach_mm:
             raise ValueError(f"a piece lies {reach:.0f} mm from the fixed piece, outside the robot's work envelope "
                              f"of +-{scene.reach_mm:g} mm")
-        xml, _ = pair_scene_xml(fixed_list, np.asarray(moving_mm, float) - origin, scene)
+        # The wrist's pitch axis lies across P1G1, so that a pitch tilts P2's edge nearest P1 down (III-B).
+        u = _away_from(fixed_list, np.asarray(moving_mm, float) - origin)
+        self._pitch_axis = np.array([u[1], -u[0], 0.0])
+        m = np.asarray(moving_mm, float) - origin
+        self.reach_mm = float(np.linalg.norm(m - m.mean(axis=0), axis=1).max())   # P2's farthest point from G2
+        xml, _ = pair_scene_xml(fixed_list, np.asarray(moving_mm, float) - origin, scene,
+                                pitch_axis=tuple(self._pitch_axis[:2]))
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.scene, self.move = scene, move
@@ -132,16 +141,17 @@ class PairSim:
         self._fixed = [self.model.body(i).id for i in range(self.model.nbody)
                        if self.model.body(i).name.startswith("p1")]
         self._f = self.model.sensor("finger_force").adr[0]
-        self._enc = [self.model.sensor(n).adr[0] for n in ("enc_x", "enc_y", "enc_z", "enc_yaw")]
+        self._enc = [self.model.sensor(n).adr[0] for n in ("enc_x", "enc_y", "enc_z", "enc_yaw", "enc_pitch")]
         self.tare = np.zeros(3)
         self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "tz_nmm": [],
                                        "z_enc_mm": []}
         self._tq = self.model.sensor("finger_torque").adr[0]
 
-    def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float) -> None:
-        """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts."""
-        q = [x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3, yaw]
-        for name, v in zip(("x", "y", "z", "yaw"), q):
+    def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float, pitch: float = 0.0) -> None:
+        """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts.  A positive
+        ``pitch`` (radians) lowers P2's edge nearest P1."""
+        q = [x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3, yaw, pitch]
+        for name, v in zip(("x", "y", "z", "yaw", "pitch"), q):
             self.data.qpos[self.model.joint(name).qposadr[0]] = v
         self.data.ctrl[:] = q
         mujoco.mj_forward(self.model, self.data)
@@ -152,12 +162,19 @@ class PairSim:
         if not np.isfinite(self.data.qpos).all() or np.abs(self.data.qvel).max() > 1e3:
             raise SimulationUnstable(f"simulation diverged at t = {self.data.time:.4f} s")
 
+    def _to_table(self, vec: np.ndarray) -> np.ndarray:
+        """A vector read in the gripper's frame, in the table's axes: turned by the yaw and then the pitch
+        joint, as the robot knows them from its encoders."""
+        yaw, pitch = self.data.sensordata[self._enc[3]], self.data.sensordata[self._enc[4]]
+        c, s = np.cos(yaw), np.sin(yaw)
+        w = np.array([c * vec[0] - s * vec[1], s * vec[0] + c * vec[1], vec[2]])
+        if pitch:
+            k = self._pitch_axis   # Rodrigues' rotation about the pitch axis
+            w = w * np.cos(pitch) + np.cross(k, w) * np.sin(pitch) + k * (k @ w) * (1 - np.cos(pitch))
+        return w
+
     def _raw_force(self) -> np.ndarray:
-        # The sensor reads in the gripper's frame, which turns with the yaw joint: back to the table's axes.
-        f = self.data.sensordata[self._f: self._f + 3].copy()
-        c, s = np.cos(self.data.sensordata[self._enc[3]]), np.sin(self.data.sensordata[self._enc[3]])
-        f[:2] = [c * f[0] - s * f[1], s * f[0] + c * f[1]]
-        return f
+        return self._to_table(self.data.sensordata[self._f: self._f + 3])
 
     def force(self) -> np.ndarray:
         """Finger force (N, table axes, z up), tared, with sensor noise."""
@@ -165,18 +182,16 @@ class PairSim:
 
     def torque_z(self) -> float:
         """Finger torque about the vertical (N mm), with sensor noise (the force noise times 1 mm)."""
-        return float(self.data.sensordata[self._tq + 2] * 1e3 + self.rng.normal(0.0, self.move.force_noise_n))
+        tz = self._to_table(self.data.sensordata[self._tq: self._tq + 3] * 1e3)[2]
+        return float(tz + self.rng.normal(0.0, self.move.force_noise_n))
 
     def torque(self) -> np.ndarray:
         """Finger torque (N mm, table axes) about the gripper, with sensor noise (the force noise times 1 mm)."""
-        # The sensor turns with the yaw joint: back to the table's axes by the yaw encoder, as for the force.
-        tq = self.data.sensordata[self._tq: self._tq + 3] * 1e3
-        c, s = np.cos(self.data.sensordata[self._enc[3]]), np.sin(self.data.sensordata[self._enc[3]])
-        tq = np.array([c * tq[0] - s * tq[1], s * tq[0] + c * tq[1], tq[2]])
+        tq = self._to_table(self.data.sensordata[self._tq: self._tq + 3] * 1e3)
         return tq + self.rng.normal(0.0, self.move.force_noise_n, 3)
 
     def encoders(self) -> np.ndarray:
-        """Joint positions: x, y, z in mm, yaw in radians."""
+        """Joint positions: x, y, z in mm, yaw and pitch in radians."""
         e = np.array([self.data.sensordata[a] for a in self._enc])
         e[:3] *= 1e3
         return e
@@ -343,29 +358,37 @@ def _transition_moves(sim: PairSim, start: np.ndarray, u: np.ndarray, v: np.ndar
     k_max = int(round(trans.lateral_range_mm / trans.lateral_step_mm))
     offsets = [0.0] + [s * k * trans.lateral_step_mm for k in range(1, k_max + 1) for s in (1, -1)]
     slides = 0
+    tilt = np.deg2rad(trans.tilt_deg)
     for off in offsets:
-        # Lift clear, go back towards P1 (so P2 overlaps it), press lightly on its top.
-        sim.data.ctrl[2] = (t + 0.5) * 1e-3
+        # Lift clear, go back towards P1 (so P2 overlaps it), tilt, press lightly on its top.
+        sim.data.ctrl[2] = (t + 0.5 + (sim.reach_mm * np.sin(tilt) if tilt else 0.0)) * 1e-3
         sim.settle(0.02)
         xy = start - trans.back_mm * u + off * v
         sim.data.ctrl[:2] = xy * 1e-3
+        if tilt:
+            sim.data.ctrl[4] = tilt
         sim.settle(0.03)
         sim.tare_sensor()
         hc = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
         if hc is None:
             continue
         if hc / t < move.seated_fraction:        # it went straight down at this offset: held by P1?
+            _tilt_back(sim, trans)
             if _interlocked(sim, u, trans):
                 return Verdict.CORRECT, hc, slides
             continue
         sim.data.ctrl[2] = (hc - trans.press_mm) * 1e-3
         sim.settle(0.02)
         slides += 1
+        # Contact with P1's top is lost when the gripper drops most of the thickness below the contact
+        # (level, that is the seated fraction of the thickness above the table).
+        drop_to = hc - (1.0 - move.seated_fraction) * t if tilt else move.seated_fraction * t
         dropped = sim.slide(u, trans.back_mm + trans.slide_mm, trans.speed_mm_s,
-                            lambda f, e: e[2] < move.seated_fraction * t,   # contact with P1's top lost
+                            lambda f, e: e[2] < drop_to,     # contact with P1's top lost
                             press_mm=trans.press_mm)
         if not dropped:
             continue
+        _tilt_back(sim, trans)
         # Down onto the table under the light press; only a piece that reaches it is tested for interlock.
         sim.data.ctrl[2] = -trans.press_mm * 1e-3
         sim.settle(0.04)
@@ -374,6 +397,19 @@ def _transition_moves(sim: PairSim, start: np.ndarray, u: np.ndarray, v: np.ndar
         if _interlocked(sim, u, trans):
             return Verdict.CORRECT, float(sim.encoders()[2]), slides
     return Verdict.INCORRECT, h, slides
+
+
+def _tilt_back(sim: PairSim, trans: TransitionConfig) -> None:
+    """Bring the pitch back to level, pressing lightly so that P2 keeps contact as it turns down."""
+    start = sim.data.ctrl[4]
+    if not start:
+        return
+    n = max(1, int(trans.tilt_back_s / sim.scene.timestep))
+    for k in range(1, n + 1):
+        sim.data.ctrl[4] = start * (1 - k / n)
+        sim.data.ctrl[2] = sim.data.sensordata[sim._enc[2]] - trans.press_mm * 1e-3
+        sim.step()
+        sim._log(sim.force())
 
 
 def fine_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float, float, float] = (0.0, 0.0, 0.0),

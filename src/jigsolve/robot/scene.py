@@ -8,8 +8,8 @@ prism mesh, which MuJoCo's convex hull reproduces exactly.
 
 The fixed piece P1 lies free on the table, held by a magnet-like force (the
 paper's electromagnet, about 4 N).  The moving piece P2 hangs from a Cartesian
-robot (x, y, z slides and a yaw hinge, like the IBM 7565 without its pitch
-axis) whose servos are compliant: position actuators with damping, an
+robot (x, y, z slides, a pitch and a yaw hinge, like the IBM 7565) whose
+servos are compliant: position actuators with damping, an
 impedance.  A force-torque sensor at the gripper is the robot's only sense of
 the world, beside its own joint encoders.
 """
@@ -36,6 +36,7 @@ class SceneConfig:
     kp_xy: float = 400.0            # N/m: compliant in the plane
     kp_z: float = 400.0
     kp_yaw: float = 2.0             # N m / rad
+    kp_pitch: float = 2.0           # N m / rad
     damping_ratio: float = 1.0
     simplify_mm: float = 0.05       # outline simplification before the convex partition
     reach_mm: float = 150.0         # work envelope: x and y within this of the fixed piece's centre
@@ -107,13 +108,16 @@ def piece_parts_m(outline_mm: np.ndarray, cfg: SceneConfig, name: str, shrink_mm
     return convex_parts(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)))
 
 
-def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig()) -> tuple[str, np.ndarray]:
+def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig(),
+                   pitch_axis: tuple[float, float] = (0.0, 1.0)) -> tuple[str, np.ndarray]:
     """MJCF of the fixed piece(s) (``fixed_mm``, one outline or a list, world frame) and the moving piece P2
     (``moving_mm``, world frame, held by the robot at its centroid).
 
     Returns the XML and P2's centroid (m), the gripper's origin.  Each outline
     is shrunk by half the clearance, so mating sides leave ``clearance_mm``
-    between them.  Fixed bodies are named p1, p1_1, p1_2, ...
+    between them.  Fixed bodies are named p1, p1_1, p1_2, ...  The wrist's
+    pitch axis is horizontal along ``pitch_axis`` (table axes), through P2's
+    centroid on its underside.
     """
     t = cfg.thickness_mm * 1e-3
     fixed_list = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
@@ -140,6 +144,7 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
     g2 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n2)
     # Links of the Cartesian robot are light; the servo sees the piece's mass (and the links').
     link_mass, inertia = 0.02, 1e-6
+    wrist_mass = 1e-4   # the pitch link: light, so that adding it leaves the servos' loads as they were
     mz = m2 + link_mass
     fixed_bodies = "\n    ".join(bodies)
     fixed_assets = "\n".join(assets)
@@ -158,9 +163,13 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
         <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
         <body name="rz"><joint name="z" type="slide" axis="0 0 1" damping="{damp(cfg.kp_z, mz):.5f}"/>
           <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
-          <body name="p2"><joint name="yaw" type="hinge" axis="0 0 1" damping="{damp(cfg.kp_yaw, 1e-5):.6f}"/>
-            <site name="gripper" pos="0 0 {t}"/>
-            {g2}
+          <body name="wrist"><joint name="pitch" type="hinge" axis="{pitch_axis[0]} {pitch_axis[1]} 0"
+              damping="{damp(cfg.kp_pitch, 1e-5):.6f}"/>
+            <inertial pos="0 0 0" mass="{wrist_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+            <body name="p2"><joint name="yaw" type="hinge" axis="0 0 1" damping="{damp(cfg.kp_yaw, 1e-5):.6f}"/>
+              <site name="gripper" pos="0 0 {t}"/>
+              {g2}
+            </body>
           </body>
         </body>
       </body>
@@ -171,12 +180,14 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
     <position name="y" joint="y" kp="{cfg.kp_xy}"/>
     <position name="z" joint="z" kp="{cfg.kp_z}"/>
     <position name="yaw" joint="yaw" kp="{cfg.kp_yaw}"/>
+    <position name="pitch" joint="pitch" kp="{cfg.kp_pitch}"/>
   </actuator>
   <sensor>
     <force name="finger_force" site="gripper"/>
     <torque name="finger_torque" site="gripper"/>
     <jointpos name="enc_x" joint="x"/><jointpos name="enc_y" joint="y"/>
     <jointpos name="enc_z" joint="z"/><jointpos name="enc_yaw" joint="yaw"/>
+    <jointpos name="enc_pitch" joint="pitch"/>
   </sensor>
 </mujoco>"""
     return xml, c2
