@@ -1,6 +1,6 @@
 """Robot benchmark: success against rotation error beside the geometric bound, verdicts against truth, speed.
 
-    .venv/bin/python benchmarks/robot.py [--trials 20] [--strategies guarded,transition,fine]
+    .venv/bin/python benchmarks/robot.py [--trials 20] [--strategies guarded,transition,tilted,fine]
 
 The guarded and transition strategies move P2 rigidly in the plane at its proposed turn, so they must never
 succeed beyond the geometric bound; the fine strategy turns P2 by up to its ``max_turn_deg``, so its bound is
@@ -46,7 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--angles", default="0,0.5,1,1.5,2,3,4,5,6,7,8")
-    ap.add_argument("--strategies", default="guarded,transition,fine")
+    ap.add_argument("--strategies", default="guarded,transition,tilted,fine")
     args = ap.parse_args()
     base = SweepConfig()
     angles = [float(a) for a in args.angles.split(",")]

@@ -518,10 +518,11 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
 
 def _add_strategy_option(p: argparse.ArgumentParser) -> None:
     """The mating strategy option shared by the robot commands."""
-    p.add_argument("--strategy", default="transition", choices=("guarded", "transition", "fine"),
+    p.add_argument("--strategy", default="transition", choices=("guarded", "transition", "tilted", "fine"),
                    help="guarded: the guarded move down alone; transition: then transition moves that remove "
-                   "the translation error; fine: when those fail, turn P2 against the elbow hit the torque "
-                   "shows and try again (default: %(default)s)")
+                   "the translation error; tilted: the same with P2 tilted 3 degrees, its edge nearest P1 down, "
+                   "tilted back once it drops; fine: when the transition moves fail, turn P2 against the elbow "
+                   "hit the torque shows and try again (default: %(default)s)")
 
 
 def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:

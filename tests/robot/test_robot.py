@@ -200,3 +200,20 @@ def test_fine_assembly_does_not_force_a_wrong_mating(pair):
     other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
     r = fine_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
     assert r.verdict == Verdict.INCORRECT
+
+
+def test_pitch_lowers_the_edge_nearest_p1_and_the_tilted_approach_mates(pair):
+    fixed, moving = pair
+    sim = controllers.PairSim(fixed, moving, SceneConfig(), controllers.GuardedMoveConfig(), 0)
+    sim.place(0, 0, 8, 0.0, np.deg2rad(5))
+    sim.settle(0.05)
+    b = sim.data.body("p2")
+    R = b.xmat.reshape(3, 3)
+    u = controllers._away_from(fixed, moving)
+    near, far = ((b.xpos + R @ np.r_[d * u, 0.0] * 1e-3)[2] for d in (-10.0, 10.0))
+    assert far - near == pytest.approx(20e-3 * np.sin(np.deg2rad(5)), rel=0.05)   # the near edge is down
+    # the tilted approach removes a translation error past the clearance, and ends level on the table
+    tilted = replace(controllers.TransitionConfig(), tilt_deg=3.0)
+    r = search_mating(fixed, moving, (0.4, -0.3, 1.0), trans=tilted, seed=1)
+    assert r.verdict == Verdict.CORRECT and r.slides >= 1
+    assert abs(r.truth["p2_bottom_mm"]) < 0.1

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -15,7 +15,7 @@ from .controllers import (FineAssemblyConfig, GuardedMoveConfig, SimulationUnsta
 from .scene import SceneConfig, check_outline
 
 
-STRATEGIES = ("guarded", "transition", "fine")
+STRATEGIES = ("guarded", "transition", "tilted", "fine")
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,9 @@ class SweepConfig:
     samples: int = 60                  # outline points per side
     translation_residual_mm: float = 0.3    # radius of the random translation error added to each trial
     strategy: str = "transition"       # "guarded" (the guarded move alone), "transition" (then transition moves)
+                                       # "tilted" (transition moves with P2 tilted, its edge nearest P1 down)
                                        # or "fine" (then rotation correction by elbow hits, transition again)
+    tilt_deg: float = 3.0              # the pitch of the tilted approach
     scene: SceneConfig = field(default_factory=SceneConfig)
     move: GuardedMoveConfig = field(default_factory=GuardedMoveConfig)
     transition: TransitionConfig = field(default_factory=TransitionConfig)
@@ -42,6 +44,9 @@ def mate(fixed_mm: np.ndarray, moving_mm: np.ndarray, error, cfg: "SweepConfig",
     """One mating attempt with the configured strategy."""
     if cfg.strategy == "guarded":
         return attempt_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, seed=seed)
+    if cfg.strategy == "tilted":
+        return search_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move,
+                             replace(cfg.transition, tilt_deg=cfg.tilt_deg), seed=seed)
     if cfg.strategy == "fine":
         return fine_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, cfg.fine, seed=seed)
     return search_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, cfg.transition, seed=seed)
