@@ -17,11 +17,12 @@ goes into a separate field that is never read by a decision:
   beside P1 slides on freely.  Slides are repeated at lateral offsets across
   P1G1 (0, +d, -d, +2d, ...) until one interlocks.
 
+  With ``TransitionConfig.tilt_deg`` the slides are made with P2 pitched, its
+  edge nearest P1 down, and tilted back to level once it drops (III-B's tilted
+  approach).
 - :func:`fine_mating`: when the transition moves fail, fine assembly turns P2
   against the elbow hit that the torque about P1G1 shows, then the
   transition moves again.
-
-Not implemented (issue #7): the tilted approach with the pitch axis.
 """
 
 from __future__ import annotations
