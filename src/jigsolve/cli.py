@@ -288,7 +288,8 @@ def _is_solve_output(path: Path) -> bool:
     return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
 
 
-def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200):
+def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200,
+              loop_closure: str = "auto"):
     """The main job: vision, matching, frame, interior, poses; writes every output. Returns (assembly, errors)."""
     import html
     import time as _time
@@ -306,7 +307,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
     pieces = list(result.solution.pieces)
     if len(pieces) < 4:
         raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input; nothing to assemble")
-    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest))
+    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest), loop_closure=loop_closure)
     if quiet:
         asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected, stats=result.solution.stats)
     else:
@@ -377,7 +378,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     prepare_folder(out, args.force, _is_solve_output)
     asm, errors, timings = run_solve(args.inputs, out, vision_config_from_args(args), args.rows, args.cols,
-                                     _workers(args.workers), args.quiet, args.kbest)
+                                     _workers(args.workers), args.quiet, args.kbest, args.loop_closure)
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
     sol = asm.solution
@@ -616,6 +617,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--cols", type=int, default=None, help="columns of the puzzle (default: from the frame)")
     v.add_argument("--kbest", type=int, default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
+    v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
+                   help="check every 2 x 2 block of pieces for a consistent pose and also fill the whole grid at "
+                   "once (for similar shapes); auto: when the side scores are ambiguous (default: %(default)s)")
     v.set_defaults(func=cmd_solve)
 
     d = sub.add_parser("demo", help="the built-in default job (make demo)",

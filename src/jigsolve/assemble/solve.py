@@ -178,9 +178,6 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     else:
         cand, cost = matching
     timings["match"] = time.perf_counter() - t0
-    mutual = cost.mutual_fraction
-    loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below)
-    beam_cfg = cfg.beam if loops else replace(cfg.beam, loop_weight=0.0)
     flats = {p.id: cost.flats(p.id) for p in pieces}
     corners = {p for p, f in flats.items() if len(f) == 2}
     frame_ids = [p for p, f in flats.items() if f]
@@ -189,6 +186,13 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     t0 = time.perf_counter()
     R, C = cfg.rows, cfg.cols
     gaps = bool(R and C and (len(corners) < 4 or len(frame_ids) < 2 * (R + C) - 4))
+    # With pieces missing from the frame "auto" leaves the loop closure off: many sides then have no mate,
+    # which lowers the mutual-best fraction without the shapes being alike, and measured, the loops lost
+    # present pieces there (6 x 8 with 15 missing, seed 2: 9 of 33 in place against 24 without; the real
+    # sets with pieces missing came out the same either way).
+    mutual = cost.mutual_fraction
+    loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below and not gaps)
+    beam_cfg = cfg.beam if loops else replace(cfg.beam, loop_weight=0.0)
     frame = None
     if not gaps:
         try:
