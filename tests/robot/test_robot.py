@@ -18,6 +18,14 @@ def pair():
     return mating_pair(SweepConfig())
 
 
+@pytest.fixture(scope="module")
+def wrong_piece(pair):
+    """Another piece of the same cut (its tabs overlap P1) at P2's place: a wrong mating."""
+    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
+    other = cut.piece_outline(1, 0, 60) * 25.0
+    return other - Polygon(other).centroid.coords[0] + Polygon(pair[1]).centroid.coords[0]
+
+
 def test_convex_partition_reproduces_the_outline(pair):
     for outline in pair:
         poly = Polygon(outline)
@@ -35,16 +43,14 @@ def test_bad_outlines_are_named():
         check_outline(np.zeros((2, 2)), "moving piece")
 
 
-def test_true_mating_goes_in_and_a_wrong_one_is_blocked(pair):
+def test_true_mating_goes_in_and_a_wrong_one_is_blocked(pair, wrong_piece):
     fixed, moving = pair
     ok = attempt_mating(fixed, moving)
     assert ok.verdict == Verdict.CORRECT
     # the clearance is kept: penetration far below it
     assert ok.truth["max_penetration_mm"] < SceneConfig().clearance_mm / 3
     # a wrong mating: another piece of the cut (its tabs overlap P1) at P2's place
-    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
-    other = cut.piece_outline(1, 0, 60) * 25.0
-    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    other = wrong_piece
     assert not fits(fixed, other, 0.0)
     assert attempt_mating(fixed, other).verdict == Verdict.INCORRECT
 
@@ -103,11 +109,9 @@ def test_transition_moves_remove_the_translation_error(pair):
     assert search_mating(fixed, moving, err, half, seed=1).verdict == Verdict.CORRECT
 
 
-def test_transition_moves_do_not_force_a_wrong_mating(pair):
+def test_transition_moves_do_not_force_a_wrong_mating(pair, wrong_piece):
     fixed, moving = pair
-    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
-    other = cut.piece_outline(1, 0, 60) * 25.0
-    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    other = wrong_piece
     r = search_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
     assert r.verdict == Verdict.INCORRECT and r.slides > 3
 
@@ -193,11 +197,9 @@ def test_fine_assembly_turns_back_against_the_elbow_hit(pair, sign):
     assert abs(r.truth["p2_bottom_mm"]) < 0.1            # the simulator agrees: down on the table
 
 
-def test_fine_assembly_does_not_force_a_wrong_mating(pair):
+def test_fine_assembly_does_not_force_a_wrong_mating(pair, wrong_piece):
     fixed, moving = pair
-    cut = Cut(CutConfig(2, 2), np.random.default_rng(SweepConfig().cut_seed))
-    other = cut.piece_outline(1, 0, 60) * 25.0
-    other = other - Polygon(other).centroid.coords[0] + Polygon(moving).centroid.coords[0]
+    other = wrong_piece
     r = fine_mating(fixed, other, (0.1, 0.1, 0.5), seed=2)
     assert r.verdict == Verdict.INCORRECT
 

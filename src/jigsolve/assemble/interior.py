@@ -244,15 +244,14 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     for step, cell in enumerate(order):
         r, c = cell
         ok = allowed(cell)
-        decided = [(r + dr, c + dc) for dr, dc in STEP.values()
-                   if (r + dr, c + dc) in fixed or rank.get((r + dr, c + dc), step) < step]
-        decided = [nb for nb in decided if nb in in_grid]
+        def decided_before(x):
+            return x in in_grid and (x in fixed or rank.get(x, step) < step)
+
+        decided = [(r + dr, c + dc) for dr, dc in STEP.values() if decided_before((r + dr, c + dc))]
         # The 2 x 2 blocks this cell closes (its three other cells decided), each counted once as well.
-        done = set(decided) | {(r + dr, c + dc) for dr, dc in _DIAGONALS
-                               if (r + dr, c + dc) in in_grid and ((r + dr, c + dc) in fixed
-                                                                   or rank.get((r + dr, c + dc), step) < step)}
         blocks = tuple((dr, dc) for dr, dc in _DIAGONALS
-                       if {(r, c + dc), (r + dr, c), (r + dr, c + dc)} <= done) if cfg.loop_weight else ()
+                       if all(decided_before(x) for x in ((r, c + dc), (r + dr, c), (r + dr, c + dc)))
+                       ) if cfg.loop_weight else ()
         expanded = []
         for st in beam:
             placed = _lookup(st, fixed, rank)

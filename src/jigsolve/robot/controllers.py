@@ -335,27 +335,41 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
     Same parameters as :func:`attempt_mating`.  The direction P1G1 comes from
     the proposed pose (P1's centroid to P2's), as the robot's plan knows it.
     """
-    sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
-    t = scene.thickness_mm
-    u = _away_from(fixed_mm, moving_mm)
-    v = np.array([-u[1], u[0]])
-    h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
-    verdict = _verdict_from_height(h, t, move)
-    if verdict == Verdict.CORRECT:
-        if not _interlocked(sim, u, trans):
-            verdict = Verdict.INCORRECT   # down on the table but not held by P1: not mated with it
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
-    if verdict == Verdict.UNDECIDABLE:
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
-    verdict, h, slides = _transition_moves(sim, sim.command()[:2], u, v, move, trans)
+    sim, _, _, _, verdict, h, slides, _ = _guarded_then_transition(fixed_mm, moving_mm, error, scene, move, trans,
+                                                                   seed)
     return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), slides)
 
 
+def _guarded_then_transition(fixed_mm, moving_mm, error, scene: SceneConfig, move: GuardedMoveConfig,
+                             trans: TransitionConfig, seed: int):
+    """The guarded move and, when it is blocked, the transition moves (:func:`search_mating`).
+
+    Returns (sim, u, v, start, verdict, h, slides, blocked): u along P1G1 and v across it, ``start`` where
+    the robot put P2 (proposed pose plus its error, mm), and ``blocked`` when the guarded move met P1's top.
+    """
+    sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
+    u = _away_from(fixed_mm, moving_mm)
+    v = np.array([-u[1], u[0]])
+    h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
+    verdict = _verdict_from_height(h, scene.thickness_mm, move)
+    start = sim.command()[:2]
+    if verdict == Verdict.CORRECT:
+        if not _interlocked(sim, u, trans):
+            verdict = Verdict.INCORRECT   # down on the table but not held by P1: not mated with it
+        return sim, u, v, start, verdict, h, 0, False
+    if verdict == Verdict.UNDECIDABLE:
+        return sim, u, v, start, verdict, h, 0, False
+    verdict, h, slides = _transition_moves(sim, start, u, v, move, trans, h)
+    return sim, u, v, start, verdict, h, slides, True
+
+
 def _transition_moves(sim: PairSim, start: np.ndarray, u: np.ndarray, v: np.ndarray, move: GuardedMoveConfig,
-                      trans: TransitionConfig) -> tuple[Verdict, float | None, int]:
-    """Slides along P1G1 from ``start`` (mm) at lateral offsets until P2 drops and interlocks."""
+                      trans: TransitionConfig, h: float | None) -> tuple[Verdict, float | None, int]:
+    """Slides along P1G1 from ``start`` (mm) at lateral offsets until P2 drops and interlocks.
+
+    Returns the verdict, the contact height (``h``, the blocked one, when none interlocks) and the slides.
+    """
     t = sim.t_mm
-    h = None
     k_max = int(round(trans.lateral_range_mm / trans.lateral_step_mm))
     offsets = [0.0] + [s * k * trans.lateral_step_mm for k in range(1, k_max + 1) for s in (1, -1)]
     slides = 0
@@ -428,22 +442,11 @@ def fine_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float,
     The robot turns P2 by ``fine.turn_step_deg`` against the hit and lands again, until the torque falls
     below ``fine.elbow_torque_nmm`` (no elbow on P1) or it has turned ``fine.max_turn_deg``.
     """
-    sim = _start(fixed_mm, moving_mm, error, scene, move, seed)
-    t = scene.thickness_mm
-    u = _away_from(fixed_mm, moving_mm)
-    v = np.array([-u[1], u[0]])
-    h = sim.guarded_down(-0.5, move.speed_mm_s, move.contact_force_n)
-    verdict = _verdict_from_height(h, t, move)
-    if verdict == Verdict.CORRECT:
-        if not _interlocked(sim, u, trans):
-            verdict = Verdict.INCORRECT
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
-    if verdict == Verdict.UNDECIDABLE:
-        return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
-    start = sim.command()[:2]
-    verdict, h2, slides = _transition_moves(sim, start, u, v, move, trans)
-    if verdict == Verdict.CORRECT:
+    sim, u, v, start, verdict, h2, slides, blocked = _guarded_then_transition(fixed_mm, moving_mm, error, scene,
+                                                                              move, trans, seed)
+    if not blocked or verdict == Verdict.CORRECT:
         return Attempt(verdict, h2, sim.finish_trace(), simulator_truth(sim), slides)
+    t = scene.thickness_mm
     turned = 0.0
     last_sign = 0.0
     while abs(turned) + fine.turn_step_deg <= fine.max_turn_deg + 1e-9:
@@ -471,6 +474,6 @@ def fine_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float,
         turned += sign * fine.turn_step_deg
         sim.settle(fine.settle_s)
     if turned:
-        verdict, h2, more = _transition_moves(sim, start, u, v, move, trans)
+        verdict, h2, more = _transition_moves(sim, start, u, v, move, trans, h2)
         slides += more
     return Attempt(verdict, h2, sim.finish_trace(), simulator_truth(sim), slides, turned)
