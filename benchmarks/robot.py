@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 from shapely.geometry import Polygon
 
-from jigsolve.robot.experiments import (SweepConfig, four_piece_assembly, geometric_bound, mate, mating_pair,
-                                         rotation_sweep)
+from jigsolve.robot.experiments import (FOUR_PIECE_PLANS, SweepConfig, four_piece_assembly, geometric_bound, mate,
+                                         mating_pair, rotation_sweep)
 from jigsolve.synth.cut import Cut, CutConfig
 
 
@@ -66,10 +66,12 @@ def main() -> None:
         return max(bound.values()) + (base.fine.max_turn_deg if strategy == "fine" else 0.0)
     never_beats = all(rate == 0 for strategy, r in res.items() for a, rate in r["success_rate"].items()
                       if float(a) > limit(strategy))
-    t0 = time.perf_counter()
-    four = [four_piece_assembly(base, seed=k) for k in range(args.trials)]
-    four_secs = (time.perf_counter() - t0) / max(1, len(four))
-    four_ok = sum(f["success"] for f in four)
+    four, four_secs, four_ok = {}, {}, {}
+    for plan in FOUR_PIECE_PLANS:
+        t0 = time.perf_counter()
+        four[plan] = [four_piece_assembly(base, seed=k, plan=plan) for k in range(args.trials)]
+        four_secs[plan] = (time.perf_counter() - t0) / max(1, args.trials)
+        four_ok[plan] = sum(f["success"] for f in four[plan])
     sc = base.scene
     print(f"two {base.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance {sc.clearance_mm:g} mm, "
           f"{args.trials} trials per angle (random sign, translation error up to {base.translation_residual_mm} mm):")
@@ -82,17 +84,23 @@ def main() -> None:
           f"turning); simulation never beats it: {never_beats}")
     for strategy, r in res.items():
         print(f"verdicts, {strategy}: true matings {r['confusion']['true']}, wrong matings {r['confusion']['wrong']}")
-    mis = [f["corner_misfit_mm"] for f in four]
-    print(f"four-piece 2 x 2 blocks (transition moves, robot error up to 0.3 mm and 1 deg): {four_ok} of {len(four)} "
-          f"assembled; the fourth piece met a corner misalignment of {min(mis):.2f} to {max(mis):.2f} mm "
-          f"(worst-case bound {four[0]['misfit_bound_mm']:.2f} mm); {four_secs:.1f} s per block")
-    fails = [f for f in four if not f["success"]]
-    if fails:
-        print("  failed blocks (verdicts of P2, P3, P4; misalignment): "
-              + "; ".join(f"{f['verdicts']} {f['corner_misfit_mm']:.2f} mm" for f in fails))
+    for plan in FOUR_PIECE_PLANS:
+        blocks = four[plan]
+        mis = [f["corner_misfit_mm"] for f in blocks]
+        aim = ("P4 aimed where P2 and P3, by the encoders, say it must go" if plan == "sensed"
+               else "P4 aimed at its solution pose")
+        print(f"four-piece 2 x 2 blocks, plan {plan!r} ({aim}; robot error up to 0.3 mm and 1 deg): "
+              f"{four_ok[plan]} of {len(blocks)} assembled; the fourth piece met a corner misalignment of "
+              f"{min(mis):.2f} to {max(mis):.2f} mm (worst-case bound {blocks[0]['misfit_bound_mm']:.2f} mm); "
+              f"{four_secs[plan]:.1f} s per block")
+        fails = [f for f in blocks if not f["success"]]
+        if fails:
+            print("  failed blocks (verdicts of P2, P3, P4; misalignment): "
+                  + "; ".join(f"{f['verdicts']} {f['corner_misfit_mm']:.2f} mm" for f in fails))
     print(json.dumps({"benchmark": "robot", "trials": args.trials, "strategies": res,
-                      "four_piece": {"assembled": four_ok, "trials": len(four), "seconds_per_block": round(four_secs, 2),
-                                     "blocks": four},
+                      "four_piece": {plan: {"assembled": four_ok[plan], "trials": len(four[plan]),
+                                            "seconds_per_block": round(four_secs[plan], 2), "blocks": four[plan]}
+                                     for plan in FOUR_PIECE_PLANS},
                       "geometric_bound_deg": {"plus": round(bound[1], 2), "minus": round(bound[-1], 2)},
                       "geometric_bound_no_shift_deg": {"plus": round(bound_no_shift[1], 2),
                                                        "minus": round(bound_no_shift[-1], 2)},

@@ -95,6 +95,7 @@ def real(folder: str, extra: list[str]) -> dict:
             "grid": f"{pz[0].get('rows')}x{pz[0].get('cols')}" if pz and pz[0] else None,
             "placed": len(pz[0].get("placements", [])) if pz and pz[0] else 0,
             "impossible_matings": stats.get("impossible_matings"), "timings": stats.get("timings"),
+            "picture_cue": stats.get("picture", {}).get("used"), "mutual_best_fraction": stats.get("mutual_best_fraction"),
             "messages": proc.stderr.strip().splitlines()[-3:], "solution_png": str(out / "solution.png")}
 
 
@@ -138,7 +139,8 @@ def main() -> None:
             r = real(folder, extra)
             report["real"][folder] = r
             print(f"real {folder}: exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}, "
-                  f"{r['impossible_matings']} impossible matings, {r['seconds']} s", flush=True)
+                  f"{r['impossible_matings']} impossible matings, picture cue {r['picture_cue']} (mutual best "
+                  f"{r['mutual_best_fraction']}), {r['seconds']} s", flush=True)
     print(json.dumps(report))
 
 

@@ -86,3 +86,16 @@ def test_kind_must_agree_with_sides():
     d["pieces"][0]["kind"] = "interior"
     with pytest.raises(ValueError, match="disagrees"):
         solution_from_dict(d)
+
+
+def test_side_colours_round_trip_and_must_match_the_samples(tmp_path):
+    pts = [[0, 0], [1, 0], [2, 0.5]]
+    cols = [[50.0, 10.0, -5.0], [51.0, 11.0, -4.0], [52.25, 12.0, -3.0]]
+    p = Piece(id=0, source="a.png", centroid=(0, 0), corners=[[0, 0], [0, 9], [9, 9], [9, 0]],
+              sides=(Side("tab", points=pts, arclength=2.1, colours=cols),) + (Side("flat"),) * 3)
+    path = tmp_path / "c.json"
+    write_solution(Solution((), (p,)), path)
+    back = read_solution(path).pieces[0].sides[0]
+    np.testing.assert_allclose(back.colours, np.round(cols, 1))
+    with pytest.raises(ValueError, match="side colours"):
+        Side("tab", points=pts, colours=cols[:2])

@@ -246,7 +246,7 @@ def _is_match_output(path: Path) -> bool:
 def cmd_match(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from .match import MatchConfig, all_pairs, candidates_to_dict
+    from .match import MatchConfig, PictureConfig, all_pairs, candidates_to_dict
     from .model import read_solution, write_solution
 
     out = Path(args.out)
@@ -265,7 +265,8 @@ def cmd_match(args: argparse.Namespace) -> int:
         sol = result.solution
         pieces = list(sol.pieces)
     try:
-        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k)
+        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k,
+                      picture=replace(PictureConfig(), mode=args.picture))
         cand = all_pairs(pieces, cfg, workers=_workers(args.workers), dask_address=args.dask)
     except ValueError as e:
         raise UsageError(f"jigsolve match: {e}") from None
@@ -279,6 +280,14 @@ def cmd_match(args: argparse.Namespace) -> int:
     return 1 if errors else 0
 
 
+def _add_picture_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--picture", default="auto", choices=("auto", "on", "off"),
+                   help="add the colour difference across each pair of sides (read from the scans just inside "
+                   "the pieces) to its shape score, for pieces whose fronts show a picture; auto: when the "
+                   "colours tell the matings the shapes are surest of from the rest, never for backs (default: "
+                   "%(default)s)")
+
+
 # --------------------------------------------------------------- solve -----
 
 SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
@@ -289,7 +298,7 @@ def _is_solve_output(path: Path) -> bool:
 
 
 def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200,
-              loop_closure: str = "auto"):
+              loop_closure: str = "auto", picture: str = "auto"):
     """The main job: vision, matching, frame, interior, poses; writes every output. Returns (assembly, errors)."""
     import html
     import time as _time
@@ -298,6 +307,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
     from .assemble import AssemblyConfig, assemble, draw_assembly_map, render_assembled
     from .assemble.interior import BeamConfig
     from .assemble.pose import grid_pitch
+    from .match import MatchConfig, PictureConfig
     from .model import write_solution
     from .vision import read_image
 
@@ -307,7 +317,8 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
     pieces = list(result.solution.pieces)
     if len(pieces) < 4:
         raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input; nothing to assemble")
-    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest), loop_closure=loop_closure)
+    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest), loop_closure=loop_closure,
+                         match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=picture)))
     if quiet:
         asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected, stats=result.solution.stats)
     else:
@@ -378,7 +389,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     prepare_folder(out, args.force, _is_solve_output)
     asm, errors, timings = run_solve(args.inputs, out, vision_config_from_args(args), args.rows, args.cols,
-                                     _workers(args.workers), args.quiet, args.kbest, args.loop_closure)
+                                     _workers(args.workers), args.quiet, args.kbest, args.loop_closure,
+                                     args.picture)
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
     sol = asm.solution
@@ -602,6 +614,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--top-k", type=int, default=None, help="candidates kept per side (default: as the solver keeps)")
     m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
                    "e.g. tcp://host:8786")
+    _add_picture_option(m)
     m.set_defaults(func=cmd_match)
 
     v = sub.add_parser("solve", help="the main job: solve the puzzle in the scans",
@@ -620,6 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
                    help="check every 2 x 2 block of pieces for a consistent pose and also fill the whole grid at "
                    "once (for similar shapes); auto: when the side scores are ambiguous (default: %(default)s)")
+    _add_picture_option(v)
     v.set_defaults(func=cmd_solve)
 
     d = sub.add_parser("demo", help="the built-in default job (make demo)",

@@ -71,17 +71,26 @@ class Side:
         Sample points at equal arclength, in the piece-local frame (pixels).
     arclength : float, optional
         Length of the side along the boundary, in pixels.
+    colours : ndarray of shape (n, 3), optional
+        The scan's colour just inside the piece at each sample point, CIE Lab
+        (L 0-100): the picture along the side, for the picture cue
+        (:mod:`jigsolve.match.picture`).
     """
 
     kind: str
     points: np.ndarray | None = None
     arclength: float | None = None
+    colours: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in SIDE_KINDS:
             raise ValueError(f"side kind must be one of {SIDE_KINDS}, got {self.kind!r}")
         if self.points is not None:
             object.__setattr__(self, "points", _frozen_array(self.points, (2,), "side points"))
+        if self.colours is not None:
+            object.__setattr__(self, "colours", _frozen_array(self.colours, (3,), "side colours"))
+            if self.points is not None and len(self.colours) != len(self.points):
+                raise ValueError(f"side colours: {len(self.colours)} for {len(self.points)} sample points")
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,13 +231,16 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
     if any(s.points is not None for s in p.sides):
         d["side_points"] = [None if s.points is None else _round(s.points) for s in p.sides]
         d["side_arclength"] = [s.arclength for s in p.sides]
+    if any(s.colours is not None for s in p.sides):
+        d["side_colours"] = [None if s.colours is None else _round(s.colours, 1) for s in p.sides]
     return d
 
 
 def piece_from_dict(d: dict) -> Piece:
     pts = d.get("side_points") or [None] * 4
     arcs = d.get("side_arclength") or [None] * 4
-    sides = tuple(Side(k, points=pt, arclength=a) for k, pt, a in zip(d["sides"], pts, arcs))
+    cols = d.get("side_colours") or [None] * 4
+    sides = tuple(Side(k, points=pt, arclength=a, colours=c) for k, pt, a, c in zip(d["sides"], pts, arcs, cols))
     piece = Piece(
         id=int(d["id"]),
         source=str(d["source"]),

@@ -219,3 +219,37 @@ def test_pitch_lowers_the_edge_nearest_p1_and_the_tilted_approach_mates(pair):
     r = search_mating(fixed, moving, (0.4, -0.3, 1.0), trans=tilted, seed=1)
     assert r.verdict == Verdict.CORRECT and r.slides >= 1
     assert abs(r.truth["p2_bottom_mm"]) < 0.1
+
+
+def test_centring_finds_four_edges_and_leaves_p2_midway(pair):
+    fixed, moving = pair
+    r = search_mating(fixed, moving, (0.2, -0.1, 0.3), seed=3)
+    assert r.verdict == Verdict.CORRECT
+    (e1, e2), (e3, e4) = r.edges_mm
+    assert None not in (e1, e2, e3, e4)
+    assert 0.05 < e1 - e2 < 1.2 and 0.05 < e3 - e4 < 1.2    # free play: a little more than the clearance
+    u = controllers._away_from(fixed, moving)
+    v = np.array([-u[1], u[0]])
+    xy = np.asarray(r.placed[:2])                         # the encoders, where P2 was left
+    # midway, to within what the slanted walls push it along u while it is centred along v
+    assert xy @ u == pytest.approx(0.5 * (e1 + e2), abs=0.05)
+    assert xy @ v == pytest.approx(0.5 * (e3 + e4), abs=0.05)
+    # the encoders say where P2 is: the simulator agrees
+    np.testing.assert_allclose(r.placed, r.truth["p2_motion"], atol=1e-3)
+
+
+def test_a_piece_beside_p1_held_by_friction_is_not_judged_mated():
+    # From the benchmark's confusion matrix (3 x 3 cut, seed 101): another piece at the mate's place drops
+    # beside P1, and pulling it meets the friction of the robot's weight on the table, like a held tab.
+    cut = Cut(CutConfig(3, 3), np.random.default_rng(101))
+    fixed = cut.piece_outline(1, 1, 60) * 25.0
+    mate_mm = cut.piece_outline(1, 2, 60) * 25.0
+    other = cut.piece_outline(0, 2, 60) * 25.0
+    other = other - Polygon(other).centroid.coords[0] + Polygon(mate_mm).centroid.coords[0]
+    err = (0.1, -0.1, 0.5)
+    no_walls = replace(controllers.TransitionConfig(), centre=False)
+    assert search_mating(fixed, other, err, trans=no_walls, seed=1).verdict == Verdict.CORRECT   # the old fault
+    r = search_mating(fixed, other, err, seed=1)
+    assert r.verdict == Verdict.INCORRECT
+    assert any(e is None for pair in r.edges_mm for e in pair)
+    assert search_mating(fixed, mate_mm, err, seed=1).verdict == Verdict.CORRECT

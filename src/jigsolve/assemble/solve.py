@@ -290,7 +290,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "interior_cost": round(beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, beam_cfg), 6), "whole_grid": whole_grid,
-            "mutual_best_fraction": round(mutual, 4), "loop_closure": loops,
+            "mutual_best_fraction": round(mutual, 4), "loop_closure": loops, "picture": cand.picture,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),

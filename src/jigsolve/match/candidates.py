@@ -20,6 +20,8 @@ from functools import cached_property
 import numpy as np
 
 from ..model import Piece
+from .picture import (PictureConfig, colour_distance, pair_colour_distance, picture_informative,
+                      table_colours)
 from .prefilter import PrefilterConfig, compatible, side_descriptors
 
 
@@ -30,6 +32,7 @@ class MatchConfig:
     chunk: int = 512           # tabs per work unit
     dense_limit: int = 6000    # keep the dense matrix when tabs x blanks is at most this squared
     prefilter: PrefilterConfig = field(default_factory=PrefilterConfig)
+    picture: PictureConfig = field(default_factory=PictureConfig)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +89,7 @@ class Candidates:
     dense: np.ndarray | None = None  # (tabs, blanks) scores, inf where filtered; rows/cols = tab_ids/blank_ids
     tab_ids: np.ndarray | None = None
     blank_ids: np.ndarray | None = None
+    picture: dict = field(default_factory=dict)   # whether the picture cue was used, and why (see match.picture)
 
     def for_side(self, i: int) -> list[tuple[int, float]]:
         """(other side, score) candidates of side ``i``, best first."""
@@ -175,6 +179,12 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
         ``distributed.Client``; the chunks then run on its workers.
     progress : callable, optional
         ``progress(done, total)`` after each chunk.
+
+    When the sides carry their colours (pieces from scans) and ``cfg.picture``
+    allows it, the score adds the colour difference across each pair
+    (:mod:`jigsolve.match.picture`) to the shape score, and the candidates
+    are the best of that sum; ``Candidates.picture`` says whether it was used
+    and why.
     """
     table = SideTable.from_pieces(pieces)
     if cfg.slack < 0 or table.points.shape[1] - 2 * cfg.slack < 4:
@@ -194,6 +204,13 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
     pairs_scored = int(sum(j[5].sum() for j in jobs))
     results = _run_jobs(jobs, workers, dask_address, progress)
     k = min(cfg.top_k, len(blank_ids))
+    cand = _select(table, tab_ids, blank_ids, results, k, cfg, pairs_scored)
+    return _picture_cue(pieces, table, cand, results, cfg, k, pairs_scored)
+
+
+def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, results: list, k: int, cfg: MatchConfig,
+            pairs_scored: int, picture: dict | None = None) -> Candidates:
+    """The candidates: each side's k best pairs of the chunks' score matrices, with their motions."""
     dense = None
     if len(tab_ids) <= cfg.dense_limit and len(blank_ids) <= cfg.dense_limit:
         dense = np.full((len(tab_ids), len(blank_ids)), np.inf)
@@ -224,7 +241,46 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
     trans = _motion(table, a, b, shift, rot, cfg.slack) if len(a) else np.zeros((0, 2))
     order = np.lexsort((b, a))
     return Candidates(table, a[order], b[order], allf[order, 4], shift[order], rot[order], trans[order],
-                      pairs_scored, len(tab_ids) * len(blank_ids), dense, tab_ids, blank_ids)
+                      pairs_scored, len(tab_ids) * len(blank_ids), dense, tab_ids, blank_ids,
+                      picture if picture is not None else {"used": False})
+
+
+def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list, cfg: MatchConfig, k: int,
+                 pairs_scored: int) -> Candidates:
+    """The candidates chosen on shape and colour together; ``shape_cand`` (saying why) when the picture cue
+    is off, impossible, or (auto) does not tell the mates apart."""
+    pc = cfg.picture
+
+    def without(**why) -> Candidates:
+        shape_cand.picture.clear()
+        shape_cand.picture.update(used=False, **why)
+        return shape_cand
+
+    if pc.mode == "off" or pc.weight == 0:
+        return without(reason="off")
+    colours, why = table_colours(pieces, table)
+    if colours is None:
+        if pc.mode == "on":
+            raise ValueError(f"the picture cue is on but {why}")
+        return without(reason=why)
+    pair_colour = pair_colour_distance(colours[shape_cand.tab], colours[shape_cand.blank], pc.trim)
+    informative, info = picture_informative(shape_cand.score, pair_colour, shape_cand.tab, shape_cand.blank,
+                                            len(table), pc)
+    if not (informative or pc.mode == "on"):
+        return without(reason="the colours do not tell the surest matings from the rest", **info)
+    tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
+    colour = [colour_distance(colours[tab_ids[start: start + len(sc)]], colours[blank_ids], pc.trim)
+              for start, sc, _, _ in results]
+    s_unit = float(np.median(np.concatenate([sc[np.isfinite(sc)] for _, sc, _, _ in results])))
+    c_unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(colour, results)])))
+    if not (s_unit > 0 and c_unit > 0):
+        return without(reason="no spread in the scores to weigh the cue by", **info)
+    # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
+    w = pc.weight * s_unit / c_unit
+    combined = [(start, sc + w * c, d, r) for c, (start, sc, d, r) in zip(colour, results)]
+    return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
+                   {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
+                    "weight": pc.weight})
 
 
 def _top_k_per_side(pairs: np.ndarray, score: np.ndarray, k: int) -> np.ndarray:

@@ -69,6 +69,15 @@ class TransitionConfig:
     tilt_deg: float = 0.0            # pitch P2 this much, its edge nearest P1 down, for each slide (III-B's tilted
                                      # approach), and tilt back once it drops; 0: level
     tilt_back_s: float = 0.06        # time taken to tilt back, pressing lightly
+    centre: bool = True              # once mated, find the edges of P2's free play (edges 1, 2 along P1G1, 3, 4
+                                     # across it) and leave P2 midway between each pair
+    centre_lift_mm: float = 0.8      # z commanded this far above the encoder while centring: the servo then
+                                     # carries the piece and the links (their sag is about 0.5 mm), so the table's
+                                     # friction goes and only the walls of P1 resist
+    centre_search_mm: float = 1.2    # how far to look for each edge (the free play along P1G1 of the generator's
+                                     # 25 mm pieces measured 0.15 to 0.77 mm)
+    centre_speed_mm_s: float = 5.0
+    centre_force_n: float = 0.03     # the force against the motion that means a wall (6 x the sensor noise)
 
 
 @dataclass(frozen=True)
@@ -92,6 +101,10 @@ class Attempt:
     truth: dict = field(default_factory=dict)  # simulator state; never read by the decision
     slides: int = 0                          # transition slides made (search_mating)
     turned_deg: float = 0.0                  # yaw turned by elbow hits (fine_mating)
+    edges_mm: tuple = ()                     # the edges of the free play found by the centring: ((e1, e2), (e3, e4)),
+                                             # encoder positions along P1G1 and across it (None: not found)
+    placed: tuple = (0.0, 0.0, 0.0)          # where the robot left P2, from its encoders: (dx, dy) mm and dyaw rad
+                                             # from the proposed pose (what the robot knows, for planning the next)
 
 
 def simulator_truth(sim: "PairSim") -> dict:
@@ -303,7 +316,8 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     verdict = _verdict_from_height(h, scene.thickness_mm, move)
     if verdict == Verdict.CORRECT and not _interlocked(sim, _away_from(fixed_mm, moving_mm), TransitionConfig()):
         verdict = Verdict.INCORRECT   # down on the table but not held by P1: it is not mated with it
-    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim))
+    e = sim.encoders()
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), placed=(float(e[0]), float(e[1]), float(e[3])))
 
 
 def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
@@ -335,9 +349,62 @@ def search_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[floa
     Same parameters as :func:`attempt_mating`.  The direction P1G1 comes from
     the proposed pose (P1's centroid to P2's), as the robot's plan knows it.
     """
-    sim, _, _, _, verdict, h, slides, _ = _guarded_then_transition(fixed_mm, moving_mm, error, scene, move, trans,
+    sim, u, v, _, verdict, h, slides, _ = _guarded_then_transition(fixed_mm, moving_mm, error, scene, move, trans,
                                                                    seed)
-    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), slides)
+    return _finish(sim, verdict, h, u, v, trans, slides)
+
+
+def _finish(sim: PairSim, verdict: Verdict, h: float | None, u: np.ndarray, v: np.ndarray, trans: TransitionConfig,
+            slides: int, turned_deg: float = 0.0) -> Attempt:
+    """The attempt's record; a mated P2 is first centred in its free play (:func:`centre_between_edges`), and
+    judged incorrect after all when some way it is pushed meets no wall of P1 (it lies beside P1, held only
+    by friction when it was pulled)."""
+    edges = centre_between_edges(sim, u, v, trans) if verdict == Verdict.CORRECT and trans.centre else ()
+    if any(e is None for pair in edges for e in pair):
+        verdict = Verdict.INCORRECT   # a mated tab meets a wall of P1 every way it is pushed: this one is not held
+    e = sim.encoders()
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), slides, turned_deg, edges,
+                   (float(e[0]), float(e[1]), float(e[3])))
+
+
+def centre_between_edges(sim: PairSim, u: np.ndarray, v: np.ndarray, trans: TransitionConfig) -> tuple:
+    """Transition moves that remove what is left of the translation error once P2 is in (III-B).
+
+    Along P1G1 (``u``) P2 is slid one way until a wall of P1 stops it (edge 1),
+    then the other way (edge 2), and left midway; the same across P1G1 (``v``)
+    for edges 3 and 4.  A wall shows as a force against the motion above
+    ``trans.centre_force_n``; the positions are the x, y encoders.  P2 is held
+    a little above the table meanwhile (``trans.centre_lift_mm`` above its
+    encoder), so that only the walls resist, then set down.
+
+    Returns ((e1, e2), (e3, e4)): the edges (mm, along u and along v; None
+    where no wall was met within ``trans.centre_search_mm``, and then P2 is
+    left where it was along that direction).
+    """
+    sim.data.ctrl[2] = sim.data.sensordata[sim._enc[2]] + trans.centre_lift_mm * 1e-3
+    sim.settle(0.05)
+    out = []
+    for w in (u, v):
+        home = sim.encoders()[:2]
+        edges = []
+        for s in (1.0, -1.0):
+            sim.data.ctrl[:2] = home * 1e-3
+            sim.settle(0.03)
+            sim.tare_sensor()
+            hit = sim.slide(s * w, trans.centre_search_mm, trans.centre_speed_mm_s,
+                            lambda f, e, d=s * w: f[:2] @ d > trans.centre_force_n)
+            edges.append(float(sim.encoders()[:2] @ w) if hit else None)
+        if None in edges:
+            target = home
+        else:
+            target = home + (0.5 * (edges[0] + edges[1]) - home @ w) * w
+        sim.data.ctrl[:2] = target * 1e-3
+        sim.settle(0.05)
+        out.append(tuple(edges))
+    # Set P2 down on the table again.
+    sim.data.ctrl[2] = sim.data.sensordata[sim._enc[2]] - trans.centre_lift_mm * 1e-3
+    sim.settle(0.05)
+    return tuple(out)
 
 
 def _guarded_then_transition(fixed_mm, moving_mm, error, scene: SceneConfig, move: GuardedMoveConfig,
@@ -445,7 +512,7 @@ def fine_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float,
     sim, u, v, start, verdict, h2, slides, blocked = _guarded_then_transition(fixed_mm, moving_mm, error, scene,
                                                                               move, trans, seed)
     if not blocked or verdict == Verdict.CORRECT:
-        return Attempt(verdict, h2, sim.finish_trace(), simulator_truth(sim), slides)
+        return _finish(sim, verdict, h2, u, v, trans, slides)
     t = scene.thickness_mm
     turned = 0.0
     last_sign = 0.0
@@ -476,4 +543,4 @@ def fine_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[float,
     if turned:
         verdict, h2, more = _transition_moves(sim, start, u, v, move, trans, h2)
         slides += more
-    return Attempt(verdict, h2, sim.finish_trace(), simulator_truth(sim), slides, turned)
+    return _finish(sim, verdict, h2, u, v, trans, slides, turned)

@@ -148,42 +148,70 @@ def moved(outline_mm: np.ndarray, motion: tuple[float, float, float], centre=Non
     return (np.asarray(outline_mm, float) - c) @ R.T + c + np.asarray(motion[:2])
 
 
+def carried(motion: tuple[float, float, float], centre, to_centre) -> tuple[float, float, float]:
+    """A piece's rigid motion (dx, dy mm, dyaw rad about ``centre``) as the motion of a piece rigidly joined
+    to it, about that piece's ``to_centre``: where a neighbour must go to fit it as it now lies."""
+    c, q = np.asarray(centre, float), np.asarray(to_centre, float)
+    a = motion[2]
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    d = R @ (q - c) + c + np.asarray(motion[:2]) - q
+    return float(d[0]), float(d[1]), float(a)
+
+
+FOUR_PIECE_PLANS = ("sensed", "vision")
+
+
 def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3, error_deg: float = 1.0,
-                        seed: int = 0) -> dict:
-    """Assemble a 2 x 2 block (III-C): P2 right of P1, P3 below P1, then P4 into the corner they leave.
+                        seed: int = 0, plan: str = "sensed") -> dict:
+    """Assemble a 2 x 2 block (III-C, Fig. 15): P2 right of P1, P3 below P1, then P4 into the corner they leave.
 
     Each piece is mated with every piece placed before it on the table (they
     stay where the previous matings left them), with a random robot error.
-    The fourth piece must fit two pieces whose own placement errors add up; the
-    misalignment it meets (where P2 and P3 put their common corner with it) is
-    reported beside the appendix's worst-case bound for pieces free to move
-    within the clearance.
+    The fourth piece must fit two pieces whose own placement errors add up.
+    With ``plan="sensed"`` (Fig. 15's plan) the robot aims P4 at the pose
+    that P2 and P3, as its encoders say it left them (each centred in its
+    free play by the transition moves), imply for it: the mean of the two;
+    with ``plan="vision"`` at P4's pose in the solution, as if P2 and P3 lay
+    exactly where planned.  Reported: the misalignment P4 meets (where P2
+    and P3 put their common corner with it, from the simulator), the same
+    predicted from the encoders, and the appendix's worst-case bound for
+    pieces free to move within the clearance.
     """
+    from shapely.geometry import Polygon
+
     from .uncertainty import fourth_piece_misfit
 
+    if plan not in FOUR_PIECE_PLANS:
+        raise ValueError(f"unknown four-piece plan {plan!r}; choose from {', '.join(FOUR_PIECE_PLANS)}")
     cut = Cut(CutConfig(2, 2), np.random.default_rng(cfg.cut_seed))
     o = {rc: cut.piece_outline(*rc, cfg.samples) * cfg.cell_mm for rc in cut.cells}
+    centre = {rc: np.asarray(Polygon(o[rc]).centroid.coords[0]) for rc in o}
     rng = np.random.default_rng(seed)
 
     placed = [o[(0, 0)]]
-    verdicts, motions = [], {}
+    verdicts, motions, sensed = [], {}, {}
     for rc in [(0, 1), (1, 0), (1, 1)]:
-        att = mate(placed if len(placed) > 1 else placed[0], o[rc], random_pose_error(rng, error_mm, error_deg),
-                   cfg, seed=int(rng.integers(1 << 31)))
+        err = random_pose_error(rng, error_mm, error_deg)
+        aim = o[rc]
+        if rc == (1, 1) and plan == "sensed":
+            # Where P2 and P3 lie, by the encoders, says where P4 must go: the mean of their two answers.
+            m = np.mean([carried(sensed[n], centre[n], centre[rc]) for n in ((0, 1), (1, 0))], axis=0)
+            aim = moved(o[rc], tuple(m))
+        att = mate(placed if len(placed) > 1 else placed[0], aim, err, cfg, seed=int(rng.integers(1 << 31)))
         verdicts.append(att.verdict.value)
-        motions[rc] = att.truth["p2_motion"]
-        placed.append(moved(o[rc], motions[rc]))
+        motions[rc] = att.truth["p2_motion"]   # from the pose it was aimed at
+        sensed[rc] = att.placed
+        placed.append(moved(aim, motions[rc]))
     # The centre vertex, shared by all four pieces: where P2 and P3 now put it.
     v = cut.piece_corners(1, 1)[0] * cfg.cell_mm
 
-    def carry(rc):
-        from shapely.geometry import Polygon
+    def carry(rc, motion):
+        return moved(v[None], motion, centre=centre[rc])[0]
 
-        c = np.asarray(Polygon(o[rc]).centroid.coords[0])
-        return moved(v[None], motions[rc], centre=c)[0]
-
-    misfit = float(np.linalg.norm(carry((0, 1)) - carry((1, 0))))
+    misfit = float(np.linalg.norm(carry((0, 1), motions[(0, 1)]) - carry((1, 0), motions[(1, 0)])))
+    predicted = float(np.linalg.norm(carry((0, 1), sensed[(0, 1)]) - carry((1, 0), sensed[(1, 0)])))
     clear = cfg.scene.clearance_mm
     bound = fourth_piece_misfit(cfg.cell_mm, clear, 2 * clear / cfg.cell_mm)
-    return {"verdicts": verdicts, "success": all(x == Verdict.CORRECT.value for x in verdicts),
-            "corner_misfit_mm": round(misfit, 4), "misfit_bound_mm": round(bound, 4)}
+    return {"plan": plan, "verdicts": verdicts, "success": all(x == Verdict.CORRECT.value for x in verdicts),
+            "corner_misfit_mm": round(misfit, 4), "predicted_misfit_mm": round(predicted, 4),
+            "misfit_bound_mm": round(bound, 4)}

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.ndimage import find_objects
 
 from ..model import Piece, Side, Solution
+from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .corners import CornerConfig, find_breakpoints
 from .segment import SegmentConfig, is_scanner_lid, segment
@@ -43,6 +44,8 @@ class VisionConfig:
     min_area_ratio: float = 0.4       # blobs this much smaller than the typical piece are rejected
     max_area_ratio: float = 2.2       # and this much larger
     back: bool = False                # scans of piece backs (mirror images)
+    colour_offsets_px: tuple[float, ...] = (4.0, 8.0)   # depths inside the boundary where the picture along
+                                                          # each side is read (vision.colour), px
 
     def __post_init__(self) -> None:
         if self.smoothing not in SMOOTHINGS:
@@ -58,6 +61,7 @@ class Blob:
     area: float
     boundary: np.ndarray | None
     touches_border: bool
+    colours: np.ndarray | None = None   # Lab colour just inside each boundary point (vision.colour)
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -136,7 +140,8 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
         if boundary is None:
             cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
-        blobs.append(Blob(source, image_index, area, boundary, touches))
+        colours = None if touches else boundary_colours(rgb, boundary, cfg.colour_offsets_px)
+        blobs.append(Blob(source, image_index, area, boundary, touches, colours))
     return blobs, seg.specks
 
 
@@ -169,9 +174,12 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     if kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
         raise ValueError("two opposite straight sides: not a piece of a rectangular puzzle with more than one row")
     centroid = np.array(blob.centroid)
+    samples = [resample_side(sp, cfg.sides) for sp in sides_pts]
+    colours = (side_colours(blob.boundary, blob.colours, samples) if blob.colours is not None
+               else [None] * len(samples))
     sides = []
-    for sp, kind in zip(sides_pts, kinds):
-        sides.append(Side(kind, points=resample_side(sp, cfg.sides) - centroid, arclength=side_arclength(sp)))
+    for sp, pts, kind, col in zip(sides_pts, samples, kinds, colours):
+        sides.append(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col))
     return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=corners, sides=tuple(sides),
                  outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
 

@@ -76,5 +76,6 @@ def front_view_sides(piece) -> list:
     out = []
     for s in reversed(piece.sides):
         pts = None if s.points is None else (s.points * np.array([-1.0, 1.0]))[::-1]
-        out.append(Side(s.kind, points=pts, arclength=s.arclength))
+        out.append(Side(s.kind, points=pts, arclength=s.arclength,
+                        colours=None if s.colours is None else s.colours[::-1]))
     return out

@@ -1,0 +1,125 @@
+"""The picture cue: colour continuity across a mating, beside the shape score.
+
+Beyond the paper, which matches shapes alone (its pieces are apictorial).
+When the fronts carry a picture, the colours just inside two mating sides
+continue each other; on white pieces, backs, or a plain card they do not
+tell mates apart, and the cue is left out (:func:`picture_informative`).
+
+The vision stage reads each side's colour profile from the scan
+(:mod:`jigsolve.vision.colour`): CIE Lab (L 0-100) just inside the piece at
+each sample point.  Two mating sides run opposite ways, so the tab's sample i
+meets the blank's sample n - 1 - i; their distance is the RMS colour
+difference (Lab units, about "delta E") over the samples, leaving out the
+ends, where the strip leaves the side at the corners.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PICTURE_MODES = ("auto", "on", "off")
+
+
+@dataclass(frozen=True)
+class PictureConfig:
+    """The picture cue of :func:`jigsolve.match.all_pairs`."""
+
+    mode: str = "auto"                  # "auto": used when picture_informative says so; "on"; "off"
+    weight: float = 1.0                 # weight of the colour term against the shape score, each measured in
+                                        # its median over the compatible pairs (nearly all of them wrong)
+    trim: float = 0.1                   # fraction of the samples left out at each end of a side
+    # auto: the cue is used when the matings the shapes are surest of (mutual best, best under
+    # confident_ratio x the second) differ in colour by less than informative_below x the median pair
+    # (tart-324: 16 against 47 delta E, 0.34; a plain card: about 1).
+    informative_below: float = 0.6
+    confident_ratio: float = 0.6
+    min_confident: int = 8
+
+    def __post_init__(self) -> None:
+        if self.mode not in PICTURE_MODES:
+            raise ValueError(f"picture mode must be one of {', '.join(PICTURE_MODES)}, got {self.mode!r}")
+        if self.weight < 0:
+            raise ValueError(f"picture weight must be >= 0, got {self.weight}")
+        if not 0 <= self.trim < 0.5:
+            raise ValueError(f"picture trim must be in [0, 0.5), got {self.trim}")
+
+
+def colour_distance(tabs: np.ndarray, blanks: np.ndarray, trim: float = 0.1) -> np.ndarray:
+    """RMS colour difference (Lab units) of every tab profile (rows) against every blank (columns).
+
+    ``tabs`` (a, n, 3), ``blanks`` (b, n, 3); the blank is read backwards (mating sides run opposite
+    ways) and ``trim`` of the samples is left out at each end.  Squared differences expand into a
+    matrix product, so this costs one (a x 3m) by (3m x b) multiplication.
+    """
+    n = tabs.shape[1]
+    k = int(round(trim * n))
+    x = tabs[:, k: n - k].reshape(len(tabs), -1).astype(np.float64)
+    y = blanks[:, ::-1][:, k: n - k].reshape(len(blanks), -1).astype(np.float64)
+    m = (n - 2 * k)
+    d2 = (x * x).sum(axis=1)[:, None] + (y * y).sum(axis=1)[None, :] - 2.0 * x @ y.T
+    return np.sqrt(np.maximum(d2, 0.0) / m)
+
+
+def pair_colour_distance(tabs: np.ndarray, blanks: np.ndarray, trim: float = 0.1) -> np.ndarray:
+    """RMS colour difference (Lab units) of each tab profile against the blank profile beside it
+    (``tabs`` and ``blanks`` (p, n, 3), pair by pair); as :func:`colour_distance`, for pairs."""
+    n = tabs.shape[1]
+    k = int(round(trim * n))
+    d = tabs[:, k: n - k] - blanks[:, ::-1][:, k: n - k]
+    return np.sqrt(np.mean(np.sum(d.astype(np.float64) ** 2, axis=2), axis=1))
+
+
+def picture_informative(shape: np.ndarray, colour: np.ndarray, tab: np.ndarray, blank: np.ndarray,
+                        n_sides: int, cfg: PictureConfig = PictureConfig()) -> tuple[bool, dict]:
+    """Whether the colours tell true matings apart: compare the colour distance of the matings the
+    shapes are surest of with that of all pairs.
+
+    ``shape`` and ``colour`` are the scores of the pairs (``tab``, ``blank``: side indices, < n_sides).
+    Returns the decision and what it was based on.
+    """
+    order = np.lexsort((shape, tab))
+    best_b = np.full(n_sides, -1)
+    first = order[np.r_[True, np.diff(tab[order]) != 0]] if len(order) else order
+    best_b[tab[first]] = blank[first]
+    order = np.lexsort((shape, blank))
+    first = order[np.r_[True, np.diff(blank[order]) != 0]] if len(order) else order
+    best_t = np.full(n_sides, -1)
+    best_t[blank[first]] = tab[first]
+    # the second best score of each tab, for the confidence ratio
+    second = np.full(n_sides, np.inf)
+    best = np.full(n_sides, np.inf)
+    np.minimum.at(best, tab, shape)
+    rest = shape.copy()
+    rest[shape <= best[tab]] = np.inf
+    np.minimum.at(second, tab, rest)
+    mutual = (best_b[tab] == blank) & (best_t[blank] == tab)
+    confident = mutual & (shape < cfg.confident_ratio * second[tab])
+    median_all = float(np.median(colour)) if len(colour) else 0.0
+    info = {"confident_matings": int(confident.sum()), "median_colour": round(median_all, 3)}
+    if confident.sum() < cfg.min_confident or median_all <= 0:
+        return False, info
+    ratio = float(np.median(colour[confident])) / median_all
+    info["confident_colour_ratio"] = round(ratio, 3)
+    return ratio < cfg.informative_below, info
+
+
+def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
+    """Colour profiles (K, n, 3) of a :class:`~jigsolve.match.SideTable`'s sides, from the pieces' sides.
+
+    Returns (profiles, "") or (None, why not): backs show no picture, and
+    every side must carry its colours (from :mod:`jigsolve.vision`).
+    """
+    from ..vision.sides import front_view_sides
+
+    if any(p.back for p in pieces):
+        return None, "back scans show no picture"
+    by_id = {p.id: p for p in pieces}
+    out = np.zeros((len(table), table.points.shape[1], 3), np.float32)
+    for i, (pid, k) in enumerate(zip(table.piece, table.side)):
+        c = front_view_sides(by_id[int(pid)])[int(k)].colours
+        if c is None or len(c) != out.shape[1]:
+            return None, f"piece {int(pid)} side {int(k)} carries no colours (pieces not from scans)"
+        out[i] = c
+    return out, ""

@@ -1,0 +1,72 @@
+"""The colour just inside a piece's boundary: the picture along its sides.
+
+Beyond the paper, whose pieces are apictorial: when the fronts carry a
+picture, the colours just inside two mating sides continue each other
+(:mod:`jigsolve.match.picture` uses them beside the shapes).  They are read
+where the scan is in memory, during segmentation: at every boundary point, at
+a few depths along the inward normal, in CIE Lab (L 0-100), so that distances
+are roughly perceptual ("delta E").  Each side's samples then take the colour
+of their nearest boundary point.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def rgb_to_lab(rgb: np.ndarray) -> np.ndarray:
+    """RGB colours (..., 3), uint8 or 0-255 floats, as CIE Lab float32 (L 0-100)."""
+    c = np.asarray(rgb, np.float32).reshape(-1, 1, 3) / 255.0
+    return cv2.cvtColor(c, cv2.COLOR_RGB2Lab).reshape(np.shape(rgb))
+
+
+def boundary_normals(boundary: np.ndarray, arm: int = 8) -> np.ndarray:
+    """Unit normals (m, 2) of a closed boundary pointing into the region it encloses (either orientation).
+
+    Tangents are central differences over ``arm`` samples each way (about a pixel apart on the
+    vision's boundaries), which steadies them on a pixel-rough boundary.
+    """
+    b = np.asarray(boundary, float)
+    t = np.roll(b, -arm, axis=0) - np.roll(b, arm, axis=0)
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
+    x, y = b[:, 0], b[:, 1]
+    area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    # Positive signed area in x, y: the inside is left of the direction of travel (tangent turned +90 deg).
+    left = np.c_[-t[:, 1], t[:, 0]]
+    return left if area > 0 else -left
+
+
+def boundary_colours(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[float, ...] = (4.0, 8.0)) -> np.ndarray:
+    """Mean Lab colour (m, 3) at ``offsets_px`` inside a closed ``boundary`` (m, 2; x, y in ``rgb``'s pixels).
+
+    Parameters
+    ----------
+    rgb : ndarray (H, W, 3) uint8
+        The scan.
+    boundary : ndarray (m, 2)
+        The piece's boundary, source pixels.
+    offsets_px : tuple of float
+        Depths along the inward normal, px: deep enough to miss the cut's shadow and edge, shallow
+        enough to stay in the strip that continues across the mating.
+    """
+    b = np.asarray(boundary, float)
+    n = boundary_normals(b)
+    acc = np.zeros((len(b), 3), np.float32)
+    img = np.ascontiguousarray(rgb[..., :3])
+    for o in offsets_px:
+        q = (b + o * n).astype(np.float32)
+        acc += cv2.remap(img, q[:, :1].copy(), q[:, 1:].copy(), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)[:, 0, :].astype(np.float32)
+    return rgb_to_lab(acc / max(len(offsets_px), 1))
+
+
+def side_colours(boundary: np.ndarray, colours: np.ndarray, side_points: list[np.ndarray]) -> list[np.ndarray]:
+    """Each side's colour profile (n, 3): the colour of the boundary point nearest each of its samples.
+
+    ``boundary`` (m, 2) and ``colours`` (m, 3) from :func:`boundary_colours`; ``side_points`` in the
+    same pixels as the boundary.
+    """
+    tree = cKDTree(np.asarray(boundary, float))
+    return [np.asarray(colours)[tree.query(np.asarray(p, float))[1]] for p in side_points]

@@ -1,0 +1,91 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from jigsolve.match import MatchConfig, PictureConfig, all_pairs
+from jigsolve.match.picture import colour_distance, picture_informative
+
+
+def test_colour_distance_reads_the_blank_backwards_and_trims_the_ends():
+    rng = np.random.default_rng(0)
+    tabs = rng.uniform(0, 100, (3, 10, 3))
+    blanks = rng.uniform(0, 100, (4, 10, 3))
+    blanks[2] = tabs[1, ::-1]          # blank 2 continues tab 1 (they run opposite ways)
+    blanks[2, 0] += 50                 # a corner sample off, trimmed away
+    d = colour_distance(tabs, blanks, trim=0.1)
+    assert d[1, 2] == pytest.approx(0.0, abs=1e-6)
+    ref = np.sqrt(np.mean(np.sum((tabs[0, 1:9] - blanks[3, ::-1][1:9]) ** 2, axis=1)))
+    assert d[0, 3] == pytest.approx(ref, rel=1e-9)
+    assert colour_distance(tabs, blanks, trim=0.0)[1, 2] > 1.0
+
+
+def test_picture_informative_compares_the_surest_matings_with_the_rest():
+    rng = np.random.default_rng(1)
+    n = 40                              # sides 0..19 tabs, 20..39 blanks; tab i's mate is blank 20 + i
+    tab = np.repeat(np.arange(20), 20)
+    blank = np.tile(np.arange(20, 40), 20)
+    true = blank == tab + 20
+    shape = np.where(true, 0.01, rng.uniform(0.05, 0.1, len(tab)))
+    alike = np.where(true, 5.0, rng.uniform(30, 60, len(tab)))
+    ok, info = picture_informative(shape, alike, tab, blank, n)
+    assert ok and info["confident_matings"] == 20 and info["confident_colour_ratio"] < 0.2
+    plain = rng.uniform(3, 4, len(tab))   # a plain card: mates no closer in colour than the rest
+    ok, info = picture_informative(shape, plain, tab, blank, n)
+    assert not ok and info["confident_colour_ratio"] > 0.8
+
+
+def test_picture_config_is_checked():
+    with pytest.raises(ValueError, match="picture mode"):
+        PictureConfig(mode="sometimes")
+    with pytest.raises(ValueError, match="weight"):
+        PictureConfig(weight=-1)
+
+
+def _synth_pieces(picture):
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import VisionConfig, image_blobs, piece_from_blob
+
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=120, per_sheet=30, picture=picture),
+                                   seed=3))
+    rgb = synth.render_sheet(0)
+    blobs, _ = image_blobs(rgb, "sheet.png", 0, VisionConfig())
+    pieces = []
+    for k, b in enumerate(blobs):
+        try:
+            pieces.append(piece_from_blob(b, k, VisionConfig()))
+        except ValueError:
+            pass
+    return pieces
+
+
+def test_the_picture_cue_is_used_on_a_picture_and_not_on_a_plain_card():
+    from jigsolve.assemble.sides import PairCost
+
+    pieces = _synth_pieces("chelsea")
+    assert all(s.colours is not None and len(s.colours) == len(s.points) for p in pieces for s in p.sides)
+    both = all_pairs(pieces)
+    assert both.picture["used"] and both.picture["confident_colour_ratio"] < 0.6
+    shape = all_pairs(pieces, MatchConfig(picture=PictureConfig(mode="off")))
+    assert shape.picture["used"] is False
+    # the sides' best candidates agree more often: the colours separate mates the shapes confuse
+    assert PairCost(pieces, both).mutual_fraction > PairCost(pieces, shape).mutual_fraction
+
+    plain = _synth_pieces("plain")
+    cand = all_pairs(plain)
+    assert cand.picture["used"] is False and cand.picture["confident_colour_ratio"] > 0.6
+    off = all_pairs(plain, MatchConfig(picture=PictureConfig(mode="off")))
+    assert np.array_equal(cand.score, off.score)   # left out: the shape scores unchanged
+    # pieces with no colours (not from scans): "on" says why it cannot
+    bare = [replace(p, sides=tuple(replace(s, colours=None) for s in p.sides)) for p in plain]
+    with pytest.raises(ValueError, match="carries no colours"):
+        all_pairs(bare, MatchConfig(picture=PictureConfig(mode="on")))
+    assert all_pairs(bare).picture["used"] is False
+
+
+def test_pair_distance_is_the_matrix_distance_pair_by_pair():
+    from jigsolve.match.picture import pair_colour_distance
+
+    rng = np.random.default_rng(2)
+    tabs, blanks = rng.uniform(0, 100, (5, 12, 3)), rng.uniform(0, 100, (5, 12, 3))
+    np.testing.assert_allclose(pair_colour_distance(tabs, blanks), np.diag(colour_distance(tabs, blanks)))
