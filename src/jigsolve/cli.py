@@ -337,6 +337,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
     timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
     sol.stats.setdefault("assembly", {})["timings"] = timings
     write_solution(sol, out / "solution.json")
+    pieces = list(sol.pieces)   # as the assembly left them (breakpoints may have been mended)
     by_id = {p.id: p for p in pieces}
     images = {src: read_image(src) for src in result.sources}
     outputs = ["solution.json"]

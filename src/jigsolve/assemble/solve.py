@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
+from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
 from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost, repair_by_swaps,
                        total_cost)
@@ -34,6 +35,7 @@ class AssemblyConfig:
     # 0.80, tart-324 0.53).  Where the pair scores separate the mates they cost time and change nothing.
     loop_closure: str = "auto"
     ambiguous_below: float = 0.95
+    breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
 
     def __post_init__(self) -> None:
         if self.loop_closure not in ("auto", "on", "off"):
@@ -170,13 +172,20 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     """
     timings: dict[str, float] = {}
     messages: list[str] = []
-    by_id = {p.id: p for p in pieces}
     t0 = time.perf_counter()
+    repaired: list[dict] = []
     if matching is None:
         cand = all_pairs(pieces, cfg.match, workers=workers)
+        pieces, repaired = repair_breakpoints(list(pieces), cand, cfg.match, cfg.breakpoints)
+        if repaired:
+            cand = all_pairs(pieces, cfg.match, workers=workers)
+            messages.append("breakpoints moved on " + ", ".join(
+                f"piece {r['piece']} (its sides' best matings {r['before']:g} -> {r['after']:g} x the median)"
+                for r in repaired))
         cost = PairCost(pieces, cand)
     else:
         cand, cost = matching
+    by_id = {p.id: p for p in pieces}
     timings["match"] = time.perf_counter() - t0
     flats = {p.id: cost.flats(p.id) for p in pieces}
     corners = {p for p, f in flats.items() if len(f) == 2}
@@ -291,6 +300,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, beam_cfg), 6), "whole_grid": whole_grid,
             "mutual_best_fraction": round(mutual, 4), "loop_closure": loops, "picture": cand.picture,
+            "breakpoints_repaired": repaired,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),

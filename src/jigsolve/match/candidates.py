@@ -283,6 +283,38 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
                     "weight": pc.weight})
 
 
+def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, table: SideTable,
+                        cfg: MatchConfig = MatchConfig()) -> np.ndarray:
+    """Each given side's best shape score against the ``table``'s sides of the other kind on other pieces.
+
+    ``points`` (s, n, 2) with ``is_tab`` (s,): sides of one piece (``piece_id``), not necessarily in the
+    table (another choice of its breakpoints).  inf where no side passes the pre-filters.
+    """
+    pts = np.asarray(points, float)
+    length, depth = side_descriptors(pts)
+    out = np.full(len(pts), np.inf)
+    other = table.piece != piece_id
+    for k in range(len(pts)):
+        ids = np.flatnonzero(other & (table.is_tab != is_tab[k]))
+        if not len(ids):
+            continue
+        mean = 0.5 * (length[k] + table.arclength[ids])
+        ok = ((np.abs(length[k] - table.arclength[ids]) <= cfg.prefilter.max_length_difference * mean)
+              & (np.abs(depth[k] - table.depth[ids]) <= cfg.prefilter.max_depth_difference * mean))
+        if not ok.any():
+            continue
+        ids = ids[ok]
+        one, lk = pts[k: k + 1], length[k: k + 1]
+        if is_tab[k]:
+            sc, _, _ = _score_block(one, table.points[ids], lk, table.arclength[ids], np.ones((1, len(ids)), bool),
+                                    cfg.slack)
+        else:
+            sc, _, _ = _score_block(table.points[ids], one, table.arclength[ids], lk, np.ones((len(ids), 1), bool),
+                                    cfg.slack)
+        out[k] = float(sc.min())
+    return out
+
+
 def _top_k_per_side(pairs: np.ndarray, score: np.ndarray, k: int) -> np.ndarray:
     """Indices of pairs that are among the k best of their tab or of their blank."""
     keep = np.zeros(len(pairs), bool)

@@ -160,8 +160,19 @@ def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> 
     ValueError
         When no four candidates form an acceptable rectangle; the message says why.
     """
+    return ranked_breakpoints(points, cfg, 1)[0]
+
+
+def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), top: int = 8) -> list[Breakpoints]:
+    """The ``top`` best choices of four corners, best first (:func:`find_breakpoints` takes the first).
+
+    The rectangle score prefers right angles; on pieces cut as trapezoids
+    (tart-324) a blank's shoulder can beat a true corner, and the right choice
+    is then among the next ones, which the assembly stage tries on pieces
+    whose sides match nothing (:mod:`jigsolve.assemble.breakpoints`).
+    Raises ValueError, saying why, when not even one is acceptable.
+    """
     p = np.asarray(points, float)
-    n = len(p)
     spacing = float(np.linalg.norm(np.diff(p, axis=0), axis=1).mean())
     size = float(np.sqrt(abs(signed_area(p))))
     arm = max(2, int(round(cfg.arm * size / spacing)))
@@ -184,17 +195,24 @@ def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> 
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
              - cfg.weight_sides * (2 - opp1 - opp2) + cfg.weight_straight * n_straight)
     score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
+    worst_all = np.degrees(np.abs(angles - np.pi / 2).max(axis=1))
     best = int(np.argmax(score))
     if not np.isfinite(score[best]):
         raise ValueError("no four corners with a plausible aspect ratio")
-    worst = float(np.degrees(np.abs(angles[best] - np.pi / 2).max()))
-    if worst > cfg.max_angle_error:
-        raise ValueError(f"corners do not form a rectangle (an angle is {worst:.0f} degrees off 90)")
-    chosen = idx[best]
-    refined = np.array([refine_corner(p, i, size, spacing, cfg) for i in chosen])
-    split = np.array([int(np.argmin(np.linalg.norm(p - x, axis=1))) for x in refined])
-    if len(set(split.tolist())) < 4 or not np.all(np.diff(np.sort(split)) > 0):
-        split = chosen
-    # Keep boundary order after snapping.
-    order = np.argsort(split)
-    return Breakpoints(split[order], refined[order], float(score[best]), worst)
+    if worst_all[best] > cfg.max_angle_error:
+        raise ValueError(f"corners do not form a rectangle (an angle is {worst_all[best]:.0f} degrees off 90)")
+    out = []
+    for k in np.argsort(-score):
+        if len(out) >= top or not np.isfinite(score[k]):
+            break
+        if worst_all[k] > cfg.max_angle_error:
+            continue
+        chosen = idx[k]
+        refined = np.array([refine_corner(p, i, size, spacing, cfg) for i in chosen])
+        split = np.array([int(np.argmin(np.linalg.norm(p - x, axis=1))) for x in refined])
+        if len(set(split.tolist())) < 4 or not np.all(np.diff(np.sort(split)) > 0):
+            split = chosen
+        # Keep boundary order after snapping.
+        order = np.argsort(split)
+        out.append(Breakpoints(split[order], refined[order], float(score[k]), float(worst_all[k])))
+    return out

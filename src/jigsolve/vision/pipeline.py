@@ -10,7 +10,7 @@ and classify the sides.  Every blob ends up either as a piece or in
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -21,7 +21,7 @@ from scipy.ndimage import find_objects
 from ..model import Piece, Side, Solution
 from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
-from .corners import CornerConfig, find_breakpoints
+from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
 from .smooth import gaussian_smooth, polyline_length, shortest_path_in_strip
@@ -182,6 +182,52 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
         sides.append(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col))
     return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=corners, sides=tuple(sides),
                  outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
+
+
+def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int = 8) -> list[Piece]:
+    """The piece rebuilt on the next-best choices of its four breakpoints (:func:`ranked_breakpoints`).
+
+    From its stored (smoothed) outline: each choice splits it into four
+    sides, classed and sampled as :func:`piece_from_blob` does; the side
+    colours are carried over from the old sides' nearest samples.  Choices
+    whose corners are the piece's own, or that make a piece no rectangular
+    puzzle has, are left out.
+    """
+    from scipy.spatial import cKDTree
+
+    if piece.outline is None:
+        return []
+    o = np.asarray(piece.outline, float)
+    if signed_area(o) > 0:
+        o = o[::-1]
+    n_samples = len(piece.sides[0].points) if piece.sides[0].points is not None else cfg.sides.samples
+    side_cfg = replace(cfg.sides, samples=n_samples)
+    centroid = np.asarray(piece.centroid)
+    old = [s for s in piece.sides if s.points is not None and s.colours is not None]
+    tree = cKDTree(np.vstack([s.points for s in old]) + centroid) if len(old) == 4 else None
+    old_colours = np.vstack([s.colours for s in old]) if tree is not None else None
+    own = np.asarray(piece.corners, float)
+    out = []
+    try:
+        choices = ranked_breakpoints(o, cfg.corners, top + 1)
+    except ValueError:
+        return []
+    for bp in choices:
+        if np.allclose(np.sort(bp.points, axis=0), np.sort(own, axis=0), atol=1.0):
+            continue   # the piece's own corners
+        sides_pts = split_sides(o, bp.index)
+        kinds = [classify_side(sp, bp.points, side_cfg) for sp in sides_pts]
+        if kinds.count("flat") > 2 or kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
+            continue
+        sides = []
+        for sp, kind in zip(sides_pts, kinds):
+            pts = resample_side(sp, side_cfg)
+            col = old_colours[tree.query(pts)[1]] if tree is not None else None
+            sides.append(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col))
+        out.append(replace(piece, corners=bp.points, sides=tuple(sides)))
+        if len(out) >= top:
+            break
+    return out
 
 
 def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None]:

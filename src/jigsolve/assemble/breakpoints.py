@@ -1,0 +1,94 @@
+"""Breakpoints mended by matching: pieces whose sides match nothing get their next-best corners tried.
+
+Beyond the paper, whose vision stage decides the breakpoints once.  Choosing
+four corners by how well they form a rectangle fails on pieces cut as
+trapezoids (tart-324): a blank's shoulder beats the true corner, two sides
+come out wrong, and since they match no other side, the frame or the interior
+holds an impossible mating wherever that piece goes.  Such a piece shows
+itself in the matching: a side whose best candidate scores far above a
+typical true mating, or that has none.  For those pieces the next choices of
+breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`) are scored
+against every other piece's sides, and a choice is taken when its sides match
+like true mates and much better than the piece's own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..match import Candidates, MatchConfig
+from ..match.candidates import best_scores_against
+from ..model import Piece
+
+
+@dataclass(frozen=True)
+class BreakpointRepairConfig:
+    enabled: bool = True
+    suspect_ratio: float = 3.0     # a side whose best candidate scores above this x the median best (or has none)
+                                   # makes its piece a suspect
+    alternatives: int = 8          # next-best choices of breakpoints tried per suspect
+    accept_ratio: float = 0.7      # a choice is taken when its sides' mean best score is below this x the piece's
+    accept_below: float = 2.0      # ... and below this x the median best: its sides match like true mates
+    max_suspects: int = 40         # more suspects than this: not a few bad corners (pieces missing, another
+                                   # puzzle mixed in), leave them
+
+
+def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Candidates, cfg: MatchConfig,
+                  median: float, cap: float = 20.0) -> float:
+    """Mean over a piece's tab and blank sides of its best score against all other sides, over ``median``."""
+    keep = [k for k, kind in enumerate(kinds) if kind != "flat"]
+    if not keep:
+        return cap
+    best = best_scores_against(points[keep], np.array([kinds[k] == "tab" for k in keep]), piece_id, cand.table, cfg)
+    return float(np.mean(np.minimum(best / median, cap)))
+
+
+def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchConfig = MatchConfig(),
+                       cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> tuple[list[Piece], list[dict]]:
+    """Pieces with their breakpoints mended where the matching shows them wrong.
+
+    Returns the pieces (repaired ones replaced) and one record per repair:
+    the piece, and its sides' mean best score before and after, in units of
+    the median best score.
+    """
+    from ..vision.pipeline import other_breakpoints
+    from ..vision.sides import front_view_sides
+
+    if not cfg.enabled:
+        return pieces, []
+    t = cand.table
+    best = np.full(len(t), np.inf)
+    np.minimum.at(best, cand.tab, cand.score)
+    np.minimum.at(best, cand.blank, cand.score)
+    finite = best[np.isfinite(best)]
+    if not len(finite):
+        return pieces, []
+    median = float(np.median(finite))
+    suspects = sorted({int(t.piece[i]) for i in np.flatnonzero(~(best <= cfg.suspect_ratio * median))})
+    if not suspects or len(suspects) > cfg.max_suspects:
+        return pieces, []
+    by_id = {p.id: p for p in pieces}
+    repaired, out = [], dict(by_id)
+    for pid in suspects:
+        piece = by_id[pid]
+        if piece.back:
+            continue   # the table holds front views; a back's mirrored sides are not tried here
+        sides = front_view_sides(piece)
+        if any(s.points is None for s in sides):
+            continue
+        kinds = [s.kind for s in sides]
+        own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median)
+        choice = None
+        for alt in other_breakpoints(piece, top=cfg.alternatives):
+            if sum(s.kind == "flat" for s in alt.sides) != kinds.count("flat"):
+                continue   # a frame piece stays one, an interior piece too: the frame's count is kept
+            m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], pid, cand,
+                              match_cfg, median)
+            if m < min(cfg.accept_ratio * own, cfg.accept_below) and (choice is None or m < choice[0]):
+                choice = (m, alt)
+        if choice is not None:
+            out[pid] = choice[1]
+            repaired.append({"piece": pid, "before": round(own, 3), "after": round(choice[0], 3)})
+    return [out[p.id] for p in pieces], repaired
