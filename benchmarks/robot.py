@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 from shapely.geometry import Polygon
 
-from jigsolve.robot.experiments import (FOUR_PIECE_PLANS, SweepConfig, four_piece_assembly, geometric_bound, mate,
+from jigsolve.robot.experiments import (SweepConfig, four_piece_assembly, geometric_bound, mate,
                                          mating_pair, rotation_sweep)
 from jigsolve.synth.cut import Cut, CutConfig
 
@@ -46,13 +46,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--angles", default="0,0.5,1,1.5,2,3,4,5,6,7,8")
-    ap.add_argument("--strategies", default="guarded,transition,tilted,fine")
+    ap.add_argument("--strategies", default="guarded,transition,tilted,fine",
+                    help="strategies of the rotation sweep and the verdicts ('none': only the four-piece blocks)")
     args = ap.parse_args()
     base = SweepConfig()
     angles = [float(a) for a in args.angles.split(",")]
     fixed, moving = mating_pair(base)
     res = {}
-    for strategy in args.strategies.split(","):
+    for strategy in [x for x in args.strategies.split(",") if x and x != "none"]:
         cfg = replace(base, strategy=strategy)
         t0 = time.perf_counter()
         sweep = rotation_sweep(angles, args.trials, cfg)
@@ -66,12 +67,15 @@ def main() -> None:
         return max(bound.values()) + (base.fine.max_turn_deg if strategy == "fine" else 0.0)
     never_beats = all(rate == 0 for strategy, r in res.items() for a, rate in r["success_rate"].items()
                       if float(a) > limit(strategy))
+    # Four-piece blocks: the fourth piece aimed from the encoders or at its solution pose, and mated tilted (its
+    # corner nearest P1 down, the default) or level.
+    variants = {"sensed": ("sensed", "tilted"), "vision": ("vision", "tilted"), "sensed_level": ("sensed", None)}
     four, four_secs, four_ok = {}, {}, {}
-    for plan in FOUR_PIECE_PLANS:
+    for name, (plan, fourth) in variants.items():
         t0 = time.perf_counter()
-        four[plan] = [four_piece_assembly(base, seed=k, plan=plan) for k in range(args.trials)]
-        four_secs[plan] = (time.perf_counter() - t0) / max(1, args.trials)
-        four_ok[plan] = sum(f["success"] for f in four[plan])
+        four[name] = [four_piece_assembly(base, seed=k, plan=plan, fourth_strategy=fourth) for k in range(args.trials)]
+        four_secs[name] = (time.perf_counter() - t0) / max(1, args.trials)
+        four_ok[name] = sum(f["success"] for f in four[name])
     sc = base.scene
     print(f"two {base.cell_mm:g} mm pieces, {sc.thickness_mm:g} mm thick, clearance {sc.clearance_mm:g} mm, "
           f"{args.trials} trials per angle (random sign, translation error up to {base.translation_residual_mm} mm):")
@@ -84,23 +88,24 @@ def main() -> None:
           f"turning); simulation never beats it: {never_beats}")
     for strategy, r in res.items():
         print(f"verdicts, {strategy}: true matings {r['confusion']['true']}, wrong matings {r['confusion']['wrong']}")
-    for plan in FOUR_PIECE_PLANS:
-        blocks = four[plan]
+    for name, (plan, fourth) in variants.items():
+        blocks = four[name]
         mis = [f["corner_misfit_mm"] for f in blocks]
         aim = ("P4 aimed where P2 and P3, by the encoders, say it must go" if plan == "sensed"
                else "P4 aimed at its solution pose")
-        print(f"four-piece 2 x 2 blocks, plan {plan!r} ({aim}; robot error up to 0.3 mm and 1 deg): "
-              f"{four_ok[plan]} of {len(blocks)} assembled; the fourth piece met a corner misalignment of "
+        how = "mated tilted, its corner nearest P1 down" if fourth == "tilted" else f"mated by {base.strategy} moves"
+        print(f"four-piece 2 x 2 blocks, {name} ({aim}, {how}; robot error up to 0.3 mm and 1 deg): "
+              f"{four_ok[name]} of {len(blocks)} assembled; the fourth piece met a corner misalignment of "
               f"{min(mis):.2f} to {max(mis):.2f} mm (worst-case bound {blocks[0]['misfit_bound_mm']:.2f} mm); "
-              f"{four_secs[plan]:.1f} s per block")
+              f"{four_secs[name]:.1f} s per block")
         fails = [f for f in blocks if not f["success"]]
         if fails:
             print("  failed blocks (verdicts of P2, P3, P4; misalignment): "
                   + "; ".join(f"{f['verdicts']} {f['corner_misfit_mm']:.2f} mm" for f in fails))
     print(json.dumps({"benchmark": "robot", "trials": args.trials, "strategies": res,
-                      "four_piece": {plan: {"assembled": four_ok[plan], "trials": len(four[plan]),
-                                            "seconds_per_block": round(four_secs[plan], 2), "blocks": four[plan]}
-                                     for plan in FOUR_PIECE_PLANS},
+                      "four_piece": {name: {"assembled": four_ok[name], "trials": len(four[name]),
+                                            "seconds_per_block": round(four_secs[name], 2), "blocks": four[name]}
+                                     for name in variants},
                       "geometric_bound_deg": {"plus": round(bound[1], 2), "minus": round(bound[-1], 2)},
                       "geometric_bound_no_shift_deg": {"plus": round(bound_no_shift[1], 2),
                                                        "minus": round(bound_no_shift[-1], 2)},

@@ -75,7 +75,7 @@ class TransitionConfig:
                                      # carries the piece and the links (their sag is about 0.5 mm), so the table's
                                      # friction goes and only the walls of P1 resist
     centre_search_mm: float = 1.2    # how far to look for each edge (the free play along P1G1 of the generator's
-                                     # 25 mm pieces measured 0.15 to 0.77 mm)
+                                     # 25 mm pieces measured up to 0.77 mm)
     centre_speed_mm_s: float = 5.0
     centre_force_n: float = 0.03     # the force against the motion that means a wall (6 x the sensor noise)
 

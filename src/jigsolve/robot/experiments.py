@@ -162,7 +162,7 @@ FOUR_PIECE_PLANS = ("sensed", "vision")
 
 
 def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3, error_deg: float = 1.0,
-                        seed: int = 0, plan: str = "sensed") -> dict:
+                        seed: int = 0, plan: str = "sensed", fourth_strategy: str | None = "tilted") -> dict:
     """Assemble a 2 x 2 block (III-C, Fig. 15): P2 right of P1, P3 below P1, then P4 into the corner they leave.
 
     Each piece is mated with every piece placed before it on the table (they
@@ -175,7 +175,10 @@ def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3,
     exactly where planned.  Reported: the misalignment P4 meets (where P2
     and P3 put their common corner with it, from the simulator), the same
     predicted from the encoders, and the appendix's worst-case bound for
-    pieces free to move within the clearance.
+    pieces free to move within the clearance.  ``fourth_strategy`` mates P4
+    by another strategy than ``cfg.strategy``: by default "tilted", its
+    corner nearest P1 going in first (the pitch axis lies across the diagonal
+    P1G4); None mates it like the others.
     """
     from shapely.geometry import Polygon
 
@@ -197,7 +200,8 @@ def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3,
             # Where P2 and P3 lie, by the encoders, says where P4 must go: the mean of their two answers.
             m = np.mean([carried(sensed[n], centre[n], centre[rc]) for n in ((0, 1), (1, 0))], axis=0)
             aim = moved(o[rc], tuple(m))
-        att = mate(placed if len(placed) > 1 else placed[0], aim, err, cfg, seed=int(rng.integers(1 << 31)))
+        how = replace(cfg, strategy=fourth_strategy) if rc == (1, 1) and fourth_strategy else cfg
+        att = mate(placed if len(placed) > 1 else placed[0], aim, err, how, seed=int(rng.integers(1 << 31)))
         verdicts.append(att.verdict.value)
         motions[rc] = att.truth["p2_motion"]   # from the pose it was aimed at
         sensed[rc] = att.placed
