@@ -276,7 +276,9 @@ def cmd_match(args: argparse.Namespace) -> int:
     (out / "candidates.json").write_text(json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
     print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides: {cand.pairs_scored} of "
           f"{cand.pairs_total} tab x blank pairs scored after the pre-filters, {len(cand.tab)} candidates kept "
-          f"(top {cfg.top_k} per side); wrote {out}/candidates.json")
+          f"(top {cfg.top_k} per side); picture cue {'used' if cand.picture.get('used') else 'not used'}"
+          f"{'' if cand.picture.get('used') else ' (' + str(cand.picture.get('reason', '')) + ')'}; "
+          f"wrote {out}/candidates.json")
     return 1 if errors else 0
 
 
@@ -399,6 +401,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         pz = sol.puzzles[0]
         print(f"placed {len(pz.placements)} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
               f"({'complete' if asm.complete else 'partial'}); timings {timings}")
+    pic = sol.stats.get("assembly", {}).get("picture", {})
+    if pic.get("used"):
+        print(f"the picture cue was used: the surest matings differ in colour {pic['confident_colour_ratio']:.2f} "
+              "times as much as a typical pair (--picture off matches shapes alone)")
     for m in asm.messages:
         print(f"warning: {m}", file=sys.stderr)
     if sol.unplaced:
