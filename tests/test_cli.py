@@ -112,9 +112,12 @@ def test_match_from_scans_and_from_pieces_json(capsys, tmp_path):
     assert code == 0 and "9 pieces" in text
     d = json.loads((tmp_path / "m" / "candidates.json").read_text())
     assert d["format"] == "jigsolve-candidates/1" and len(d["sides"]) == 24 and d["pairs"]  # 12 inner cuts, two sides each
+    # a plain card: the picture cue is checked and left out, with the reason; the side colours travel in pieces.json
+    assert "picture cue not used (the colours do not tell" in text
+    assert all(len(p["side_colours"]) == 4 for p in json.loads((tmp_path / "m" / "pieces.json").read_text())["pieces"])
     code, text, _ = _run(capsys, "match", str(tmp_path / "m" / "pieces.json"), "--out", str(tmp_path / "m2"),
-                         "--quiet")
-    assert code == 0
+                         "--quiet", "--picture", "off")
+    assert code == 0 and "picture cue not used (off)" in text
     again = json.loads((tmp_path / "m2" / "candidates.json").read_text())["pairs"]
     # pieces.json keeps side points to 1/1000 px, so scores agree closely, pairs exactly
     assert [(p["tab"], p["blank"]) for p in again] == [(p["tab"], p["blank"]) for p in d["pairs"]]
