@@ -95,7 +95,8 @@ def real(folder: str, extra: list[str]) -> dict:
             "grid": f"{pz[0].get('rows')}x{pz[0].get('cols')}" if pz and pz[0] else None,
             "placed": len(pz[0].get("placements", [])) if pz and pz[0] else 0,
             "impossible_matings": stats.get("impossible_matings"), "timings": stats.get("timings"),
-            "picture_cue": stats.get("picture", {}).get("used"), "mutual_best_fraction": stats.get("mutual_best_fraction"),
+            "picture_cue": stats.get("picture", {}).get("used"),
+            "mutual_best_fraction": stats.get("mutual_best_fraction"),
             "messages": proc.stderr.strip().splitlines()[-3:], "solution_png": str(out / "solution.png")}
 
 

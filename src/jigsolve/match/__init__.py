@@ -5,5 +5,6 @@ from .picture import PictureConfig
 from .prefilter import PrefilterConfig, compatible, side_descriptors
 from .score import PairScore, procrustes_2d, side_score
 
-__all__ = ["Candidates", "MatchConfig", "PictureConfig", "SideTable", "all_pairs", "candidates_to_dict", "PrefilterConfig", "compatible",
+__all__ = ["Candidates", "MatchConfig", "PictureConfig", "SideTable", "all_pairs", "candidates_to_dict",
+           "PrefilterConfig", "compatible",
            "side_descriptors", "PairScore", "procrustes_2d", "side_score"]

@@ -15,7 +15,10 @@ goes into a separate field that is never read by a decision:
   P1's top is lost and P2 drops; a piece that dropped into its place interlocks,
   so pulling it on away from P1 meets a rising force, while one that dropped
   beside P1 slides on freely.  Slides are repeated at lateral offsets across
-  P1G1 (0, +d, -d, +2d, ...) until one interlocks.
+  P1G1 (0, +d, -d, +2d, ...) until one interlocks.  Once in, P2 is slid
+  each way along P1G1 and across it until a wall of P1 stops it (edges 1 to
+  4) and left midway (:func:`centre_between_edges`); a piece that meets no
+  wall some way is not held by P1 after all.
 
   With ``TransitionConfig.tilt_deg`` the slides are made with P2 pitched, its
   edge nearest P1 down, and tilted back to level once it drops (III-B's tilted
@@ -317,7 +320,8 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
     if verdict == Verdict.CORRECT and not _interlocked(sim, _away_from(fixed_mm, moving_mm), TransitionConfig()):
         verdict = Verdict.INCORRECT   # down on the table but not held by P1: it is not mated with it
     e = sim.encoders()
-    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim), placed=(float(e[0]), float(e[1]), float(e[3])))
+    return Attempt(verdict, h, sim.finish_trace(), simulator_truth(sim),
+                   placed=(float(e[0]), float(e[1]), float(e[3])))
 
 
 def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
