@@ -186,13 +186,15 @@ def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
     return result, errors + result.errors
 
 
-def write_overlays(result, out: Path, images: dict | None = None) -> list[Path]:
-    """One overlay PNG per input image; ``images`` (source -> RGB) saves reading them again."""
+def write_overlays(result, out: Path, images: dict | None = None, pieces: list | None = None) -> list[Path]:
+    """One overlay PNG per input image; ``images`` (source -> RGB) saves reading them again; ``pieces``
+    (default: the vision stage's) are drawn instead, e.g. as the assembly left them (breakpoints mended)."""
     from .vision import draw_overlay, read_image
 
+    drawn = list(result.solution.pieces) if pieces is None else list(pieces)
     paths = []
     for i, src in enumerate(result.sources):
-        pieces = [p for p in result.solution.pieces if p.source == src]
+        pieces = [p for p in drawn if p.source == src]
         rejected = [r for r in result.solution.rejected if r["source"] == src]
         rgb = images[src] if images is not None else read_image(src)
         img = draw_overlay(rgb, pieces, rejected)
@@ -355,7 +357,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
             name = f"assembly_map_{i + 1:03d}_{Path(src).stem}.png"
             cv2_write(out / name, draw_assembly_map(images[src], labels))
             outputs.append(name)
-    overlays = write_overlays(result, out, images)
+    overlays = write_overlays(result, out, images, pieces)   # the pieces as solved: mended breakpoints shown
     timings["write"] = round(_time.perf_counter() - t0, 3)
     # One page with inputs, overlays, the frame cycle, score statistics and timings.
     info = sol.stats.get("assembly", {})
