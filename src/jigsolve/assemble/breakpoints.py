@@ -7,20 +7,27 @@ come out wrong, and since they match no other side, the frame or the interior
 holds an impossible mating wherever that piece goes.  Such a piece shows
 itself in the matching: a side whose best candidate scores far above a
 typical true mating, or that has none.  For those pieces the next choices of
-breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`) are scored
+breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`, with looser rectangle tests than vision's) are scored
 against every other piece's sides, and a choice is taken when its sides match
 like true mates and much better than the piece's own.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..match import Candidates, MatchConfig
 from ..match.candidates import best_scores_against
 from ..model import Piece
+from ..vision.corners import CornerConfig
+
+
+def _looser_corners() -> CornerConfig:
+    # The matching judges each choice, so the rectangle tests may be looser than vision's own:
+    # tart-324's piece 312 takes its right corners only with 20 candidate turns and angles up to 35 degrees off.
+    return replace(CornerConfig(), max_candidates=20, max_angle_error=35.0, max_aspect=2.5)
 
 
 @dataclass(frozen=True)
@@ -28,7 +35,8 @@ class BreakpointRepairConfig:
     enabled: bool = True
     suspect_ratio: float = 3.0     # a side whose best candidate scores above this x the median best (or has none)
                                    # makes its piece a suspect
-    alternatives: int = 8          # next-best choices of breakpoints tried per suspect
+    alternatives: int = 40         # next-best choices of breakpoints tried per suspect
+    corners: CornerConfig = field(default_factory=_looser_corners)   # how those choices are made
     accept_ratio: float = 0.7      # a choice is taken when its sides' mean best score is below this x the piece's
     accept_below: float = 2.0      # ... and below this x the median best: its sides match like true mates
     max_suspects: int = 40         # more suspects than this: not a few bad corners (pieces missing, another
@@ -53,7 +61,7 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     the piece, and its sides' mean best score before and after, in units of
     the median best score.
     """
-    from ..vision.pipeline import other_breakpoints
+    from ..vision.pipeline import VisionConfig, other_breakpoints
     from ..vision.sides import front_view_sides
 
     if not cfg.enabled:
@@ -81,7 +89,7 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
         kinds = [s.kind for s in sides]
         own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median)
         choice = None
-        for alt in other_breakpoints(piece, top=cfg.alternatives):
+        for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives):
             if sum(s.kind == "flat" for s in alt.sides) != kinds.count("flat"):
                 continue   # a frame piece stays one, an interior piece too: the frame's count is kept
             m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], pid, cand,
