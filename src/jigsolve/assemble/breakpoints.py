@@ -7,8 +7,9 @@ come out wrong, and since they match no other side, the frame or the interior
 holds an impossible mating wherever that piece goes.  Such a piece shows
 itself in the matching: a side whose best candidate scores far above a
 typical true mating, or that has none.  For those pieces the next choices of
-breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`, with looser rectangle tests than vision's) are scored
-against every other piece's sides, and a choice is taken when its sides match
+breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`, with
+looser rectangle tests than vision's) are scored against every other
+piece's sides, and a choice is taken when its sides match
 like true mates and much better than the piece's own.
 """
 
@@ -67,9 +68,7 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     if not cfg.enabled:
         return pieces, []
     t = cand.table
-    best = np.full(len(t), np.inf)
-    np.minimum.at(best, cand.tab, cand.score)
-    np.minimum.at(best, cand.blank, cand.score)
+    best = cand.best_score
     finite = best[np.isfinite(best)]
     if not len(finite):
         return pieces, []

@@ -44,15 +44,8 @@ class PairCost:
             self.dense = cand.dense
         self.table = t
         # The median over sides of their best candidate's score: the scale of a typical true mating.
-        best = np.full(len(t), np.inf)
-        np.minimum.at(best, cand.tab, cand.score)
-        np.minimum.at(best, cand.blank, cand.score)
-        # and each side's best candidate (-1: none)
-        self.best_mate = np.full(len(t), -1)
-        for mine, other in ((cand.tab, cand.blank), (cand.blank, cand.tab)):
-            order = np.lexsort((cand.score, mine))
-            first = order[np.r_[True, np.diff(mine[order]) != 0]] if len(order) else order
-            self.best_mate[mine[first]] = other[first]
+        best = cand.best_score
+        self.best_mate = cand.best_mate   # each side's best candidate (-1: none)
         found = best[np.isfinite(best)]
         self.median_best = float(np.median(found)) if len(found) else 0.25
         self.loop_unit: float | None = None  # set by jigsolve.assemble.interior.loop_unit

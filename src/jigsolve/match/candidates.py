@@ -98,6 +98,24 @@ class Candidates:
         return [(int(j), float(sc)) for j, sc in zip(other[a:b], score[a:b])]
 
     @cached_property
+    def best_score(self) -> np.ndarray:
+        """(K,) each side's best candidate's score; inf where it has none."""
+        start, _, score = self._by_side
+        out = np.full(len(self.table), np.inf)
+        has = start[1:] > start[:-1]
+        out[has] = score[start[:-1][has]]
+        return out
+
+    @cached_property
+    def best_mate(self) -> np.ndarray:
+        """(K,) each side's best candidate (the other side's index); -1 where it has none."""
+        start, other, _ = self._by_side
+        out = np.full(len(self.table), -1)
+        has = start[1:] > start[:-1]
+        out[has] = other[start[:-1][has]]
+        return out
+
+    @cached_property
     def _by_side(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every pair under both its sides, grouped by side, best first: (start offsets, other side, score)."""
         mine = np.r_[self.tab, self.blank]

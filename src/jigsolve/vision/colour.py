@@ -65,8 +65,8 @@ def boundary_colours(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[fl
 def side_colours(boundary: np.ndarray, colours: np.ndarray, side_points: list[np.ndarray]) -> list[np.ndarray]:
     """Each side's colour profile (n, 3): the colour of the boundary point nearest each of its samples.
 
-    ``boundary`` (m, 2) and ``colours`` (m, 3) from :func:`boundary_colours`; ``side_points`` in the
-    same pixels as the boundary.
+    ``boundary`` (m, 2) and ``colours`` (m, 3): points with known colours, e.g. from
+    :func:`boundary_colours`, or a piece's old side samples; ``side_points`` in the same pixels.
     """
     tree = cKDTree(np.asarray(boundary, float))
     return [np.asarray(colours)[tree.query(np.asarray(p, float))[1]] for p in side_points]

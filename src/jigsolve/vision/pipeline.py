@@ -166,22 +166,33 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     # from the smoothed boundary, whose samples correspond one to one.
     bp = find_breakpoints(b, cfg.corners)
     s = smooth_boundary(b, cfg)
-    sides_pts = split_sides(s, bp.index)
-    corners = bp.points
-    kinds = [classify_side(sp, corners, cfg.sides) for sp in sides_pts]
+    centroid = np.array(blob.centroid)
+    colour_of = None
+    if blob.colours is not None:
+        def colour_of(samples):
+            return side_colours(blob.boundary, blob.colours, samples)
+    sides = sides_at_breakpoints(s, bp, cfg.sides, centroid, colour_of)
+    return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=bp.points, sides=sides,
+                 outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
+
+
+def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroid: np.ndarray,
+                         colour_of=None) -> tuple[Side, ...]:
+    """The four sides of a closed ``boundary`` split at breakpoints ``bp``: classed, sampled at equal
+    arclength relative to ``centroid``; ``colour_of(samples)`` gives their colour profiles (None: none).
+
+    ValueError with the reason when they make no piece of a rectangular puzzle.
+    """
+    sides_pts = split_sides(boundary, bp.index)
+    kinds = [classify_side(sp, bp.points, side_cfg) for sp in sides_pts]
     if kinds.count("flat") > 2:
         raise ValueError(f"{kinds.count('flat')} straight sides: not a piece of a rectangular puzzle")
     if kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
         raise ValueError("two opposite straight sides: not a piece of a rectangular puzzle with more than one row")
-    centroid = np.array(blob.centroid)
-    samples = [resample_side(sp, cfg.sides) for sp in sides_pts]
-    colours = (side_colours(blob.boundary, blob.colours, samples) if blob.colours is not None
-               else [None] * len(samples))
-    sides = []
-    for sp, pts, kind, col in zip(sides_pts, samples, kinds, colours):
-        sides.append(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col))
-    return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=corners, sides=tuple(sides),
-                 outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
+    samples = [resample_side(sp, side_cfg) for sp in sides_pts]
+    colours = colour_of(samples) if colour_of is not None else [None] * len(samples)
+    return tuple(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col)
+                 for sp, pts, kind, col in zip(sides_pts, samples, kinds, colours))
 
 
 def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int = 8) -> list[Piece]:
@@ -193,8 +204,6 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
     whose corners are the piece's own, or that make a piece no rectangular
     puzzle has, are left out.
     """
-    from scipy.spatial import cKDTree
-
     if piece.outline is None:
         return []
     o = np.asarray(piece.outline, float)
@@ -204,27 +213,27 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
     side_cfg = replace(cfg.sides, samples=n_samples)
     centroid = np.asarray(piece.centroid)
     old = [s for s in piece.sides if s.points is not None and s.colours is not None]
-    tree = cKDTree(np.vstack([s.points for s in old]) + centroid) if len(old) == 4 else None
-    old_colours = np.vstack([s.colours for s in old]) if tree is not None else None
     own = np.asarray(piece.corners, float)
     out = []
     try:
         choices = ranked_breakpoints(o, cfg.corners, top + 1)
     except ValueError:
         return []
+    colour_of = None
+    if len(old) == 4:   # each new sample takes the colour of the old sides' nearest sample
+        old_points = np.vstack([s.points for s in old]) + centroid
+        old_colours = np.vstack([s.colours for s in old])
+
+        def colour_of(samples):
+            return side_colours(old_points, old_colours, samples)
     for bp in choices:
         if np.allclose(np.sort(bp.points, axis=0), np.sort(own, axis=0), atol=1.0):
             continue   # the piece's own corners
-        sides_pts = split_sides(o, bp.index)
-        kinds = [classify_side(sp, bp.points, side_cfg) for sp in sides_pts]
-        if kinds.count("flat") > 2 or kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
-            continue
-        sides = []
-        for sp, kind in zip(sides_pts, kinds):
-            pts = resample_side(sp, side_cfg)
-            col = old_colours[tree.query(pts)[1]] if tree is not None else None
-            sides.append(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col))
-        out.append(replace(piece, corners=bp.points, sides=tuple(sides)))
+        try:
+            sides = sides_at_breakpoints(o, bp, side_cfg, centroid, colour_of)
+        except ValueError:
+            continue   # no piece of a rectangular puzzle
+        out.append(replace(piece, corners=bp.points, sides=sides))
         if len(out) >= top:
             break
     return out
