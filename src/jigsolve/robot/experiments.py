@@ -151,11 +151,9 @@ def moved(outline_mm: np.ndarray, motion: tuple[float, float, float], centre=Non
 def carried(motion: tuple[float, float, float], centre, to_centre) -> tuple[float, float, float]:
     """A piece's rigid motion (dx, dy mm, dyaw rad about ``centre``) as the motion of a piece rigidly joined
     to it, about that piece's ``to_centre``: where a neighbour must go to fit it as it now lies."""
-    c, q = np.asarray(centre, float), np.asarray(to_centre, float)
-    a = motion[2]
-    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    d = R @ (q - c) + c + np.asarray(motion[:2]) - q
-    return float(d[0]), float(d[1]), float(a)
+    q = np.asarray(to_centre, float)
+    d = moved(q[None], motion, centre=centre)[0] - q   # where the joined piece's centre goes
+    return float(d[0]), float(d[1]), float(motion[2])
 
 
 FOUR_PIECE_PLANS = ("sensed", "vision")
