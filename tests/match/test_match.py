@@ -221,3 +221,65 @@ def test_prefilters_keep_every_true_mate_of_scanned_pieces(tmp_path):
     assert checked == 3 * 5 + 4 * 4  # one tab per inner cut
     cand = all_pairs(pieces)
     assert cand.pairs_scored < cand.pairs_total  # and the filters do remove pairs
+
+
+def test_counter_depth_of_plain_and_shouldered_sides():
+    from jigsolve.match.prefilter import counter_depth, either_kind
+
+    x = np.linspace(0, 100, 64)
+    hollow = -20 * np.exp(-((x - 50) / 12) ** 2)              # a plain blank: one way only
+    shoulder = hollow + 24 * np.exp(-((x - 15) / 6) ** 2)      # a shoulder sticking out farther than it goes in
+    sides = np.stack([np.stack([x, hollow], 1), np.stack([x, shoulder], 1)])
+    c = counter_depth(sides)
+    assert c[0] == pytest.approx(0, abs=1e-9)
+    assert 18 < c[1] <= 20.01   # the hollow, seen from the shoulder
+    from jigsolve.match import PrefilterConfig
+    np.testing.assert_array_equal(either_kind(np.array([20.0, 24.0]), c), [False, True])
+    assert not either_kind(np.array([20.0, 24.0]), c, PrefilterConfig(either_kind_ratio=0)).any()
+
+
+def _shouldered(side: Side, height: float, at: float) -> Side:
+    """The side with a shoulder at ``at`` (0..1 along its chord) sticking out the other way from its
+    farthest point, ``height`` times that point's depth from the chord."""
+    p = side.points
+    chord = p[-1] - p[0]
+    normal = np.array([-chord[1], chord[0]]) / np.linalg.norm(chord)
+    dev = (p - p[0]) @ normal
+    far = dev[np.abs(dev).argmax()]
+    t = (p - p[0]) @ chord / (chord @ chord)
+    bump = -np.sign(far) * height * abs(far) * np.exp(-((t - at) / 0.05) ** 2)
+    return Side(side.kind, points=p + bump[:, None] * normal, arclength=side.arclength)
+
+
+def test_a_blank_classed_tab_by_its_shoulder_still_meets_its_tab(truth_pieces):
+    """A cut with a shoulder beside the tab (0.9 of the tab's depth), and the blank's copy of it a little
+    higher (1.05), as real card cuts differ: vision's farthest-point rule calls both sides tabs.  Sides
+    that bulge both ways (over 0.7 of the depth) are matched as either kind, so the true mating stays the
+    best candidate; with that off it is impossible."""
+    from dataclasses import replace
+
+    from jigsolve.assemble.sides import BIG, PairCost
+    from jigsolve.match import PrefilterConfig
+    from jigsolve.vision.sides import classify_side
+
+    synth, pieces = truth_pieces
+    tab, blank = next((a, b) for a, b in _true_mates(synth) if pieces[a[0]].sides[a[1]].kind == "tab")
+    bad = list(pieces)
+    for (pid, k), height, at, kind in ((tab, 0.9, 0.15, "tab"), (blank, 1.05, 0.85, "blank")):
+        p = pieces[pid]
+        moved = _shouldered(p.sides[k], height, at)
+        quad = np.array([s.points[0] for s in p.sides])
+        # what vision's rule makes of them
+        assert classify_side(p.sides[k].points, quad) == kind and classify_side(moved.points, quad) == "tab"
+        sides = list(p.sides)
+        sides[k] = Side("tab", points=moved.points, arclength=moved.arclength)
+        bad[pid] = replace(p, sides=tuple(sides))
+    cand = all_pairs(bad, MatchConfig())
+    cost = PairCost(bad, cand)
+    i, j = cost.index[blank], cost.index[tab]
+    assert list(np.flatnonzero(cand.table.either)) == sorted([i, j])
+    assert cand.for_side(i)[0][0] == j and cand.for_side(j)[0][0] == i   # still each other's best
+    assert cost(tab, blank) == pytest.approx(cand.for_side(i)[0][1])
+    assert cost.mating_motion(tab, blank) is not None
+    off = all_pairs(bad, MatchConfig(prefilter=PrefilterConfig(either_kind_ratio=0)))
+    assert PairCost(bad, off)(tab, blank) == BIG

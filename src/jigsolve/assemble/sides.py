@@ -73,15 +73,15 @@ class PairCost:
         i, j = self.index.get(a), self.index.get(b)
         if i is None or j is None:  # a flat side
             return BIG
-        if self.tab_pos[j] >= 0 and self.blank_pos[i] >= 0:
-            i, j = j, i
-        if not (self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0):
-            return BIG  # tab against tab, blank against blank
-        if self.dense is not None:
-            s = self.dense[self.tab_pos[i], self.blank_pos[j]]
-        else:
-            s = self.sparse.get((i, j), np.inf)  # not among either side's candidates
+        # Either way round that the kinds allow (both, for two sides of either kind; one was scored).
+        s = min((self._score(t, u) for t, u in ((i, j), (j, i)) if self.tab_pos[t] >= 0 and self.blank_pos[u] >= 0),
+                default=np.inf)   # none: tab against tab, blank against blank
         return float(s) if np.isfinite(s) else BIG
+
+    def _score(self, tab: int, blank: int) -> float:
+        if self.dense is not None:
+            return self.dense[self.tab_pos[tab], self.blank_pos[blank]]
+        return self.sparse.get((tab, blank), np.inf)  # not among either side's candidates
 
     def mating_motion(self, a: tuple[int, int], b: tuple[int, int]) -> tuple[float, float, float] | None:
         """Rigid motion (rotation, rad; translation x, y, px) taking the frame of side a's piece onto side
@@ -92,9 +92,10 @@ class PairCost:
         key = (a, b)
         if key not in self._motions:
             i, j = self.index.get(a), self.index.get(b)
-            if i is None or j is None or self.table.is_tab[i] == self.table.is_tab[j]:
+            if i is None or j is None or not ((self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0)
+                                              or (self.tab_pos[j] >= 0 and self.blank_pos[i] >= 0)):
                 self._motions[key] = None
-            elif self.table.is_tab[i]:
+            elif self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0:
                 _, theta, t = procrustes_2d(self.table.points[i], self.table.points[j][::-1])
                 self._motions[key] = (theta, float(t[0]), float(t[1]))
             else:

@@ -22,7 +22,7 @@ import numpy as np
 from ..model import Piece
 from .picture import (PictureConfig, colour_distance, pair_colour_distance, picture_informative,
                       table_colours)
-from .prefilter import PrefilterConfig, compatible, side_descriptors
+from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
 
 @dataclass(frozen=True)
@@ -45,9 +45,10 @@ class SideTable:
     points: np.ndarray     # (K, n, 2) samples at equal arclength, px
     arclength: np.ndarray  # (K,) px
     depth: np.ndarray      # (K,) farthest distance of the side from its chord, px
+    either: np.ndarray     # (K,) bool: matched as a tab and as a blank, whatever is_tab says (see prefilter)
 
     @classmethod
-    def from_pieces(cls, pieces: list[Piece]) -> "SideTable":
+    def from_pieces(cls, pieces: list[Piece], prefilter: PrefilterConfig = PrefilterConfig()) -> "SideTable":
         from ..vision.sides import front_view_sides
         from .score import check_side
 
@@ -67,7 +68,16 @@ class SideTable:
         pts = np.stack([r[3] for r in rows])
         arclength, depth = side_descriptors(pts)
         return cls(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
-                   np.array([r[2] for r in rows]), pts, arclength, depth)
+                   np.array([r[2] for r in rows]), pts, arclength, depth,
+                   either_kind(depth, counter_depth(pts), prefilter))
+
+    @property
+    def can_be_tab(self) -> np.ndarray:
+        return self.is_tab | self.either
+
+    @property
+    def can_be_blank(self) -> np.ndarray:
+        return ~self.is_tab | self.either
 
     def __len__(self) -> int:
         return len(self.piece)
@@ -75,7 +85,11 @@ class SideTable:
 
 @dataclass(frozen=True, eq=False)
 class Candidates:
-    """Scored side pairs: each row (tab a, blank b) with the motion taking a's piece frame onto b's."""
+    """Scored side pairs: each row (tab a, blank b) with the motion taking a's piece frame onto b's.
+
+    A side of either kind (``table.either``) is among the tabs and among the blanks; a pair of two such
+    sides is kept once, with the lower index as the tab.
+    """
 
     table: SideTable
     tab: np.ndarray          # (P,) index into table
@@ -204,20 +218,23 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
     are the best of that sum; ``Candidates.picture`` says whether it was used
     and why.
     """
-    table = SideTable.from_pieces(pieces)
+    table = SideTable.from_pieces(pieces, cfg.prefilter)
     if cfg.slack < 0 or table.points.shape[1] - 2 * cfg.slack < 4:
         raise ValueError(f"slack {cfg.slack} leaves fewer than 4 of {table.points.shape[1]} samples")
-    tab_ids = np.flatnonzero(table.is_tab)
-    blank_ids = np.flatnonzero(~table.is_tab)
+    tab_ids = np.flatnonzero(table.can_be_tab)
+    blank_ids = np.flatnonzero(table.can_be_blank)
     if len(tab_ids) == 0 or len(blank_ids) == 0:
         raise ValueError("need both tabs and blanks to match")
     tabs, blanks = table.points[tab_ids], table.points[blank_ids]
     tl, bl = table.arclength[tab_ids], table.arclength[blank_ids]
-    same_piece = table.piece[tab_ids][:, None] == table.piece[blank_ids][None, :]
+    skip = table.piece[tab_ids][:, None] == table.piece[blank_ids][None, :]   # a piece never mates itself
+    # Two sides of either kind meet both ways round with the same score (the fit is rigid): score one.
+    skip |= (table.either[tab_ids][:, None] & table.either[blank_ids][None, :]
+             & (tab_ids[:, None] > blank_ids[None, :]))
     jobs = []
     for start in range(0, len(tab_ids), cfg.chunk):
         sl = slice(start, start + cfg.chunk)
-        mask = compatible(table, tab_ids[sl], blank_ids, cfg.prefilter) & ~same_piece[sl]
+        mask = compatible(table, tab_ids[sl], blank_ids, cfg.prefilter) & ~skip[sl]
         jobs.append((start, tabs[sl], blanks, tl[sl], bl, mask, cfg.slack))
     pairs_scored = int(sum(j[5].sum() for j in jobs))
     results = _run_jobs(jobs, workers, dask_address, progress)
@@ -313,7 +330,7 @@ def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, t
     out = np.full(len(pts), np.inf)
     other = table.piece != piece_id
     for k in range(len(pts)):
-        ids = np.flatnonzero(other & (table.is_tab != is_tab[k]))
+        ids = np.flatnonzero(other & (table.can_be_blank if is_tab[k] else table.can_be_tab))
         if not len(ids):
             continue
         mean = 0.5 * (length[k] + table.arclength[ids])
@@ -388,8 +405,8 @@ def candidates_to_dict(cand: Candidates) -> dict:
     t = cand.table
     return {
         "format": "jigsolve-candidates/1",
-        "sides": [{"piece": int(p), "side": int(s), "kind": "tab" if tab else "blank"}
-                  for p, s, tab in zip(t.piece, t.side, t.is_tab)],
+        "sides": [{"piece": int(p), "side": int(s), "kind": "tab" if tab else "blank", "either_kind": bool(e)}
+                  for p, s, tab, e in zip(t.piece, t.side, t.is_tab, t.either)],
         "pairs": [{"tab": int(a), "blank": int(b), "score": round(float(sc), 7), "shift": int(d),
                    "rotation_deg": round(float(np.degrees(r)) % 360.0, 5),
                    "translation": [round(float(x), 4) for x in tr]}

@@ -20,6 +20,12 @@ import numpy as np
 class PrefilterConfig:
     max_length_difference: float = 0.12  # |L_a - L_b| / mean L
     max_depth_difference: float = 0.08   # |depth_a - depth_b| / mean L
+    # A side that also bulges the other way across its chord, by at least this fraction of its depth, is
+    # matched both as a tab and as a blank: vision classes a side by its farthest point, and a blank whose
+    # shoulders stick out farther than its hollow goes in is then taken for a tab (tart-324: 13 of 1224
+    # sides reach 0.7, among them both sides of three true matings classed alike; no side of the other
+    # real sets or of the generator's pieces passes 0.35).  0 or above 1: never.
+    either_kind_ratio: float = 0.7
 
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -31,6 +37,30 @@ def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / L[:, None]
     depth = np.abs(((points - a[:, None, :]) * normal[:, None, :]).sum(axis=2)).max(axis=1)
     return arclength, depth
+
+
+def counter_depth(points: np.ndarray) -> np.ndarray:
+    """How far sides (K, n, 2) stray from their chord on the side away from their farthest point, px.
+
+    A plain tab or blank stays on one side of its chord (0); a blank with
+    shoulders that stick out (or a tab with a hollow beside its neck) goes
+    both ways.
+    """
+    a, b = points[:, 0], points[:, -1]
+    chord = b - a
+    L = np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / L[:, None]
+    dev = ((points - a[:, None, :]) * normal[:, None, :]).sum(axis=2)
+    sign = np.sign(dev[np.arange(len(dev)), np.abs(dev).argmax(axis=1)])
+    return np.maximum(-(sign[:, None] * dev).min(axis=1), 0.0)
+
+
+def either_kind(depth: np.ndarray, counter: np.ndarray, cfg: PrefilterConfig = PrefilterConfig()) -> np.ndarray:
+    """(K,) bool: the sides to match both as a tab and as a blank (see ``PrefilterConfig.either_kind_ratio``)."""
+    r = cfg.either_kind_ratio
+    if not 0 < r <= 1:
+        return np.zeros(len(depth), bool)
+    return counter >= r * np.maximum(depth, 1e-12)
 
 
 def compatible(table, tabs: np.ndarray, blanks: np.ndarray, cfg: PrefilterConfig = PrefilterConfig()) -> np.ndarray:
