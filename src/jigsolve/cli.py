@@ -276,7 +276,9 @@ def cmd_match(args: argparse.Namespace) -> int:
     if sol is not None:
         write_solution(sol, out / "pieces.json")
     (out / "candidates.json").write_text(json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
-    print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides: {cand.pairs_scored} of "
+    either = int(cand.table.either.sum())
+    print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides"
+          f"{f' ({either} bulging both ways, matched as either kind)' if either else ''}: {cand.pairs_scored} of "
           f"{cand.pairs_total} tab x blank pairs scored after the pre-filters, {len(cand.tab)} candidates kept "
           f"(top {cfg.top_k} per side); picture cue {'used' if cand.picture.get('used') else 'not used'}"
           f"{'' if cand.picture.get('used') else ' (' + str(cand.picture.get('reason', '')) + ')'}; "

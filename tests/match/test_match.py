@@ -278,6 +278,9 @@ def test_a_blank_classed_tab_by_its_shoulder_still_meets_its_tab(truth_pieces):
     cost = PairCost(bad, cand)
     i, j = cost.index[blank], cost.index[tab]
     assert list(np.flatnonzero(cand.table.either)) == sorted([i, j])
+    from jigsolve.match import candidates_to_dict
+    d = candidates_to_dict(cand)
+    assert d["stats"]["either_kind_sides"] == 2 and d["sides"][i]["either_kind"]
     assert cand.for_side(i)[0][0] == j and cand.for_side(j)[0][0] == i   # still each other's best
     assert cost(tab, blank) == pytest.approx(cand.for_side(i)[0][1])
     assert cost.mating_motion(tab, blank) is not None

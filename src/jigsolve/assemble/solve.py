@@ -302,6 +302,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
             "mutual_best_fraction": round(mutual, 4), "loop_closure": loops, "picture": cand.picture,
             "breakpoints_repaired": repaired,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
+            "either_kind_sides": int(cand.table.either.sum()),
             "timings": {k: round(v, 3) for k, v in timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),
                    {**(stats or {}), "assembly": info})

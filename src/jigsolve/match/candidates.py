@@ -412,5 +412,6 @@ def candidates_to_dict(cand: Candidates) -> dict:
                    "translation": [round(float(x), 4) for x in tr]}
                   for a, b, sc, d, r, tr in zip(cand.tab, cand.blank, cand.score, cand.shift, cand.rotation,
                                                 cand.translation)],
-        "stats": {"pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored, "pairs_kept": len(cand.tab)},
+        "stats": {"pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored, "pairs_kept": len(cand.tab),
+                  "either_kind_sides": int(t.either.sum())},
     }
