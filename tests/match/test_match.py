@@ -286,3 +286,35 @@ def test_a_blank_classed_tab_by_its_shoulder_still_meets_its_tab(truth_pieces):
     assert cost.mating_motion(tab, blank) is not None
     off = all_pairs(bad, MatchConfig(prefilter=PrefilterConfig(either_kind_ratio=0)))
     assert PairCost(bad, off)(tab, blank) == BIG
+
+
+def test_tart_blanks_classed_tabs_find_their_true_tabs(shared_data):
+    """Real photos: on tart-324 vision classes both sides of some true matings as tabs (a blank's shoulder
+    sticks out farther than its hollow goes in).  Matched as either kind, each pair is mutual best; without
+    that, the mating is impossible.  The pieces are found by their centroids in the photos; the pairs are
+    from the solved puzzle (every cell judged right by eye)."""
+    from jigsolve.assemble.sides import BIG, PairCost
+    from jigsolve.match import PrefilterConfig
+    from jigsolve.vision import extract_pieces
+
+    folder = shared_data / "tart-324"
+    pieces = list(extract_pieces([str(folder / f"{k}.jpg") for k in ("07", "08", "09", "10")]).solution.pieces)
+
+    def side(photo, centroid, k):
+        p = min((p for p in pieces if p.source.endswith(photo)), key=lambda p: np.hypot(*np.subtract(p.centroid,
+                                                                                                     centroid)))
+        assert np.hypot(*np.subtract(p.centroid, centroid)) < 5
+        return p.id, k
+
+    matings = [(side("08.jpg", (1405.7, 1911.6), 3), side("10.jpg", (979.0, 1977.0), 2)),
+               (side("07.jpg", (541.9, 2336.8), 2), side("09.jpg", (239.7, 1514.9), 1))]
+    cand = all_pairs(pieces, MatchConfig())
+    cost = PairCost(pieces, cand)
+    off = PairCost(pieces, all_pairs(pieces, MatchConfig(prefilter=PrefilterConfig(either_kind_ratio=0))))
+    by_id = {p.id: p for p in pieces}
+    for a, b in matings:
+        assert by_id[a[0]].sides[a[1]].kind == by_id[b[0]].sides[b[1]].kind == "tab"
+        i, j = cost.index[a], cost.index[b]
+        assert cand.table.either[i] and cand.table.either[j]
+        assert cand.for_side(i)[0][0] == j and cand.for_side(j)[0][0] == i
+        assert off(a, b) == BIG
