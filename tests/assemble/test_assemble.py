@@ -250,3 +250,15 @@ def test_similar_pieces_need_the_loop_closure(tmp_path):
     asm = assemble(pieces)
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
     assert asm.solution.stats["assembly"]["whole_grid"]["kept"]
+
+
+def test_real_photos_of_toystory_48_are_assembled_whole(shared_data):
+    """Real photos (4 of them, 48 pieces on black): the grid comes out 6 x 8, complete, with no impossible
+    mating and the picture cue used, as the solution judged right by eye in benchmarks/solve.py."""
+    pieces = list(extract_pieces(collect_inputs([str(shared_data / "toystory-48")])[0], workers=2).solution.pieces)
+    asm = assemble(pieces, AssemblyConfig(), workers=2)
+    info = asm.solution.stats["assembly"]
+    assert asm.complete, asm.messages
+    assert sorted((info["rows"], info["cols"])) == [6, 8] and info["impossible_matings"] == 0
+    assert info["picture"]["used"] and info["either_kind_sides"] == 0
+    assert len(asm.solution.puzzles[0].placements) == 48
