@@ -74,3 +74,20 @@ def test_hysteresis_mask_equals_scikit_image():
     img = cv2.GaussianBlur(np.random.default_rng(0).uniform(0, 1, (300, 400)).astype(np.float32), (0, 0), 3)
     for low, high in [(0.45, 0.55), (0.48, 0.52), (0.5, 0.5)]:
         np.testing.assert_array_equal(hysteresis_mask(img, low, high), apply_hysteresis_threshold(img, low, high))
+
+
+def test_colour_distance_and_holes_equal_the_numpy_and_scipy_references():
+    from scipy import ndimage as ndi
+
+    from jigsolve.vision.segment import colour_distance, fill_small_holes
+
+    rng = np.random.default_rng(1)
+    lab = rng.uniform(-60, 100, (120, 90, 3)).astype(np.float32)
+    for background in (lab[5, 7], cv2.GaussianBlur(lab, (0, 0), 4)):   # one colour, a field
+        ref = np.linalg.norm(lab.astype(np.float64) - background, axis=2)
+        np.testing.assert_allclose(colour_distance(lab, background), ref, rtol=1e-5, atol=1e-4)
+    assert colour_distance(lab.astype(np.float64), lab[0, 0]).dtype == np.float32
+    # holes as scipy's binary_fill_holes finds them (4-connected background), all small enough to fill
+    mask = cv2.GaussianBlur(rng.uniform(0, 1, (200, 260)).astype(np.float32), (0, 0), 2) > 0.5
+    assert (ndi.binary_fill_holes(mask) & ~mask).sum() > 100
+    np.testing.assert_array_equal(fill_small_holes(mask, 1e9), ndi.binary_fill_holes(mask))

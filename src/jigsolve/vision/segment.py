@@ -64,7 +64,7 @@ def colour_distance(lab: np.ndarray, background: np.ndarray) -> np.ndarray:
 
     ``background`` is one colour (3,) or a field (h, w, 3).
     """
-    b = np.asarray(background, np.float32)
+    lab, b = np.asarray(lab, np.float32), np.asarray(background, np.float32)
     # OpenCV's kernels and one squaring in place: about twice NumPy's broadcast and einsum, the same values
     d = cv2.subtract(lab, b if b.ndim == 3 else (*map(float, b), 0.0))
     np.multiply(d, d, out=d)
