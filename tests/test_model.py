@@ -99,3 +99,16 @@ def test_side_colours_round_trip_and_must_match_the_samples(tmp_path):
     np.testing.assert_allclose(back.colours, np.round(cols, 1))
     with pytest.raises(ValueError, match="side colours"):
         Side("tab", points=pts, colours=cols[:2])
+
+
+def test_piece_scale_round_trips_and_must_be_positive(tmp_path):
+    from dataclasses import replace
+
+    p = replace(_piece(0), scale=1.25)
+    path = tmp_path / "s.json"
+    write_solution(Solution((), (p, _piece(1))), path)
+    back = read_solution(path).pieces
+    assert back[0].scale == 1.25 and back[1].scale == 1.0
+    assert "scale" not in json.loads(path.read_text())["pieces"][1]   # the usual case stays out of the file
+    with pytest.raises(ValueError, match="piece 0: scale must be a positive number"):
+        replace(_piece(0), scale=0.0)

@@ -183,6 +183,8 @@ def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
                 prog.update(tasks[stage], completed=done)
 
             result = extract_pieces(sources, cfg, progress=update, workers=workers)
+    for line in result.warnings:   # an image with no pieces, photos at another scale...
+        print(f"warning: {line}", file=sys.stderr)
     return result, errors + result.errors
 
 
@@ -220,8 +222,6 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     result, errors = run_vision(args.inputs, cfg, args.quiet, _workers(args.workers))
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
-    for line in result.warnings:
-        print(f"warning: {line}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     write_solution(result.solution, out / "pieces.json")
     write_overlays(result, out)

@@ -15,7 +15,8 @@ Conventions
   that sides 0..3 are left, bottom, right, top.
 * A placement's ``transform`` is a 2 x 3 affine matrix ``[[a, b, tx], [c, d,
   ty]]`` mapping the piece's *source* pixels into the assembled picture.  It is
-  a rotation (a mirror too, for scans of piece backs) plus a translation.
+  a rotation (a mirror too, for scans of piece backs) plus a translation,
+  times the piece's ``scale`` when its photo was taken at another scale.
   ``rotation_deg`` is the angle of that rotation, in degrees in [0, 360),
   clockwise as seen on screen (positive from +x towards +y).
 * Row 0, column 0 is the top-left cell of the assembled puzzle.
@@ -68,9 +69,10 @@ class Side:
     kind : {'flat', 'tab', 'blank'}
         Class of the side: straight frame side, outward tab or inward blank.
     points : ndarray of shape (n, 2), optional
-        Sample points at equal arclength, in the piece-local frame (pixels).
+        Sample points at equal arclength, in the piece-local frame (pixels of
+        the common scale, see ``Piece.scale``).
     arclength : float, optional
-        Length of the side along the boundary, in pixels.
+        Length of the side along the boundary, in the same pixels.
     colours : ndarray of shape (n, 3), optional
         The scan's colour just inside the piece at each sample point, CIE Lab
         (L 0-100): the picture along the side, for the picture cue
@@ -115,6 +117,11 @@ class Piece:
         The scan shows the piece's back, a mirror image of its front; corners
         and sides are as seen on the scan (see
         :func:`jigsolve.vision.sides.front_view_sides`).
+    scale : float
+        The size of one source pixel in the common scale of all pieces (1 but
+        for photos taken at another distance than the rest): side points and
+        arclengths are in the common scale, centroid, corners and outline in
+        source pixels.
     """
 
     id: int
@@ -124,6 +131,7 @@ class Piece:
     sides: tuple[Side, ...]
     outline: np.ndarray | None = None
     back: bool = False
+    scale: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "centroid", (float(self.centroid[0]), float(self.centroid[1])))
@@ -136,6 +144,9 @@ class Piece:
         object.__setattr__(self, "sides", sides)
         if self.outline is not None:
             object.__setattr__(self, "outline", _frozen_array(self.outline, (2,), "outline"))
+        object.__setattr__(self, "scale", float(self.scale))
+        if not (math.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"piece {self.id}: scale must be a positive number, got {self.scale}")
 
     @property
     def kind(self) -> str:
@@ -226,6 +237,8 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
     }
     if p.back:
         d["back"] = True
+    if p.scale != 1.0:
+        d["scale"] = round(p.scale, 6)
     if with_outline and p.outline is not None:
         d["outline"] = _round(p.outline, 2)
     if any(s.points is not None for s in p.sides):
@@ -249,6 +262,7 @@ def piece_from_dict(d: dict) -> Piece:
         sides=sides,
         outline=d.get("outline"),
         back=bool(d.get("back", False)),
+        scale=float(d.get("scale", 1.0)),
     )
     if "kind" in d and d["kind"] != piece.kind:
         raise ValueError(f"piece {piece.id}: kind {d['kind']!r} disagrees with its sides {d['sides']}")

@@ -262,3 +262,33 @@ def test_real_photos_of_toystory_48_are_assembled_whole(shared_data):
     assert sorted((info["rows"], info["cols"])) == [6, 8] and info["impossible_matings"] == 0
     assert info["picture"]["used"] and info["either_kind_sides"] == 0
     assert len(asm.solution.puzzles[0].placements) == 48
+
+
+def test_photos_at_different_scales_are_brought_to_one(tmp_path):
+    """One of two scans shrunk to 0.8 (a photo taken from farther away): the pieces' sides are brought to
+    one scale, the puzzle comes out as from the unshrunk scans, and each pose carries its photo's scale;
+    without it the sides of the two photos cannot mate."""
+    import cv2
+    from jigsolve.vision.pipeline import VisionConfig
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=10), seed=5))
+    synth.write(tmp_path)
+    plain = assemble(list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces))
+    assert score(plain.solution, synth.truth, truth_dir=tmp_path).perfect
+    sheet = tmp_path / "scan_002.png"
+    cv2.imwrite(str(sheet), cv2.resize(cv2.imread(str(sheet)), None, fx=0.8, fy=0.8, interpolation=cv2.INTER_AREA))
+    res = extract_pieces(collect_inputs([str(tmp_path)])[0])
+    scales = res.solution.stats["vision"]["photo_scales"]
+    assert scales[str(sheet)] / scales[str(tmp_path / "scan_001.png")] == pytest.approx(1 / 0.8, rel=0.02)
+    assert any("another scale" in w for w in res.warnings)
+    pieces = list(res.solution.pieces)
+    asm = assemble(pieces)
+    assert asm.complete
+    turned = {(4 - 1 - r, 5 - 1 - c): v for (r, c), v in asm.cells.items()}
+    assert {k: v[0] for k, v in plain.cells.items()} in ({k: v[0] for k, v in asm.cells.items()},
+                                                         {k: v[0] for k, v in turned.items()})
+    by_id = {p.id: p for p in pieces}
+    for pl in asm.solution.puzzles[0].placements:
+        assert np.sqrt(np.linalg.det(pl.transform[:, :2])) == pytest.approx(by_id[pl.piece].scale, rel=1e-6)
+    off = extract_pieces(collect_inputs([str(tmp_path)])[0], VisionConfig(scale_tolerance=0))
+    assert not assemble(list(off.solution.pieces)).complete

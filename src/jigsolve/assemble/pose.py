@@ -1,4 +1,4 @@
-"""Each piece's rigid transform into the assembled picture.
+"""Each piece's rigid transform into the assembled picture (with its photo's scale, see ``Piece.scale``).
 
 A piece's four breakpoints are fitted by least squares (rotation and
 translation, with a mirror for a back scan) to the vertices of the grid it
@@ -27,9 +27,24 @@ def fit_rigid(src: np.ndarray, dst: np.ndarray, mirror: bool = False) -> np.ndar
     return np.hstack([R, t[:, None]])
 
 
+def common_corners(piece: Piece) -> np.ndarray:
+    """The piece's breakpoints scaled about its centroid by ``piece.scale``: its corners at the common scale."""
+    c = np.asarray(piece.centroid)
+    return c + piece.scale * (np.asarray(piece.corners, float) - c)
+
+
+def with_scale(T: np.ndarray, piece: Piece) -> np.ndarray:
+    """A 2 x 3 transform fitted to :func:`common_corners`, made to take the piece's source pixels instead."""
+    if piece.scale == 1.0:
+        return T
+    c = np.asarray(piece.centroid)
+    A = T[:, :2] * piece.scale
+    return np.hstack([A, (T[:, :2] @ c - A @ c + T[:, 2])[:, None]])
+
+
 def grid_pitch(pieces: list[Piece]) -> float:
-    """Median side length (px) over all pieces: the assembled grid's cell size."""
-    sides = [np.linalg.norm(np.diff(p.corners, axis=0, append=p.corners[:1]), axis=1) for p in pieces]
+    """Median side length (px, common scale) over all pieces: the assembled grid's cell size."""
+    sides = [np.linalg.norm(np.diff(q, axis=0, append=q[:1]), axis=1) for q in map(common_corners, pieces)]
     return float(np.median(np.concatenate(sides))) if sides else 1.0
 
 
@@ -47,7 +62,7 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     for (r, c), (pid, o) in cells.items():
         p = pieces[pid]
         front = [(o + k) % 4 for k in range(4)]
-        corner_of[pid] = p.corners[[(-j) % 4 for j in front] if p.back else front]
+        corner_of[pid] = common_corners(p)[[(-j) % 4 for j in front] if p.back else front]
     # Start from a grid with the pieces' own width and height: pieces need not be square, and
     # a square start would leave a symmetric gap that the averaging below cannot close.
     widths = [np.linalg.norm(q[3] - q[0]) for q in corner_of.values()] + \
@@ -74,4 +89,4 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
                 acc[0] += v
                 acc[1] += 1
         vertex = {k: s / n for k, (s, n) in sums.items()}
-    return transforms
+    return {pid: with_scale(T, pieces[pid]) for pid, T in transforms.items()}

@@ -46,6 +46,13 @@ class VisionConfig:
     back: bool = False                # scans of piece backs (mirror images)
     colour_offsets_px: tuple[float, ...] = (4.0, 8.0)   # depths inside the boundary where the picture along
                                                           # each side is read (vision.colour), px
+    # Photos taken at different distances show the pieces at different sizes, which the rigid matching
+    # cannot pair: a photo whose median piece is more than this fraction off the median over all photos
+    # (and that holds at least scale_min_pieces) has its pieces' sides brought to the common scale.
+    # Measured spread of the photos' medians: pokemon-pink -14 % / +10 %; every other real set within
+    # 2 % (starwars-48-green, 6 pieces a photo, 4.3 %).  0: never.
+    scale_tolerance: float = 0.06
+    scale_min_pieces: int = 5
 
     def __post_init__(self) -> None:
         if self.smoothing not in SMOOTHINGS:
@@ -213,6 +220,7 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
     side_cfg = replace(cfg.sides, samples=n_samples)
     centroid = np.asarray(piece.centroid)
     old = [s for s in piece.sides if s.points is not None and s.colours is not None]
+    k = piece.scale   # the sides are in the common scale, the outline in source px
     own = np.asarray(piece.corners, float)
     out = []
     try:
@@ -221,7 +229,7 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
         return []
     colour_of = None
     if len(old) == 4:   # each new sample takes the colour of the old sides' nearest sample
-        old_points = np.vstack([s.points for s in old]) + centroid
+        old_points = np.vstack([s.points for s in old]) / k + centroid
         old_colours = np.vstack([s.colours for s in old])
 
         def colour_of(samples):
@@ -233,10 +241,46 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
             sides = sides_at_breakpoints(o, bp, side_cfg, centroid, colour_of)
         except ValueError:
             continue   # no piece of a rectangular puzzle
-        out.append(replace(piece, corners=bp.points, sides=sides))
+        out.append(rescaled(replace(piece, corners=bp.points, sides=sides, scale=1.0), k))
         if len(out) >= top:
             break
     return out
+
+
+def piece_size(piece: Piece) -> float:
+    """Mean distance between a piece's consecutive breakpoints, source px: its size in its photo."""
+    c = np.asarray(piece.corners, float)
+    return float(np.linalg.norm(np.diff(c, axis=0, append=c[:1]), axis=1).mean())
+
+
+def photo_scales(pieces: list[Piece], tolerance: float, min_pieces: int = 5) -> dict[str, float]:
+    """Scale factors (common px per source px) for the photos whose pieces are another size than the rest.
+
+    Each photo's size is the median :func:`piece_size` of its pieces, the
+    common one the median over all pieces; a photo more than ``tolerance``
+    (a fraction) off it with at least ``min_pieces`` pieces gets the factor
+    that brings it there.  Photos left out are not in the result (factor 1).
+    """
+    if tolerance <= 0 or not pieces:
+        return {}
+    sizes: dict[str, list[float]] = {}
+    for p in pieces:
+        sizes.setdefault(p.source, []).append(piece_size(p))
+    common = float(np.median([v for vs in sizes.values() for v in vs]))
+    out = {}
+    for src, vs in sizes.items():
+        own = float(np.median(vs))
+        if len(vs) >= min_pieces and own > 0 and abs(own / common - 1.0) > tolerance:
+            out[src] = common / own
+    return out
+
+
+def rescaled(piece: Piece, scale: float) -> Piece:
+    """The piece with its sides (points, arclengths) in a common scale ``scale`` times its source pixels."""
+    sides = tuple(replace(s, points=None if s.points is None else s.points * (scale / piece.scale),
+                          arclength=None if s.arclength is None else s.arclength * (scale / piece.scale))
+                  for s in piece.sides)
+    return replace(piece, sides=sides, scale=scale)
 
 
 def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None]:
@@ -313,9 +357,15 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
                              "area": round(blob.area, 1)})
         if progress:
             progress("pieces", k + 1, len(blobs))
+    scales = photo_scales(pieces, cfg.scale_tolerance, cfg.scale_min_pieces)
+    if scales:
+        pieces = [rescaled(p, scales[p.source]) if p.source in scales else p for p in pieces]
+        warnings.append("photos at another scale than the rest, their pieces brought to the common one: "
+                        + ", ".join(f"{Path(src).name} x{f:.3f}" for src, f in scales.items()))
     stats = {"vision": {"images": len(read), "blobs": len(blobs), "pieces": len(pieces), "rejected": len(rejected),
                         "dust_specks_removed": specks, "typical_piece_area_px": round(typical, 1),
-                        "back": cfg.back, "smoothing": cfg.smoothing}}
+                        "back": cfg.back, "smoothing": cfg.smoothing,
+                        "photo_scales": {src: round(f, 4) for src, f in scales.items()}}}
     sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
     return VisionResult(sol, blobs, errors, warnings, read)
 
@@ -335,7 +385,7 @@ def draw_overlay(rgb: np.ndarray, pieces: list[Piece], rejected: list[dict], max
     font = max(0.4, 0.9 * scale)
     for p in pieces:
         for s in p.sides:
-            pts = (s.points + p.centroid) * scale
+            pts = (s.points / p.scale + p.centroid) * scale
             cv2.polylines(img, [np.round(pts * 16).astype(np.int32)], False, SIDE_COLOURS[s.kind], thick,
                           cv2.LINE_AA, shift=4)
         for k, c in enumerate(p.corners * scale):
