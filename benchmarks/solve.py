@@ -36,6 +36,8 @@ REAL = {  # folder: extra arguments of jigsolve solve
     "horses-numbered-104": ["--back"], "tart-324": ["--rows", "18", "--cols", "18"],
     # pieces missing: the grid must be given (6 x 8 and 4 x 6, from the data README)
     "toystory-back-48": ["--back", "--rows", "6", "--cols", "8"], "angrybirds-24": ["--rows", "4", "--cols", "6"],
+    # beyond the required sets: phone photos taken at different distances (piece sizes 0.86 to 1.10 of the median)
+    "pokemon-pink": [],
 }
 
 
