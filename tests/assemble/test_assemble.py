@@ -292,3 +292,22 @@ def test_photos_at_different_scales_are_brought_to_one(tmp_path):
         assert np.sqrt(np.linalg.det(pl.transform[:, :2])) == pytest.approx(by_id[pl.piece].scale, rel=1e-6)
     off = extract_pieces(collect_inputs([str(tmp_path)])[0], VisionConfig(scale_tolerance=0))
     assert not assemble(list(off.solution.pieces)).complete
+
+
+def test_an_edge_piece_taken_for_an_interior_one_leaves_a_gap_the_grid_is_found_round(tmp_path):
+    """One edge piece's straight side classed a tab: 17 frame pieces fit no grid of 30, but the frame's longer
+    runs make 5 x 6; frame and interior are filled together and the piece takes its cell by elimination.
+    (Before, frame pieces were set aside until the runs matched: a 3 x 6 grid, neighbour accuracy 0.33.)"""
+    from dataclasses import replace
+
+    synth = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=150, per_sheet=30), seed=2))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    edge = next(p for p in pieces if p.kind == "edge")
+    k = next(i for i, s in enumerate(edge.sides) if s.kind == "flat")
+    sides = list(edge.sides)
+    sides[k] = replace(sides[k], kind="tab")
+    asm = assemble([replace(p, sides=tuple(sides)) if p.id == edge.id else p for p in pieces])
+    pz = asm.solution.puzzles[0]
+    assert (pz.rows, pz.cols) == (5, 6) and any("longer runs make 5 x 6" in m for m in asm.messages)
+    assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect

@@ -126,6 +126,21 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
     return best
 
 
+def _grid_from_longer_runs(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig",
+                           n_pieces: int) -> tuple[int, int] | None:
+    """The grid (rows <= cols) when the frame cycle's opposite runs differ and the longer of each pair give a
+    grid of exactly ``n_pieces`` cells: the frame is short of pieces that vision took for interior ones
+    (a straight side with a bump, feather-300), and they will fill its gaps by elimination."""
+    try:
+        runs = assemble_frame(list(frame_ids), corners, cost, cfg.frame).runs
+    except ValueError:
+        return None
+    a, b = max(runs[0], runs[2]) + 2, max(runs[1], runs[3]) + 2
+    if (runs[0], runs[1]) == (runs[2], runs[3]) or a * b != n_pieces:
+        return None
+    return min(a, b), max(a, b)
+
+
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
                  unplaced: list[dict], messages: list[str]) -> Frame:
     """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit."""
@@ -194,6 +209,13 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     unplaced: list[dict] = []
     t0 = time.perf_counter()
     R, C = cfg.rows, cfg.cols
+    if not (R and C) and len(corners) == 4 and grid_from_counts(len(frame_ids), len(pieces)) is None:
+        guess = _grid_from_longer_runs(frame_ids, corners, cost, cfg, len(pieces))
+        if guess is not None:
+            R, C = guess
+            messages.append(f"{len(frame_ids)} frame pieces fit no grid of {len(pieces)} pieces, but the frame's "
+                            f"longer runs make {R} x {C} = {len(pieces)}: frame pieces were taken for interior "
+                            "ones, so frame and interior are filled together")
     gaps = bool(R and C and (len(corners) < 4 or len(frame_ids) < 2 * (R + C) - 4))
     # With pieces missing from the frame "auto" leaves the loop closure off: many sides then have no mate,
     # which lowers the mutual-best fraction without the shapes being alike, and measured, the loops lost
