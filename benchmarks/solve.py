@@ -38,6 +38,8 @@ REAL = {  # folder: extra arguments of jigsolve solve
     "toystory-back-48": ["--back", "--rows", "6", "--cols", "8"], "angrybirds-24": ["--rows", "4", "--cols", "6"],
     # beyond the required sets: phone photos taken at different distances (piece sizes 0.86 to 1.10 of the median)
     "pokemon-pink": [],
+    # beyond the required sets: 300 pieces, one edge piece's straight side not found (the grid comes from the runs)
+    "feather-300": [],
 }
 
 
