@@ -27,6 +27,7 @@ def _run(capsys, *argv):
     (["solve", "nowhere", "--rows", "4"], "give both --rows and --cols"),
     (["solve", "nowhere", "--rows", "1", "--cols", "5"], "--rows must be at least 2"),
     (["solve", "nowhere", "--kbest", "0"], "--kbest must be at least 1"),
+    (["solve", "nowhere", "--scale-tolerance", "-1"], "--scale-tolerance must be 0 or more"),
     (["robot", "sweep", "--angles", "90"], "between 0 and 45"),
     (["robot", "sweep", "--trials", "0"], "--trials must be at least 1"),
 ])

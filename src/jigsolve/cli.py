@@ -155,7 +155,10 @@ def vision_config_from_args(args: argparse.Namespace):
     from .vision import SideConfig, VisionConfig
 
     try:
-        return VisionConfig(smoothing=args.smoothing, back=args.back, sides=replace(SideConfig(), samples=args.samples))
+        if not args.scale_tolerance >= 0:
+            raise ValueError(f"--scale-tolerance must be 0 or more, got {args.scale_tolerance}")
+        return VisionConfig(smoothing=args.smoothing, back=args.back, sides=replace(SideConfig(), samples=args.samples),
+                            scale_tolerance=args.scale_tolerance)
     except ValueError as e:
         raise UsageError(f"jigsolve: {e}") from None
 
@@ -557,6 +560,9 @@ def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_he
                    help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
                    "shortest path in the 2-epsilon strip) or gaussian")
     p.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
+    p.add_argument("--scale-tolerance", type=float, default=0.06, metavar="F",
+                   help="photos whose pieces look more than this fraction larger or smaller than the rest "
+                   "(taken from another distance) are brought to one scale; 0: never (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, help=workers_help)
     p.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
