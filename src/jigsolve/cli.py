@@ -437,9 +437,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"demo: generated the paper's 8 x 13 = {info['pieces']}-piece puzzle as {info['sheets']} simulated scans "
           f"in {scans}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
     prepare_folder(solved, True, _is_solve_output)
-    vision_args = argparse.Namespace(smoothing="none", back=False, samples=64)
-    asm, errors, timings = run_solve([str(scans)], solved, vision_config_from_args(vision_args), None, None,
-                                     workers, args.quiet)
+    from .vision import VisionConfig
+
+    asm, errors, timings = run_solve([str(scans)], solved, VisionConfig(), None, None, workers, args.quiet)
     sc = score(read_solution(solved / "solution.json"), read_solution(scans / "ground_truth.json"),
                truth_dir=scans)
     print(f"demo: solved into {solved}/ (solution.json, solution.png, assembly maps, report.html); timings {timings}")
