@@ -43,17 +43,29 @@ class _State:
         self.step = step    # the cell's place in the filling order (-1: the root)
 
 
-def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int) -> float:
-    """Sum of the mating costs of piece ``pid`` with orientation ``o`` at ``cell`` against its placed neighbours."""
-    total = 0.0
+def placed_neighbours(grid_get, cell: tuple[int, int]) -> list[tuple[int, tuple[int, int]]]:
+    """(direction, the side of the neighbour there that faces ``cell``) for each placed neighbour of ``cell``."""
     r, c = cell
+    out = []
     for direction, (dr, dc) in STEP.items():
         other = grid_get((r + dr, c + dc))
-        if other is None:
-            continue
-        qid, qo = other
-        total += cost((pid, facing(o, direction)), (qid, facing(qo, OPPOSITE[direction])))
+        if other is not None:
+            out.append((direction, (other[0], facing(other[1], OPPOSITE[direction]))))
+    return out
+
+
+def cost_against(cost: PairCost, neighbours: list, pid: int, o: int) -> float:
+    """Sum of the mating costs of piece ``pid`` with orientation ``o`` against ``neighbours``
+    (:func:`placed_neighbours`); the beam looks the neighbours up once per partial solution, not per candidate."""
+    total = 0.0
+    for direction, side in neighbours:
+        total += cost((pid, facing(o, direction)), side)
     return total
+
+
+def neighbour_cost(grid_get, cost: PairCost, cell: tuple[int, int], pid: int, o: int) -> float:
+    """Sum of the mating costs of piece ``pid`` with orientation ``o`` at ``cell`` against its placed neighbours."""
+    return cost_against(cost, placed_neighbours(grid_get, cell), pid, o)
 
 
 _DIAGONALS = ((-1, -1), (-1, 1), (1, -1), (1, 1))
@@ -271,12 +283,13 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
                         seen.add((pid, o))
                         cands.append((pid, o))
             base = st.cost + empty_cost * n_empty
-            scored = [(neighbour_cost(placed, cost, cell, pid, o), pid, o) for pid, o in cands]
+            around = placed_neighbours(placed, cell)
+            scored = [(cost_against(cost, around, pid, o), pid, o) for pid, o in cands]
             if not scored or (feedback and min(x[0] for x in scored) >= BIG):
                 # No candidate among the neighbours' best mates, or (with verification feedback) all of them
                 # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
                 # (measured on the 104s) for states that are wrong anyway.
-                scored = [(neighbour_cost(placed, cost, cell, p, o), p, o)
+                scored = [(cost_against(cost, around, p, o), p, o)
                           for p, turns in ok.items() if not st.used & bit[p] for o in turns]
             for mating_cost, pid, o in scored:
                 # The loop closure comes later, for the few that may still make the beam (it only adds).
