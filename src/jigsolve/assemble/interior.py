@@ -271,19 +271,16 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
             n_empty = sum(placed(nb) is None for nb in decided)
             seen = set()
             cands = []
-            for direction in (LEFT, TOP):
-                dr, dc = STEP[direction]
-                nb = placed((r + dr, c + dc))
-                if nb is None:
+            around = placed_neighbours(placed, cell)
+            for direction, facing_side in around:   # the left neighbour's mates, then the upper one's
+                if direction not in (LEFT, TOP):
                     continue
-                qid, qo = nb
-                for pid, side in mates((qid, facing(qo, OPPOSITE[direction]))):
+                for pid, side in mates(facing_side):
                     o = (side - direction) % 4  # that side must face the neighbour
                     if pid in ok and o in ok[pid] and not st.used & bit[pid] and (pid, o) not in seen:
                         seen.add((pid, o))
                         cands.append((pid, o))
             base = st.cost + empty_cost * n_empty
-            around = placed_neighbours(placed, cell)
             scored = [(cost_against(cost, around, pid, o), pid, o) for pid, o in cands]
             if not scored or (feedback and min(x[0] for x in scored) >= BIG):
                 # No candidate among the neighbours' best mates, or (with verification feedback) all of them
