@@ -140,13 +140,19 @@ def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
         assert want in names
     code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"), "--json")
     assert json.loads(text)["perfect"] is True
+    # a photo with no pieces beside the scans: said on the terminal and in the report, the rest solved
+    import cv2
+    import numpy as np
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((60, 60, 3), 255, np.uint8))
+    code, text, err = _run(capsys, "solve", str(scans), str(blank), "--out", str(tmp_path / "more"), "--quiet")
+    assert code == 0 and f"{blank}: no pieces found" in err
+    assert "no pieces found" in (tmp_path / "more" / "report.html").read_text()
     # one scan missing: half the pieces, a partial result
     (scans / "scan_002.png").unlink()
     code, _, err = _run(capsys, "solve", str(scans), "--out", str(tmp_path / "half"), "--quiet")
     assert code in (1, 2) and err
     # nothing to assemble
-    import cv2
-    import numpy as np
     empty = tmp_path / "empty.png"
     cv2.imwrite(str(empty), np.zeros((50, 50, 3), np.uint8))
     code, _, err = _run(capsys, "solve", str(empty), "--out", str(tmp_path / "none"), "--quiet")
