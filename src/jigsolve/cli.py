@@ -380,7 +380,8 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
             "<h2>Statistics</h2><table>" + rows_html + "</table>",
             "<h2>Timings (s)</h2><table>" + "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in timings.items())
             + "</table>",
-            "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in result.warnings + asm.messages + errors) + "</ul>",
+            "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>"
+                                              for m in result.warnings + asm.messages + errors) + "</ul>",
             "<h2>Inputs</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in result.sources) + "</ul>",
             "<h2>Assembly maps</h2>" + "".join(f"<img src='{n}'>" for n in outputs if n.startswith("assembly_map")),
             "<h2>Overlays</h2>" + "".join(f"<img src='{p.name}'>" for p in overlays)]
