@@ -311,3 +311,20 @@ def test_an_edge_piece_taken_for_an_interior_one_leaves_a_gap_the_grid_is_found_
     pz = asm.solution.puzzles[0]
     assert (pz.rows, pz.cols) == (5, 6) and any("longer runs make 5 x 6" in m for m in asm.messages)
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+
+
+def test_a_grid_far_from_the_piece_count_says_to_give_it(tmp_path):
+    """When the frame's corners make a grid far smaller (or larger) than the pieces need, the solver says
+    so and asks for --rows / --cols; with the counts agreeing it says nothing of the kind."""
+    from dataclasses import replace
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=130, per_sheet=20), seed=3))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    hint = "give the grid with --rows and --cols"
+    assert not any(hint in m for m in assemble(pieces).messages)
+    inner = [p for p in pieces if p.kind == "interior"]
+    extra = [replace(p, id=1000 + k) for k, p in enumerate(inner * 3)]   # 18 more pieces than the 20 cells
+    asm = assemble(pieces + extra)
+    assert any("4 x 5 grid, 20 cells for 38 pieces" in m and hint in m for m in asm.messages)
+    assert not asm.complete

@@ -234,6 +234,11 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
                            tuple(rejected), {**(stats or {}), "assembly": {"timings": timings}})
             return Assembly(sol, None, False, messages, timings)
         R, C = frame.rows, frame.cols
+        if not (cfg.rows and cfg.cols) and not 0.8 <= R * C / len(pieces) <= 1.25:
+            # The runs between the corners set the grid; far from the piece count, some corner is no corner
+            # (animals-513: a 13 x 13 grid for 513 pieces).
+            messages.append(f"the frame's corners make a {R} x {C} grid, {R * C} cells for {len(pieces)} pieces: "
+                            "some corner pieces are probably wrong; give the grid with --rows and --cols")
     timings["frame"] = time.perf_counter() - t0
     seq = frame_cell_sequence(R, C)
     if (R - 2) * (C - 2) != len(interior):
