@@ -105,8 +105,9 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     boundary can follow the blank.
     """
     # The holes: background (4-connected, as scipy's binary_fill_holes) that does not reach the image's edge;
-    # by OpenCV's connected components, about 4 times faster than the fill on a scan.
-    n, outside = cv2.connectedComponents((~mask).astype(np.uint8), connectivity=4)
+    # by OpenCV's connected components, about 4 times faster than the fill on a scan.  Each hole is one
+    # component of the background, so its area comes from the same labelling.
+    n, outside, hole_stats, _ = cv2.connectedComponentsWithStats((~mask).astype(np.uint8), connectivity=4)
     reaches = np.zeros(n, bool)
     reaches[np.unique(np.r_[outside[0], outside[-1], outside[:, 0], outside[:, -1]])] = True
     reaches[0] = True   # label 0 is the mask itself
@@ -118,11 +119,9 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     areas = stats[1:, cv2.CC_STAT_AREA]
     big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
     limit = max_fraction * (float(np.median(big)) if len(big) else 0.0)
-    hn, hlab, hstats, _ = cv2.connectedComponentsWithStats(holes.astype(np.uint8), connectivity=4)
-    keep_open = np.flatnonzero(hstats[:, cv2.CC_STAT_AREA] > limit)
-    keep_open = keep_open[keep_open > 0]
-    if len(keep_open):
-        filled[np.isin(hlab, keep_open)] = False
+    keep_open = ~reaches & (hole_stats[:, cv2.CC_STAT_AREA] > limit)
+    if keep_open.any():
+        filled[keep_open[outside]] = False
     return filled
 
 
