@@ -126,15 +126,10 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
     return best
 
 
-def _grid_from_longer_runs(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig",
-                           n_pieces: int) -> tuple[int, int] | None:
-    """The grid (rows <= cols) when the frame cycle's opposite runs differ and the longer of each pair give a
-    grid of exactly ``n_pieces`` cells: the frame is short of pieces that vision took for interior ones
+def _grid_from_longer_runs(runs: tuple[int, ...], n_pieces: int) -> tuple[int, int] | None:
+    """The grid (rows <= cols) when the frame cycle's opposite ``runs`` differ and the longer of each pair give
+    a grid of exactly ``n_pieces`` cells: the frame is short of pieces that vision took for interior ones
     (a straight side with a bump, feather-300), and they will fill its gaps by elimination."""
-    try:
-        runs = assemble_frame(list(frame_ids), corners, cost, cfg.frame).runs
-    except ValueError:
-        return None
     a, b = max(runs[0], runs[2]) + 2, max(runs[1], runs[3]) + 2
     if (runs[0], runs[1]) == (runs[2], runs[3]) or a * b != n_pieces:
         return None
@@ -142,9 +137,11 @@ def _grid_from_longer_runs(frame_ids: list[int], corners: set[int], cost: PairCo
 
 
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
-                 unplaced: list[dict], messages: list[str]) -> Frame:
-    """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit."""
-    frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols, n_total=n_pieces)
+                 unplaced: list[dict], messages: list[str], first: Frame | None = None) -> Frame:
+    """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit.
+    ``first``: the cycle of all of ``frame_ids`` already solved (the same call), not solved again."""
+    frame = first if first is not None else assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
+                                                           n_total=n_pieces)
     # Opposite runs of unequal length mean a piece taken for an edge piece that is none (its
     # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
     for _ in range(3):
@@ -209,8 +206,13 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     unplaced: list[dict] = []
     t0 = time.perf_counter()
     R, C = cfg.rows, cfg.cols
+    first = None   # the frame cycle, when it is needed before the frame stage (kept for it)
     if not (R and C) and len(corners) == 4 and grid_from_counts(len(frame_ids), len(pieces)) is None:
-        guess = _grid_from_longer_runs(frame_ids, corners, cost, cfg, len(pieces))
+        try:
+            first = assemble_frame(list(frame_ids), corners, cost, cfg.frame, n_total=len(pieces))
+        except ValueError:
+            first = None   # the frame stage says why
+        guess = _grid_from_longer_runs(first.runs, len(pieces)) if first is not None else None
         if guess is not None:
             R, C = guess
             messages.append(f"{len(frame_ids)} frame pieces fit no grid of {len(pieces)} pieces, but the frame's "
@@ -227,7 +229,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     frame = None
     if not gaps:
         try:
-            frame = _frame_cycle(frame_ids, corners, cost, cfg, len(pieces), unplaced, messages)
+            frame = _frame_cycle(frame_ids, corners, cost, cfg, len(pieces), unplaced, messages, first)
         except ValueError as e:
             messages.append(f"no frame: {e}")
             sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
