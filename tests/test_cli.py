@@ -16,20 +16,20 @@ def _run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["generate", "--rows", "0"], "rows and cols must be at least 1"),
+    (["generate", "--rows", "0"], "--rows must be between 1 and 1000, got 0"),
     (["generate", "--px", "10"], "px must be between"),
     (["generate", "--per-sheet", "0"], "per-sheet"),
     (["generate", "--background", "mauve"], "unknown colour"),
-    (["generate", "--rows", "x"], "invalid int value"),
+    (["generate", "--rows", "x"], "--rows must be a whole number"),
     (["score", "missing.json", "other.json"], "missing.json: no such file"),
     (["nonsense"], "invalid choice"),
     (["robot", "sweep", "--angles", "x"], "--angles must be comma-separated degrees"),
     (["solve", "nowhere", "--rows", "4"], "give both --rows and --cols"),
-    (["solve", "nowhere", "--rows", "1", "--cols", "5"], "--rows must be at least 2"),
-    (["solve", "nowhere", "--kbest", "0"], "--kbest must be at least 1"),
-    (["solve", "nowhere", "--scale-tolerance", "-1"], "--scale-tolerance must be 0 or more"),
+    (["solve", "nowhere", "--rows", "1", "--cols", "5"], "--rows must be between 2 and 1000, got 1"),
+    (["solve", "nowhere", "--kbest", "0"], "--kbest must be between 1 and"),
+    (["solve", "nowhere", "--scale-tolerance", "-1"], "--scale-tolerance must be between 0 and 1"),
     (["robot", "sweep", "--angles", "90"], "between 0 and 45"),
-    (["robot", "sweep", "--trials", "0"], "--trials must be at least 1"),
+    (["robot", "sweep", "--trials", "0"], "--trials must be between 1 and"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, needle):
     code, out, err = _run(capsys, *argv)

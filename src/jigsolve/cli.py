@@ -7,10 +7,15 @@ Exit codes: 0 success, 1 a partial result, 2 unusable input or bad arguments
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
+import math
 import os
+import re
 import sys
 from pathlib import Path
+from urllib.parse import quote
 
 from . import __version__
 
@@ -21,7 +26,48 @@ class UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line instead of argparse's usage block
+        message = re.sub(r"^argument ([^:/ ]+)(/[^: ]+)?: ", r"\1 ", message)
         raise UsageError(f"{self.prog}: {message}")
+
+
+# ----------------------------------------------------- argument types -----
+# Every numeric option is checked when it is parsed: finite and in range, or refused by name.
+
+def int_in(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text.strip(), 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text[:40]!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {text[:40]}")
+        return v
+    return parse
+
+
+def float_in(lo: float, hi: float, lo_open: bool = False):
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text[:40]!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text[:40]}")
+        if v < lo or v > hi or (lo_open and v == lo):
+            span = f"over {lo:g} and at most {hi:g}" if lo_open else f"between {lo:g} and {hi:g}"
+            raise argparse.ArgumentTypeError(f"must be {span}, got {text[:40]}")
+        return v
+    return parse
+
+
+SEED = int_in(0, 2 ** 32 - 1)
+WORKERS = int_in(1, 256)
+MAX_GRID = 1000              # rows or columns of a puzzle to solve
+MAX_GENERATED_PIECES = 20_000
+DEFAULT_MAX_MEGAPIXELS = 150.0
+MAX_CELLS_PER_PIECE = 4      # a grid given with --rows/--cols: at most this many cells for each piece found
 
 
 # ------------------------------------------------------------ generate -----
@@ -78,16 +124,18 @@ def synth_config_from_args(args: argparse.Namespace):
 
 
 def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: int = 1) -> dict:
+    from .files import staged_folder
     from .synth import describe, make_synth
 
     prepare_output_dir(out, force)
     synth = make_synth(config)
-    if quiet:
-        synth.write(out, workers=workers)
-    else:
-        update, prog = _progress("scanning sheets")
-        with prog:
-            synth.write(out, progress=update, workers=workers)
+    with staged_folder(out, _is_generated) as stage:
+        if quiet:
+            synth.write(stage, workers=workers)
+        else:
+            update, prog = _progress("scanning sheets")
+            with prog:
+                synth.write(stage, progress=update, workers=workers)
     info = describe(synth)
     info["out"] = str(out)
     return info
@@ -130,23 +178,33 @@ def _is_inspect_output(path: Path) -> bool:
 
 
 def prepare_folder(out: Path, force: bool, is_ours) -> None:
-    """Make sure ``out`` can take our outputs without losing anything unasked.
+    """Check that ``out`` can take our outputs without losing anything unasked; touch nothing.
 
-    A folder holding only earlier outputs of the same command is replaced
-    with ``force``; a folder with anything else in it is never touched.
+    A folder holding only earlier outputs of the same command may be replaced
+    with ``force`` (the replacing is done by :func:`jigsolve.files.staged_folder`
+    once the new outputs are complete); a folder with anything else in it is
+    never touched.
     """
+    from .files import is_staging
+
     if out.exists() and not out.is_dir():
         raise UsageError(f"output folder {out} is a file")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise UsageError(f"output folder {out}: {parent} is a file, not a folder")
+            break
     if not out.exists():
         return
-    entries = list(out.iterdir())
+    try:
+        entries = [p for p in out.iterdir() if not is_staging(p)]
+    except OSError as e:
+        raise UsageError(f"output folder {out}: {e.strerror or e}") from None
     foreign = [p for p in entries if not is_ours(p)]
     if foreign:
         raise UsageError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
     if entries and not force:
         raise UsageError(f"output folder {out} already holds earlier results; pass --force to replace them")
-    for p in entries:
-        p.unlink()
 
 
 def vision_config_from_args(args: argparse.Namespace):
@@ -158,7 +216,7 @@ def vision_config_from_args(args: argparse.Namespace):
         if not args.scale_tolerance >= 0:
             raise ValueError(f"--scale-tolerance must be 0 or more, got {args.scale_tolerance}")
         return VisionConfig(smoothing=args.smoothing, back=args.back, sides=replace(SideConfig(), samples=args.samples),
-                            scale_tolerance=args.scale_tolerance)
+                            scale_tolerance=args.scale_tolerance, max_pixels=int(args.max_pixels * 1e6))
     except ValueError as e:
         raise UsageError(f"jigsolve: {e}") from None
 
@@ -188,6 +246,8 @@ def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
             result = extract_pieces(sources, cfg, progress=update, workers=workers)
     for line in result.warnings:   # an image with no pieces, photos at another scale...
         print(f"warning: {line}", file=sys.stderr)
+    if not result.sources:
+        raise UsageError("no input image could be read: " + "; ".join(errors + result.errors))
     return result, errors + result.errors
 
 
@@ -203,20 +263,27 @@ def write_overlays(result, out: Path, images: dict | None = None, pieces: list |
         rejected = [r for r in result.solution.rejected if r["source"] == src]
         rgb = images[src] if images is not None else read_image(src)
         img = draw_overlay(rgb, pieces, rejected)
-        path = out / f"overlay_{i + 1:03d}_{Path(src).stem}.png"
+        path = out / output_name("overlay", i, src)
         cv2_write(path, img)
         paths.append(path)
     return paths
 
 
-def cv2_write(path: Path, rgb) -> None:
-    import cv2
+def output_name(kind: str, index: int, source: str) -> str:
+    """The name of an output made from one input image: its kind, number and a safe short form of its name."""
+    from .files import safe_stem
 
-    if not cv2.imwrite(str(path), rgb[..., ::-1]):
-        raise OSError(f"could not write {path}")
+    return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.png"
+
+
+def cv2_write(path: Path, rgb) -> None:
+    from .files import write_image
+
+    write_image(path, rgb)
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
+    from .files import staged_folder
     from .model import write_solution
 
     out = Path(args.out)
@@ -225,9 +292,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     result, errors = run_vision(args.inputs, cfg, args.quiet, _workers(args.workers))
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
-    out.mkdir(parents=True, exist_ok=True)
-    write_solution(result.solution, out / "pieces.json")
-    write_overlays(result, out)
+    with staged_folder(out, _is_inspect_output) as stage:
+        write_solution(result.solution, stage / "pieces.json")
+        write_overlays(result, stage)
     sol = result.solution
     kinds = [p.kind for p in sol.pieces]
     print(f"{len(sol.pieces)} pieces ({kinds.count('corner')} corner, {kinds.count('edge')} edge, "
@@ -251,6 +318,7 @@ def _is_match_output(path: Path) -> bool:
 def cmd_match(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from .files import staged_folder, write_text_atomic
     from .match import MatchConfig, PictureConfig, all_pairs, candidates_to_dict
     from .model import read_solution, write_solution
 
@@ -275,10 +343,12 @@ def cmd_match(args: argparse.Namespace) -> int:
         cand = all_pairs(pieces, cfg, workers=_workers(args.workers), dask_address=args.dask)
     except ValueError as e:
         raise UsageError(f"jigsolve match: {e}") from None
-    out.mkdir(parents=True, exist_ok=True)
-    if sol is not None:
-        write_solution(sol, out / "pieces.json")
-    (out / "candidates.json").write_text(json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
+    same_input = sol is None and Path(args.inputs[0]).resolve() == (out / "pieces.json").resolve()
+    keep = ("pieces.json",) if same_input else ()
+    with staged_folder(out, _is_match_output, keep=keep) as stage:   # the input pieces.json is never lost
+        if sol is not None:
+            write_solution(sol, stage / "pieces.json")
+        write_text_atomic(stage / "candidates.json", json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
     either = int(cand.table.either.sum())
     print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides"
           f"{f' ({either} bulging both ways, matched as either kind)' if either else ''}: {cand.pairs_scored} of "
@@ -309,23 +379,24 @@ def _is_solve_output(path: Path) -> bool:
 def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200,
               loop_closure: str = "auto", picture: str = "auto"):
     """The main job: vision, matching, frame, interior, poses; writes every output. Returns (assembly, errors)."""
-    import html
     import time as _time
     from dataclasses import replace
 
-    from .assemble import AssemblyConfig, assemble, draw_assembly_map, render_assembled
+    from .assemble import AssemblyConfig, assemble
     from .assemble.interior import BeamConfig
-    from .assemble.pose import grid_pitch
+    from .files import staged_folder
     from .match import MatchConfig, PictureConfig
-    from .model import write_solution
-    from .vision import read_image
 
     t0 = _time.perf_counter()
     result, errors = run_vision(inputs, vision_cfg, quiet, workers)
     t_vision = _time.perf_counter() - t0
     pieces = list(result.solution.pieces)
     if len(pieces) < 4:
-        raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input; nothing to assemble")
+        unread = f" ({len(errors)} inputs could not be read: {'; '.join(errors)})" if errors else ""
+        raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input{unread}; nothing to assemble")
+    if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
+        raise UsageError(f"jigsolve solve: a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} "
+                         f"pieces found; check --rows and --cols (at most {MAX_CELLS_PER_PIECE} cells a piece)")
     cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest), loop_closure=loop_closure,
                          match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=picture)))
     if quiet:
@@ -341,7 +412,22 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
                            stats=result.solution.stats,
                            progress=lambda d, n: prog.update(task, completed=d, total=n))
     t0 = _time.perf_counter()
-    out.mkdir(parents=True, exist_ok=True)
+    with staged_folder(out, _is_solve_output) as stage:
+        timings = write_solve_outputs(stage, result, asm, errors, t_vision, t0)
+    return asm, errors, timings
+
+
+def write_solve_outputs(out: Path, result, asm, errors: list[str], t_vision: float, t0: float) -> dict:
+    """solution.json, solution.png, the assembly maps, the overlays and report.html into ``out``; the timings."""
+    import html
+    import time as _time
+
+    from .assemble import draw_assembly_map, render_assembled
+    from .assemble.pose import grid_pitch
+    from .model import write_solution
+    from .files import write_text_atomic
+    from .vision import read_image
+
     sol = asm.solution
     timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
     sol.stats.setdefault("assembly", {})["timings"] = timings
@@ -359,7 +445,7 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
         for i, src in enumerate(result.sources):
             labels = [(p, f"r{where[p.id].row} c{where[p.id].col}\nturn {round(where[p.id].rotation_deg) % 360}")
                       for p in pieces if p.source == src and p.id in where]
-            name = f"assembly_map_{i + 1:03d}_{Path(src).stem}.png"
+            name = output_name("assembly_map", i, src)
             cv2_write(out / name, draw_assembly_map(images[src], labels))
             outputs.append(name)
     overlays = write_overlays(result, out, images, pieces)   # the pieces as solved: mended breakpoints shown
@@ -383,10 +469,11 @@ def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int
             "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>"
                                               for m in result.warnings + asm.messages + errors) + "</ul>",
             "<h2>Inputs</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in result.sources) + "</ul>",
-            "<h2>Assembly maps</h2>" + "".join(f"<img src='{n}'>" for n in outputs if n.startswith("assembly_map")),
-            "<h2>Overlays</h2>" + "".join(f"<img src='{p.name}'>" for p in overlays)]
-    (out / "report.html").write_text("\n".join(page) + "\n")
-    return asm, errors, timings
+            "<h2>Assembly maps</h2>" + "".join(f"<img src='{quote(n)}'>" for n in outputs
+                                               if n.startswith("assembly_map")),
+            "<h2>Overlays</h2>" + "".join(f"<img src='{quote(p.name)}'>" for p in overlays)]
+    write_text_atomic(out / "report.html", "\n".join(page) + "\n")
+    return timings
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -456,7 +543,7 @@ def _angles(text: str) -> list[float]:
         angles = [float(a) for a in text.split(",") if a.strip()]
     except ValueError:
         raise UsageError(f"--angles must be comma-separated degrees, got {text!r}") from None
-    if not angles or any(a < 0 or a > 45 for a in angles):
+    if not angles or any(not (0 <= a <= 45) for a in angles):   # NaN too
         raise UsageError(f"--angles must be between 0 and 45 degrees, got {text!r}")
     return angles
 
@@ -501,6 +588,12 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
         raise UsageError(f"--out must name a .png file, got {out}")
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to replace it")
+    if out.is_dir():
+        raise UsageError(f"--out {out} is a folder; name a .png file")
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {out}: the folder {out.parent} does not exist")
+    if not os.access(out.parent, os.W_OK):
+        raise UsageError(f"--out {out}: the folder {out.parent} is not writable")
     try:
         sol = read_solution(args.solution)
     except (OSError, ValueError) as e:
@@ -523,9 +616,7 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
             with_ = f"with piece {r.neighbour}" if r.neighbour is not None else "placed alone"
             print(f"piece {r.piece} at ({r.row}, {r.col}) {with_}: {v}"
                   + (f" after {r.slides} transition slides" if r.slides else ""))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    import cv2
-
+    from .files import write_image
     from .robot.assembly import final_outlines
     from .robot.render import render_final_state
 
@@ -533,10 +624,8 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
         final_outlines(results, outlines), {r.piece: r.verdict.value if r.verdict else None for r in results})
     how = "MuJoCo offscreen rendering of the final state"
     if img is None:
-        img, how = draw_assembly(results, outlines), "top-down drawing"
-    else:
-        img = img[..., ::-1]
-    cv2.imwrite(str(out), img)
+        img, how = draw_assembly(results, outlines)[..., ::-1], "top-down drawing"   # BGR -> RGB
+    write_image(out, img)
     print(f"{len(results)} pieces, verdicts {counts}; wrote {out} ({how}: green correct, red incorrect, yellow "
           "undecidable, grey not mated)")
     return 0 if all(r.verdict in (None,) or r.verdict.value == "correct" for r in results) else 1
@@ -560,12 +649,16 @@ def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_he
     p.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"),
                    help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
                    "shortest path in the 2-epsilon strip) or gaussian")
-    p.add_argument("--samples", type=int, default=64, help="points per side (default: %(default)s)")
-    p.add_argument("--scale-tolerance", type=float, default=0.06, metavar="F",
+    p.add_argument("--samples", type=int_in(8, 1024), default=64, help="points per side (default: %(default)s)")
+    p.add_argument("--scale-tolerance", type=float_in(0, 1), default=0.06, metavar="F",
                    help="photos whose pieces look more than this fraction larger or smaller than the rest "
                    "(taken from another distance) are brought to one scale; 0: never (default: %(default)s)")
-    p.add_argument("--workers", type=int, default=None, help=workers_help)
-    p.add_argument("--force", action="store_true", help="replace earlier results in the output folder")
+    p.add_argument("--max-pixels", type=float_in(0.01, 2000), default=DEFAULT_MAX_MEGAPIXELS, metavar="MP",
+                   help="refuse images larger than this many megapixels, read from the file's header before "
+                   "decoding (a 600 dpi A4 scan is 35; default: %(default)s)")
+    p.add_argument("--workers", type=WORKERS, default=None, help=workers_help)
+    p.add_argument("--force", action="store_true", help="replace earlier results in the output folder, once the "
+                   "new ones are complete")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
@@ -581,25 +674,25 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Cut a synthetic R x C puzzle into classic pieces and write simulated scans of "
                        "the loose pieces (scan_NNN.png), ground_truth.json and cut.svg (the cut lines, in mm).")
     g.add_argument("--out", default="synthetic", help="output folder (default: %(default)s)")
-    g.add_argument("--rows", type=int, default=8, help="rows of pieces (default: %(default)s)")
-    g.add_argument("--cols", type=int, default=13, help="columns of pieces (default: %(default)s)")
-    g.add_argument("--seed", type=int, default=0, help="random seed; everything is reproducible from it")
+    g.add_argument("--rows", type=int_in(1, 1000), default=8, help="rows of pieces (default: %(default)s)")
+    g.add_argument("--cols", type=int_in(1, 1000), default=13, help="columns of pieces (default: %(default)s)")
+    g.add_argument("--seed", type=SEED, default=0, help="random seed; everything is reproducible from it")
     g.add_argument("--similar", action="store_true", help="nearly identical tabs (the paper's hard case)")
-    g.add_argument("--per-sheet", type=int, default=12, help="pieces per scanned image; 1 = one image per piece "
+    g.add_argument("--per-sheet", type=int_in(1, 1000), default=12, help="pieces per scanned image; 1 = one image per piece "
                    "(default: %(default)s)")
     g.add_argument("--background", default="black", help=f"background colour: {', '.join(BACKGROUNDS)} or #RRGGBB "
                    "(default: %(default)s)")
     g.add_argument("--picture", default="plain", choices=PICTURES, help="plain white pieces or a printed "
                    "scikit-image sample picture (default: %(default)s)")
-    g.add_argument("--px", type=float, default=250.0, help="pixels across a piece, i.e. a grid cell without its "
+    g.add_argument("--px", type=float_in(40, 2000), default=250.0, help="pixels across a piece, i.e. a grid cell without its "
                    "tabs (default: %(default)s)")
     g.add_argument("--back", action="store_true", help="scan the backs: mirrored outlines, plain grey card")
-    g.add_argument("--noise", type=float, default=1.0, help="scale of blur, sensor noise, uneven lighting and JPEG "
+    g.add_argument("--noise", type=float_in(0, 10), default=1.0, help="scale of blur, sensor noise, uneven lighting and JPEG "
                    "artefacts; 0 = clean (default: %(default)s)")
-    g.add_argument("--puzzles", type=int, default=1, help="mix this many different puzzles (default: %(default)s)")
-    g.add_argument("--cell-mm", type=float, default=25.0, help="cell size in cut.svg, mm (default: %(default)s)")
+    g.add_argument("--puzzles", type=int_in(1, 50), default=1, help="mix this many different puzzles (default: %(default)s)")
+    g.add_argument("--cell-mm", type=float_in(0, 1000, lo_open=True), default=25.0, help="cell size in cut.svg, mm (default: %(default)s)")
     g.add_argument("--force", action="store_true", help="replace an earlier generated set in the output folder")
-    g.add_argument("--workers", type=int, default=None, help="processes rendering sheets (default: all cores)")
+    g.add_argument("--workers", type=WORKERS, default=None, help="processes rendering sheets (default: all cores)")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
     g.set_defaults(func=cmd_generate)
 
@@ -627,9 +720,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "candidates with their rigid motions in DIR/candidates.json.")
     m.add_argument("inputs", nargs="+", metavar="INPUT", help="image files or folders, or one pieces.json")
     _add_vision_options(m, "match", "threads/processes (default: all cores)")
-    m.add_argument("--slack", type=int, default=0, help="samples left out at each end of a side, which may "
+    m.add_argument("--slack", type=int_in(0, 16), default=0, help="samples left out at each end of a side, which may "
                    "then slide (default: %(default)s, measured best)")
-    m.add_argument("--top-k", type=int, default=None, help="candidates kept per side (default: as the solver keeps)")
+    m.add_argument("--top-k", type=int_in(1, 1000), default=None, help="candidates kept per side (default: as the solver keeps)")
     m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
                    "e.g. tcp://host:8786")
     _add_picture_option(m)
@@ -643,10 +736,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "a partial one, 2 for unusable input.")
     v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
     _add_vision_options(v, "solved", "processes/threads (default: all cores)")
-    v.add_argument("--rows", type=int, default=None, help="rows of the puzzle (default: from the frame; give "
+    v.add_argument("--rows", type=int_in(2, MAX_GRID), default=None, help="rows of the puzzle (default: from the frame; give "
                    "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
-    v.add_argument("--cols", type=int, default=None, help="columns of the puzzle (default: from the frame)")
-    v.add_argument("--kbest", type=int, default=200, help="partial solutions kept by the beam search "
+    v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None, help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--kbest", type=int_in(1, 100_000), default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
                    help="check every 2 x 2 block of pieces for a consistent pose and also fill the whole grid at "
@@ -658,8 +751,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans into "
                        "DIR/scans, solve it into DIR/solved and score the solution against the ground truth.")
     d.add_argument("--out", default="demo", help="output folder, replaced on each run (default: %(default)s)")
-    d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    d.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    d.add_argument("--seed", type=SEED, default=0, help="random seed (default: %(default)s)")
+    d.add_argument("--workers", type=WORKERS, default=None, help="processes (default: all cores)")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_demo)
 
@@ -673,8 +766,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "verdict is that the piece went in.")
     rs.add_argument("--angles", default="0,1,2,3,4,5,6", help="rotation errors, degrees, comma-separated "
                     "(default: %(default)s)")
-    rs.add_argument("--trials", type=int, default=20, help="trials per angle (default: %(default)s)")
-    rs.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    rs.add_argument("--trials", type=int_in(1, 10_000), default=20, help="trials per angle (default: %(default)s)")
+    rs.add_argument("--seed", type=SEED, default=0, help="random seed (default: %(default)s)")
     _add_strategy_option(rs)
     rs.add_argument("--json", action="store_true", help="print one JSON object: angle -> success rate")
     rs.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -685,11 +778,11 @@ def build_parser() -> argparse.ArgumentParser:
                          "each mating's verdict and write a top-down drawing of the result. Exit code 0 when every "
                          "mating is verified correct, 1 otherwise, 2 for unusable input.")
     ra.add_argument("solution", metavar="SOLUTION.json", help="a solution written by jigsolve solve")
-    ra.add_argument("--pieces", type=int, default=None, help="only the first N pieces (default: all)")
+    ra.add_argument("--pieces", type=int_in(1, 1_000_000), default=None, help="only the first N pieces (default: all)")
     ra.add_argument("--out", default="robot_assembly.png", help="the drawing to write (default: %(default)s)")
-    ra.add_argument("--cell-mm", type=float, default=25.0, help="size of a grid cell in mm (default: %(default)s)")
+    ra.add_argument("--cell-mm", type=float_in(5, 200), default=25.0, help="size of a grid cell in mm (default: %(default)s)")
     _add_strategy_option(ra)
-    ra.add_argument("--seed", type=int, default=0, help="random seed of the robot errors (default: %(default)s)")
+    ra.add_argument("--seed", type=SEED, default=0, help="random seed of the robot errors (default: %(default)s)")
     ra.add_argument("--force", action="store_true", help="replace an existing picture")
     ra.add_argument("--drawing", action="store_true", help="draw the pieces instead of rendering with MuJoCo "
                     "(the default falls back to the drawing where OpenGL is missing)")
@@ -699,7 +792,55 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def _tolerant_streams() -> None:
+    """Print any file name, even one that is not valid UTF-8, instead of failing on it."""
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            with contextlib.suppress(Exception):
+                stream.reconfigure(errors="backslashreplace")
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe or a full disk on stdout: nothing more is written there, not even at exit."""
+    with contextlib.suppress(Exception):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+def _save_traceback() -> Path | None:
+    """Write the current exception's traceback to a file in the temporary folder; its path, or None."""
+    import tempfile
+    import time
+    import traceback
+
+    path = Path(tempfile.gettempdir()) / f"jigsolve-error-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.txt"
+    try:
+        path.write_text(f"jigsolve {__version__}, argv {sys.argv!r}\n" + traceback.format_exc(),
+                        errors="backslashreplace")
+    except OSError:
+        return None
+    return path
+
+
+def _internal_error(e: BaseException, debug: bool) -> int:
+    """One line for an error that is jigsolve's, not the user's: where the traceback went. Exit code 3."""
+    if debug:
+        import traceback
+
+        traceback.print_exc()
+        return 3
+    where = _save_traceback()
+    first = (str(e).splitlines() or [""])[0][:200]
+    saved = f"the full traceback is in {where}" if where else "the traceback could not be saved"
+    print(f"jigsolve: internal error ({type(e).__name__}{': ' + first if first else ''}); {saved}; run with "
+          "--debug to see it here, and please report it", file=sys.stderr)
+    return 3
+
+
+def run_command(argv: list[str]) -> int:
+    """Parse ``argv`` and run its command; errors the user can cause become UsageError."""
+    from .files import OutputError
+
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -707,13 +848,45 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return 2
         return args.func(args)
+    except OutputError as e:
+        raise UsageError(str(e)) from None
+    except MemoryError:
+        raise UsageError("out of memory: the input is too large for this machine (see --max-pixels)") from None
+    except OSError as e:
+        if isinstance(e, BrokenPipeError) or e.errno in (errno.EPIPE, errno.ENOSPC, errno.EIO) and e.filename is None:
+            raise
+        what = f"{e.filename}: " if e.filename else ""
+        raise UsageError(f"{what}{e.strerror or e}") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``jigsolve`` command.  Exit codes: 0 done, 1 partial, 2 bad input, 3 internal error, 130 Ctrl-C."""
+    _tolerant_streams()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv or os.environ.get("JIGSOLVE_DEBUG") == "1"
+    argv = [a for a in argv if a != "--debug"]
+    try:
+        code = run_command(argv)
+        sys.stdout.flush()
+        return code
     except UsageError as e:
         msg = str(e)
         print(msg if msg.startswith("jigsolve") else f"jigsolve: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("jigsolve: interrupted", file=sys.stderr)
+        print("jigsolve: interrupted; earlier results left as they were", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 141
+    except OSError as e:   # writing to stdout failed: a full disk, a closed terminal
+        _silence_stdout()
+        print(f"jigsolve: cannot write the output: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except SystemExit as e:   # --help and --version
+        return e.code if isinstance(e.code, int) else 0
+    except Exception as e:  # noqa: BLE001 - the one place that turns a bug into one line
+        return _internal_error(e, debug)
 
 
 if __name__ == "__main__":

@@ -324,19 +324,44 @@ def solution_from_dict(d: dict) -> Solution:
 
 def write_solution(sol: Solution, path: str | Path, with_outline: bool = True) -> None:
     """Write ``sol`` as JSON to ``path``."""
-    Path(path).write_text(json.dumps(solution_to_dict(sol, with_outline), separators=(",", ":")) + "\n")
+    from .files import write_text_atomic
+
+    write_text_atomic(path, json.dumps(solution_to_dict(sol, with_outline), separators=(",", ":")) + "\n")
+
+
+MAX_JSON_BYTES = 2 ** 31   # 2 GiB: far above the largest solution jigsolve writes (a 1000-piece one: ~60 MB)
 
 
 def read_solution(path: str | Path) -> Solution:
-    """Read a solution or ground-truth JSON file; errors name the file."""
+    """Read a solution or ground-truth JSON file, validated (:mod:`jigsolve.schema`).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file and what is wrong with it.
+    """
+    from .schema import validate_solution
+
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        if path.is_dir():
+            raise ValueError(f"{path}: is a folder, not a JSON file")
+        if path.stat().st_size > MAX_JSON_BYTES:
+            raise ValueError(f"{path}: {path.stat().st_size / 2 ** 30:.1f} GiB, larger than any solution "
+                             f"({MAX_JSON_BYTES / 2 ** 30:.0f} GiB at most)")
+        data = json.loads(path.read_bytes().decode("utf-8"))
     except FileNotFoundError:
         raise ValueError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: not readable JSON ({e})") from None
+    except PermissionError:
+        raise ValueError(f"{path}: not readable (permission denied)") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not readable JSON (nested too deeply)") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:   # JSONDecodeError, a 5000-digit number
+        msg = str(e)
+        raise ValueError(msg if msg.startswith(str(path)) else f"{path}: not readable JSON ({msg[:200]})") from None
     try:
-        return solution_from_dict(data)
-    except (KeyError, TypeError, ValueError) as e:
+        return solution_from_dict(validate_solution(data))
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply") from None
+    except (KeyError, TypeError, ValueError, OverflowError) as e:
         raise ValueError(f"{path}: {e}") from None

@@ -362,11 +362,22 @@ def _top_k_per_side(pairs: np.ndarray, score: np.ndarray, k: int) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
+def _connect(address: str, timeout_s: float = 10.0):
+    """A client of the dask.distributed scheduler at ``address``; ValueError naming it when none answers."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
+        raise ValueError(f"no dask scheduler answered at {address!r} within {timeout_s:g} s "
+                         f"({type(e).__name__})") from None
+
+
 def _run_jobs(jobs, workers: int, dask_address, progress):
     if dask_address is not None:
         from distributed import Client
 
-        client = dask_address if isinstance(dask_address, Client) else Client(dask_address)
+        client = dask_address if isinstance(dask_address, Client) else _connect(dask_address)
         try:
             futures = client.map(_chunk_job, jobs, pure=False)
             out = []

@@ -10,4 +10,10 @@ import os
 
 # Offscreen rendering without a display: EGL, unless the user chose another backend.  Must be set
 # before MuJoCo is first imported.
+# A value MuJoCo does not know would stop the physics too (MuJoCo refuses to import): the simulation needs
+# no OpenGL, so such a value is replaced by EGL, and a renderer that then fails falls back to the drawing.
+GL_BACKENDS = ("egl", "osmesa", "glfw", "glx", "cgl", "wgl", "enable", "enabled", "on", "true", "1",
+               "disable", "disabled", "off", "false", "0")
+if os.environ.get("MUJOCO_GL", "egl").lower().strip() not in GL_BACKENDS:
+    os.environ["MUJOCO_GL"] = "egl"
 os.environ.setdefault("MUJOCO_GL", "egl")

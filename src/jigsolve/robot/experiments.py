@@ -36,6 +36,8 @@ class SweepConfig:
     fine: FineAssemblyConfig = field(default_factory=FineAssemblyConfig)
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.cell_mm) and 5 <= self.cell_mm <= 200):
+            raise ValueError(f"cell_mm must be 5 to 200 mm, got {self.cell_mm}")
         if self.strategy not in STRATEGIES:
             raise ValueError(f"unknown strategy {self.strategy!r}; choose from {', '.join(STRATEGIES)}")
 
@@ -111,6 +113,10 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
     translation within ``cfg.translation_residual_mm``.  Success: the robot's
     own verdict is "correct" (the piece went in).
     """
+    bad = [a for a in angles_deg if not (np.isfinite(a) and 0 <= a <= 45)]
+    if bad or trials < 1:
+        raise ValueError(f"angles must be finite, 0 to 45 degrees, and trials at least 1; got angles {bad}, "
+                         f"trials {trials}")
     fixed, moving = mating_pair(cfg)
     rng = np.random.default_rng(seed)
     out = {}

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 from shapely.geometry import Polygon
 
+from ..files import ignore_interrupts, write_image, write_text_atomic
 from ..model import Piece, Placement, PuzzleSolution, Side, Solution, write_solution
 from .cut import Cut, CutConfig
 from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, degrade, invert_pose, load_picture, parse_colour,
@@ -41,9 +42,11 @@ class SynthConfig:
     cell_mm: float = 25.0  # size of a cell in cut.svg, millimetres
 
     def __post_init__(self) -> None:
+        if not 0 <= self.seed < 2 ** 32:
+            raise ValueError(f"seed must be 0 to 2**32 - 1, got {self.seed}")
         if self.puzzles < 1:
             raise ValueError(f"puzzles must be at least 1, got {self.puzzles}")
-        if self.cell_mm <= 0:
+        if not 0 < self.cell_mm <= 1000:   # NaN too
             raise ValueError(f"cell-mm must be positive, got {self.cell_mm:g}")
 
 
@@ -112,8 +115,7 @@ class SynthSet:
         paths = []
         for i in indices:
             path = out_dir / self.sheets[i].name
-            if not cv2.imwrite(str(path), self.render_sheet(i)[..., ::-1]):
-                raise OSError(f"could not write {path}")
+            write_image(path, self.render_sheet(i))
             paths.append(path)
         return paths
 
@@ -136,7 +138,7 @@ class SynthSet:
         else:
             # Ship only what rendering needs; the truth (with outlines) stays here.
             light = SynthSet(self.config, self.cuts, self.sheets, Solution((), ()))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
                 futures = [pool.submit(light.write_sheets, out, [i]) for i in range(n)]
                 for done, fut in enumerate(as_completed(futures), 1):
                     fut.result()
@@ -144,7 +146,7 @@ class SynthSet:
                         progress(done, n)
             paths = [out / sh.name for sh in self.sheets]
         write_solution(self.truth, out / TRUTH_NAME)
-        (out / SVG_NAME).write_text(cut_svg(self.cuts, self.config.cell_mm))
+        write_text_atomic(out / SVG_NAME, cut_svg(self.cuts, self.config.cell_mm))
         return paths
 
 

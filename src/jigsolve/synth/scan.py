@@ -73,8 +73,8 @@ class ScanConfig:
             raise ValueError(f"px must be between 40 and 2000 pixels per piece, got {self.px:g}")
         if self.per_sheet < 1:
             raise ValueError(f"per-sheet must be at least 1, got {self.per_sheet}")
-        if self.noise < 0:
-            raise ValueError(f"noise must be >= 0, got {self.noise:g}")
+        if not 0 <= self.noise <= 10:   # NaN too
+            raise ValueError(f"noise must be 0 to 10, got {self.noise:g}")
         if self.picture not in PICTURES:
             raise ValueError(f"unknown picture {self.picture!r}: use one of {', '.join(PICTURES)}")
         parse_colour(self.background)

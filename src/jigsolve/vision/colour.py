@@ -54,12 +54,38 @@ def boundary_colours(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[fl
     b = np.asarray(boundary, float)
     n = boundary_normals(b)
     acc = np.zeros((len(b), 3), np.float32)
-    img = np.ascontiguousarray(rgb[..., :3])
+    img, origin = _remappable(rgb, b, max(offsets_px, default=0.0))
     for o in offsets_px:
         q = (b + o * n).astype(np.float32)
-        acc += cv2.remap(img, q[:, :1].copy(), q[:, 1:].copy(), cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE)[:, 0, :].astype(np.float32)
+        acc += _remap_points(img, q - origin)
     return rgb_to_lab(acc / max(len(offsets_px), 1))
+
+
+REMAP_LIMIT = 32767   # OpenCV's remap takes neither images nor maps longer than this
+
+
+def _remappable(rgb: np.ndarray, points: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The image (its first 3 channels), cropped round ``points`` only when it is too large for remap."""
+    img = np.ascontiguousarray(rgb[..., :3])
+    h, w = img.shape[:2]
+    if h < REMAP_LIMIT and w < REMAP_LIMIT:
+        return img, np.zeros(2, np.float32)
+    lo = np.clip(np.floor(points.min(axis=0) - margin - 2), 0, [w - 1, h - 1]).astype(int)
+    hi = np.clip(np.ceil(points.max(axis=0) + margin + 3), 1, [w, h]).astype(int)
+    if np.any(hi - lo >= REMAP_LIMIT):
+        raise ValueError(f"a piece {hi[0] - lo[0]} x {hi[1] - lo[1]} px is too large to read its colours")
+    return np.ascontiguousarray(img[lo[1]:hi[1], lo[0]:hi[0]]), lo.astype(np.float32)
+
+
+def _remap_points(img: np.ndarray, q: np.ndarray, width: int = 4096) -> np.ndarray:
+    """Bilinear colours (m, 3) at points ``q`` (m, 2), the maps laid out in rows of ``width`` for any m."""
+    m = len(q)
+    rows = max(1, -(-m // width))
+    pad = np.zeros((rows * width, 2), np.float32)
+    pad[:m] = q
+    mx, my = pad[:, 0].reshape(rows, width), pad[:, 1].reshape(rows, width)
+    out = cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(rows * width, -1)[:m].astype(np.float32)
 
 
 def side_colours(boundary: np.ndarray, colours: np.ndarray, side_points: list[np.ndarray]) -> list[np.ndarray]:

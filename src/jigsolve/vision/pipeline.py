@@ -18,9 +18,11 @@ import cv2
 import numpy as np
 from scipy.ndimage import find_objects
 
+from ..files import ignore_interrupts
 from ..model import Piece, Side, Solution
 from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
+from .image import DEFAULT_MAX_PIXELS, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
@@ -53,8 +55,15 @@ class VisionConfig:
     # 2 % (starwars-48-green, 6 pieces a photo, 4.3 %).  0: never.
     scale_tolerance: float = 0.06
     scale_min_pieces: int = 5
+    max_pixels: int = DEFAULT_MAX_PIXELS   # larger images are refused by name before they are decoded
 
     def __post_init__(self) -> None:
+        if not 0 <= self.scale_tolerance <= 1:   # NaN too
+            raise ValueError(f"scale_tolerance must be 0 to 1, got {self.scale_tolerance}")
+        if not self.sides.samples >= 8:
+            raise ValueError(f"samples per side must be at least 8, got {self.sides.samples}")
+        if not self.max_pixels >= 1:
+            raise ValueError(f"max_pixels must be at least 1, got {self.max_pixels}")
         if self.smoothing not in SMOOTHINGS:
             raise ValueError(f"smoothing must be one of {SMOOTHINGS}, got {self.smoothing!r}")
 
@@ -93,30 +102,24 @@ def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
     """Image paths from files and folders (folders: their images, sorted; other files skipped).
 
     Returns the paths as the user gave them (joined with the folder) and one
-    error line per input that does not exist.
+    error line per input that does not exist or cannot be listed.
     """
     paths, errors = [], []
     for raw in inputs:
         p = Path(raw)
-        if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES)
-            if not found:
-                errors.append(f"{raw}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})")
-            paths += [str(q) for q in found]
-        elif p.is_file():
-            paths.append(str(p))
-        else:
-            errors.append(f"{raw}: no such file or folder")
+        try:
+            if p.is_dir():
+                found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES)
+                if not found:
+                    errors.append(f"{raw}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})")
+                paths += [str(q) for q in found]
+            elif p.is_file():
+                paths.append(str(p))
+            else:
+                errors.append(f"{raw}: no such file or folder")
+        except OSError as e:
+            errors.append(f"{raw}: cannot be read ({e.strerror or e})")
     return paths, errors
-
-
-def read_image(path: str) -> np.ndarray:
-    """An RGB uint8 image; ValueError naming the file when it is not a readable image."""
-    data = np.fromfile(path, dtype=np.uint8) if Path(path).is_file() else None
-    img = cv2.imdecode(data, cv2.IMREAD_COLOR) if data is not None and data.size else None
-    if img is None:
-        raise ValueError(f"{path}: not a readable image")
-    return np.ascontiguousarray(img[..., ::-1])
 
 
 def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfig) -> tuple[list[Blob], int]:
@@ -283,14 +286,14 @@ def rescaled(piece: Piece, scale: float) -> Piece:
     return replace(piece, sides=sides, scale=scale)
 
 
-def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None]:
-    """Blobs of one input image, dust specks removed, and the error line when it is unreadable."""
+def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None, str | None]:
+    """Blobs of one input image, dust specks removed, the error line when it is unreadable, the pixels' digest."""
     try:
-        rgb = read_image(src)
+        rgb = read_image(src, cfg.max_pixels)
     except ValueError as e:
-        return [], 0, str(e)
+        return [], 0, str(e), None
     blobs, specks = image_blobs(rgb, src, index, cfg)
-    return blobs, specks, None
+    return blobs, specks, None, image_digest(rgb)
 
 
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
@@ -315,7 +318,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     specks = 0
     per_image: list = [None] * len(sources)
     if workers > 1 and len(sources) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
             futures = {pool.submit(_scan_blobs, src, i, cfg): i for i, src in enumerate(sources)}
             for done, fut in enumerate(as_completed(futures), 1):
                 per_image[futures[fut]] = fut.result()
@@ -326,10 +329,15 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
             per_image[i] = _scan_blobs(src, i, cfg)
             if progress:
                 progress("segmenting", i + 1, len(sources))
-    for src, (found, sp, err) in zip(sources, per_image):
+    seen: dict[str, str] = {}
+    for src, (found, sp, err, digest) in zip(sources, per_image):
         if err is not None:
             errors.append(err)
             continue
+        if digest in seen:   # the same scan twice would give every piece a twin
+            warnings.append(f"{src}: the same image as {seen[digest]}; left out")
+            continue
+        seen[digest] = src
         specks += sp
         if not found:
             warnings.append(f"{src}: no pieces found")
