@@ -66,6 +66,7 @@ SEED = int_in(0, 2 ** 32 - 1)
 WORKERS = int_in(1, 256)
 MAX_GRID = 1000              # rows or columns of a puzzle to solve
 MAX_GENERATED_PIECES = 20_000
+MAX_SHEET_PIXELS = 80_000_000   # a rendered sheet holds 12 bytes a pixel in floats, plus its copies
 DEFAULT_MAX_MEGAPIXELS = 150.0
 MAX_CELLS_PER_PIECE = 4      # a grid given with --rows/--cols: at most this many cells for each piece found
 
@@ -128,7 +129,15 @@ def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: i
     from .synth import describe, make_synth
 
     prepare_output_dir(out, force)
+    n = config.cut.rows * config.cut.cols * config.puzzles
+    if n > MAX_GENERATED_PIECES:
+        raise UsageError(f"jigsolve generate: {n} pieces asked for; at most {MAX_GENERATED_PIECES} (fewer --rows, "
+                         "--cols or --puzzles)")
     synth = make_synth(config)
+    big = max(synth.sheets, key=lambda sh: sh.size[0] * sh.size[1])
+    if big.size[0] * big.size[1] > MAX_SHEET_PIXELS:
+        raise UsageError(f"jigsolve generate: a sheet of {big.size[0]} x {big.size[1]} pixels would be rendered; at "
+                         f"most {MAX_SHEET_PIXELS / 1e6:.0f} megapixels (fewer --per-sheet or a smaller --px)")
     with staged_folder(out, _is_generated) as stage:
         if quiet:
             synth.write(stage, workers=workers)
@@ -160,6 +169,8 @@ def cmd_score(args: argparse.Namespace) -> int:
         truth = read_solution(args.truth)
     except ValueError as e:
         raise UsageError(f"jigsolve score: {e}") from None
+    if not truth.puzzles:
+        raise UsageError(f"jigsolve score: {args.truth} holds no puzzle to score against")
     sc = score(sol, truth, allow_mirror=args.allow_mirror, solution_dir=None, truth_dir=Path(args.truth).parent)
     if args.json:
         print(json.dumps(sc.as_dict()))

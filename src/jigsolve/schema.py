@@ -85,7 +85,7 @@ class PieceDoc(_Model):
 
 
 class StatsDoc(_Model):
-    piece_px: Optional[Annotated[float, Field(allow_inf_nan=False, gt=0, le=1e6)]] = None
+    piece_px: Annotated[float, Field(allow_inf_nan=False, gt=0, le=1e6)] = None   # absent, or a size
 
 
 class SolutionDoc(_Model):
