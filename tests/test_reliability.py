@@ -363,3 +363,46 @@ def test_mujoco_gl_unusable_falls_back(solved, tmp_path):
                           str(solved / "out" / "solution.json"), "--out", str(tmp_path / "r.png"), "--pieces", "2",
                           "--quiet"], env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode in (0, 1) and "Traceback" not in res.stderr and (tmp_path / "r.png").is_file()
+
+
+def _overlapping_scan(path: Path, src: Path) -> float:
+    """Write ``src`` with one piece moved onto its nearest neighbour; the merged blob's share of area."""
+    from scipy.ndimage import center_of_mass
+
+    from jigsolve.vision import read_image
+    from jigsolve.vision.segment import SegmentConfig, segment
+
+    rgb = read_image(str(src))
+    lab = segment(rgb, SegmentConfig()).labels
+    n = int(lab.max())
+    cents = np.array(center_of_mass(np.ones_like(lab), lab, range(1, n + 1)))
+    d = np.linalg.norm(cents[:, None] - cents[None], axis=-1) + np.eye(n) * 1e9
+    a, b = np.unravel_index(np.argmin(d), d.shape)
+    bg = np.median(rgb[lab == 0], axis=0).astype(np.uint8)
+    for t in np.linspace(0.3, 0.8, 26):
+        shift = np.round((cents[b] - cents[a]) * t).astype(int)
+        ys, xs = np.nonzero(lab == a + 1)
+        out = rgb.copy()
+        out[ys, xs] = bg
+        ty, tx = ys + shift[0], xs + shift[1]
+        if ty.min() < 0 or tx.min() < 0 or ty.max() >= lab.shape[0] or tx.max() >= lab.shape[1]:
+            continue
+        out[ty, tx] = rgb[ys, xs]
+        new = segment(out, SegmentConfig()).labels
+        sizes = np.bincount(new.ravel())[1:]
+        share = sizes.max() / np.median(sizes)
+        if len(sizes) == n - 1 and 1.8 < share < 2.1:
+            from PIL import Image
+            Image.fromarray(out).save(path)
+            return float(share)
+    raise AssertionError("no overlap found")
+
+
+def test_two_overlapping_pieces_are_not_taken_for_one(capsys, tmp_path):
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+
+    make_synth(SynthConfig(cut=CutConfig(rows=3, cols=4), scan=ScanConfig(px=100, per_sheet=12), seed=3)).write(
+        tmp_path / "s")
+    _overlapping_scan(tmp_path / "ov.png", tmp_path / "s" / "scan_001.png")
+    code, text, err = _run(capsys, "inspect", tmp_path / "ov.png", "--out", tmp_path / "i", "--quiet")
+    assert code == 0 and text.startswith("10 pieces") and "too large for one piece" in text

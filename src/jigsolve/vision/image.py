@@ -9,8 +9,11 @@ result is 8-bit RGB.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
+import os
+import sys
 import warnings
 from pathlib import Path
 
@@ -47,6 +50,26 @@ def header_size(data: bytes) -> tuple[int, int] | None:
         return None
     finally:
         Image.MAX_IMAGE_PIXELS = limit
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Send what C libraries write to the standard error to /dev/null for the duration: the caller reports."""
+    try:
+        fd = sys.stderr.fileno()
+        saved = os.dup(fd)
+    except (AttributeError, OSError, ValueError):   # no real descriptor (captured): nothing to hide
+        yield
+        return
+    try:
+        sys.stderr.flush()
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
 
 
 def _pillow_decode(data: bytes) -> np.ndarray | None:
@@ -86,7 +109,8 @@ def decode_image(data: bytes, path: str, max_pixels: int = DEFAULT_MAX_PIXELS) -
     img = None
     if data:
         try:
-            img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+            with _quiet_stderr():   # libpng and OpenCV print their own lines on a broken file
+                img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
         except cv2.error:
             img = None
     if img is not None:

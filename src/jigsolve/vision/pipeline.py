@@ -56,6 +56,9 @@ class VisionConfig:
     scale_tolerance: float = 0.06
     scale_min_pieces: int = 5
     max_pixels: int = DEFAULT_MAX_PIXELS   # larger images are refused by name before they are decoded
+    # A piece enclosing more than this times the median piece's area is two pieces touching or overlapping.
+    # Measured largest over the median on the real sets: 1.57 (atsmon-varon-572), elsewhere 1.08 to 1.47.
+    max_piece_ratio: float = 1.7
 
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
@@ -286,6 +289,25 @@ def rescaled(piece: Piece, scale: float) -> Piece:
     return replace(piece, sides=sides, scale=scale)
 
 
+def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5) -> tuple[list[Piece], list[dict]]:
+    """Pieces whose outline encloses more than ``ratio`` times the median piece's area, set apart.
+
+    Such a blob is two pieces touching or lying on each other, whose outline can still show four corners.
+    Returns the other pieces, numbered anew in order, and one ``rejected`` entry per piece set apart.
+    """
+    if len(pieces) < min_pieces or ratio <= 0:
+        return pieces, []
+    areas = np.array([abs(signed_area(np.asarray(p.outline, float))) for p in pieces])
+    rel = areas / max(float(np.median(areas)), 1e-9)
+    keep = [p for p, r in zip(pieces, rel) if r <= ratio]
+    if len(keep) == len(pieces):
+        return pieces, []
+    out = [{"source": p.source, "centroid": [round(p.centroid[0], 2), round(p.centroid[1], 2)],
+            "reason": f"too large for one piece ({r:.2f} times the median piece's area): two pieces touching or "
+            "overlapping?", "area": round(float(a), 1)} for p, r, a in zip(pieces, rel, areas) if r > ratio]
+    return [replace(p, id=k) for k, p in enumerate(keep)], out
+
+
 def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None, str | None]:
     """Blobs of one input image, dust specks removed, the error line when it is unreadable, the pixels' digest."""
     try:
@@ -365,6 +387,8 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
                              "area": round(blob.area, 1)})
         if progress:
             progress("pieces", k + 1, len(blobs))
+    pieces, merged = split_oversized(pieces, cfg.max_piece_ratio)
+    rejected += merged
     scales = photo_scales(pieces, cfg.scale_tolerance, cfg.scale_min_pieces)
     if scales:
         pieces = [rescaled(p, scales[p.source]) if p.source in scales else p for p in pieces]
