@@ -35,7 +35,9 @@ class SegmentConfig:
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
     """CIELAB (L in 0-100) of an RGB uint8 image, float32."""
-    return cv2.cvtColor(rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB)
+    f = rgb.astype(np.float32)
+    np.divide(f, 255.0, out=f)   # in place: one float image, not two (the same values as ``/ 255.0``)
+    return cv2.cvtColor(f, cv2.COLOR_RGB2LAB, dst=f)
 
 
 def margin_pixels(img: np.ndarray, fraction: float) -> np.ndarray:
@@ -59,16 +61,20 @@ def is_scanner_lid(background: np.ndarray, min_lightness: float = 85.0, max_chro
     return bool(background[0] > min_lightness and np.hypot(background[1], background[2]) < max_chroma)
 
 
-def colour_distance(lab: np.ndarray, background: np.ndarray) -> np.ndarray:
+def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) -> np.ndarray:
     """Euclidean distance in Lab from each pixel to the background: (h, w) float32.
 
     ``background`` is one colour (3,) or a field (h, w, 3).
     """
     lab, b = np.asarray(lab, np.float32), np.asarray(background, np.float32)
-    # OpenCV's kernels and one squaring in place: about twice NumPy's broadcast and einsum, the same values
-    d = cv2.subtract(lab, b if b.ndim == 3 else (*map(float, b), 0.0))
-    np.multiply(d, d, out=d)
-    return cv2.sqrt(cv2.transform(d, np.ones((1, 3), np.float32))).reshape(lab.shape[:2])
+    out = np.empty(lab.shape[:2], np.float32)
+    for y in range(0, lab.shape[0], stripe):   # in stripes: the temporaries stay a few MB on any scan
+        part = lab[y:y + stripe]
+        # OpenCV's kernels and one squaring in place: about twice NumPy's broadcast and einsum, the same values
+        d = cv2.subtract(part, b[y:y + stripe] if b.ndim == 3 else (*map(float, b), 0.0))
+        np.multiply(d, d, out=d)
+        out[y:y + stripe] = cv2.sqrt(cv2.transform(d, np.ones((1, 3), np.float32))).reshape(part.shape[:2])
+    return out
 
 
 def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray) -> np.ndarray:
@@ -197,7 +203,9 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     t = float(threshold_otsu(dist))
     # Refine: the background as a smooth field over the pixels that are surely background.
     field = background_field(lab, dist < 0.5 * t, cfg.background_cells, bg)
+    del dist   # the scan's size in floats, twice over, is the peak: hold one at a time
     dist = colour_distance(lab, field)
+    del field
     t = float(threshold_otsu(dist))
     mask = hysteresis_mask(dist, cfg.low_fraction * t, t)
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
