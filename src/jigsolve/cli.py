@@ -33,15 +33,21 @@ class _Parser(argparse.ArgumentParser):
 # ----------------------------------------------------- argument types -----
 # Every numeric option is checked when it is parsed: finite and in range, or refused by name.
 
+def _shown(text: str) -> str:
+    """An option's value as the user typed it, quoted when it holds spaces or control characters."""
+    text = text[:40]
+    return text if text.isprintable() and text.strip() == text and text else repr(text)
+
+
 def int_in(lo: int, hi: int):
     """An argparse type: an integer in [lo, hi]."""
     def parse(text: str) -> int:
         try:
             v = int(text.strip(), 10)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a whole number, got {text[:40]!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {_shown(text)}") from None
         if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {text[:40]}")
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {_shown(text)}")
         return v
     return parse
 
@@ -52,12 +58,12 @@ def float_in(lo: float, hi: float, lo_open: bool = False):
         try:
             v = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number, got {text[:40]!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a number, got {_shown(text)}") from None
         if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"must be a finite number, got {text[:40]}")
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {_shown(text)}")
         if v < lo or v > hi or (lo_open and v == lo):
             span = f"over {lo:g} and at most {hi:g}" if lo_open else f"between {lo:g} and {hi:g}"
-            raise argparse.ArgumentTypeError(f"must be {span}, got {text[:40]}")
+            raise argparse.ArgumentTypeError(f"must be {span}, got {_shown(text)}")
         return v
     return parse
 

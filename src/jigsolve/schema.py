@@ -84,8 +84,16 @@ class PieceDoc(_Model):
         return self
 
 
+Size = Annotated[float, Field(allow_inf_nan=False, gt=0, le=1e6)]
+
+
+class AssemblyStatsDoc(_Model):
+    pitch_px: Optional[Size] = None       # read by the robot and the verification loop
+
+
 class StatsDoc(_Model):
-    piece_px: Annotated[float, Field(allow_inf_nan=False, gt=0, le=1e6)] = None   # absent, or a size
+    piece_px: Size = None                 # absent, or a size (read by the scorer)
+    assembly: AssemblyStatsDoc = AssemblyStatsDoc()
 
 
 class SolutionDoc(_Model):
