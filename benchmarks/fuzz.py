@@ -36,7 +36,8 @@ OUT = ROOT / "bench-out" / "fuzz"
 REAL_CROPS = [("toystory-48/1.png", 0.35), ("horses-numbered-104/1.png", 0.3), ("tart-324", 0.3)]
 HOSTILE = ["-1", "0", "1", "nan", "inf", "-inf", "1e309", "1e9", "abc", "", " ", "3.5", "0x10", "9" * 40,
            "-0", "2147483648", "1,2", "\x00", "é"]
-CLASSES = ("image_bytes", "image_size", "image_mode", "json_bytes", "json_values", "arguments", "paths")
+CLASSES = ("image_bytes", "image_size", "image_mode", "json_bytes", "json_values", "arguments", "paths",
+           "scan_sets")
 
 
 class Hang(Exception):
@@ -148,6 +149,44 @@ def image_mode(seed: str, rng: random.Random) -> tuple[bytes, str]:
     return buf.getvalue(), ".png"
 
 
+def pasted_over(seed: str, rng: random.Random) -> np.ndarray:
+    """The scan with a block of itself pasted elsewhere: pieces lying on each other, cut in two, doubled."""
+    img = cv2.imread(seed)
+    h, w = img.shape[:2]
+    bh, bw = rng.randint(h // 8, h // 2), rng.randint(w // 8, w // 2)
+    y0, x0 = rng.randrange(h - bh), rng.randrange(w - bw)
+    y1, x1 = rng.randrange(h - bh), rng.randrange(w - bw)
+    out = img.copy()
+    out[y1:y1 + bh, x1:x1 + bw] = img[y0:y0 + bh, x0:x0 + bw]
+    return out
+
+
+def scan_set(rng: random.Random, seeds: dict, case: Path) -> Path:
+    """A folder as a user might bring it: a scan twice, pieces over each other, unreadable files, odd names."""
+    folder = case / "scans"
+    folder.mkdir()
+    seed = rng.choice(seeds["images"])
+    how = rng.choice(["twice", "resaved_twice", "pasted", "with_junk", "odd_name", "all_junk"])
+    if how in ("twice", "resaved_twice"):
+        shutil.copy(seed, folder / "a.png")
+        if how == "twice":
+            shutil.copy(seed, folder / "b.png")
+        else:
+            cv2.imwrite(str(folder / "b.bmp"), cv2.imread(seed))
+    elif how == "pasted":
+        cv2.imwrite(str(folder / "a.png"), pasted_over(seed, rng))
+    elif how == "with_junk":
+        shutil.copy(seed, folder / "a.png")
+        (folder / "b.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(rng.randrange(256) for _ in range(64)))
+        (folder / "notes.txt").write_text("not a scan")
+    elif how == "odd_name":
+        shutil.copy(seed, Path(os.fsdecode(bytes(folder) + b"/\xff" + b"x" * rng.choice([1, 230]) + b".png")))
+    else:
+        for k in range(rng.randint(1, 3)):
+            (folder / f"{k}.jpg").write_bytes(bytes(rng.randrange(256) for _ in range(rng.choice([0, 10, 500]))))
+    return folder
+
+
 JUNK = [None, True, -1, 0, 3.5, 1e308, "x", "", [], {}, [[]], [1], [1, 2, 3], {"a": 1}, "NaN", -(2 ** 70)]
 
 
@@ -218,6 +257,8 @@ def make_case(k: int, seeds: dict, work: Path, seed: int) -> tuple[str, list[str
                      "--quiet"]
     if cls == "arguments":
         return cls, hostile_arguments(rng, seeds, case)
+    if cls == "scan_sets":
+        return cls, [rng.choice(["inspect", "solve"]), str(scan_set(rng, seeds, case)), *out]
     return cls, hostile_paths(rng, seeds, case)
 
 

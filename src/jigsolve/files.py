@@ -88,13 +88,6 @@ def safe_stem(name: str, limit: int = MAX_STEM_CHARS) -> str:
     return stem[:limit]
 
 
-def ignore_interrupts() -> None:
-    """Initializer of worker processes: Ctrl-C is the parent's to handle (one line, exit 130), not each worker's."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)

@@ -11,7 +11,7 @@ changing scan options never changes the cut.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -20,7 +20,8 @@ import cv2
 import numpy as np
 from shapely.geometry import Polygon
 
-from ..files import ignore_interrupts, write_image, write_text_atomic
+from ..files import write_image, write_text_atomic
+from ..parallel import process_pool
 from ..model import Piece, Placement, PuzzleSolution, Side, Solution, write_solution
 from .cut import Cut, CutConfig
 from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, degrade, invert_pose, load_picture, parse_colour,
@@ -138,7 +139,7 @@ class SynthSet:
         else:
             # Ship only what rendering needs; the truth (with outlines) stays here.
             light = SynthSet(self.config, self.cuts, self.sheets, Solution((), ()))
-            with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
+            with process_pool(workers) as pool:
                 futures = [pool.submit(light.write_sheets, out, [i]) for i in range(n)]
                 for done, fut in enumerate(as_completed(futures), 1):
                     fut.result()

@@ -114,7 +114,7 @@ def decode_image(data: bytes, path: str, max_pixels: int = DEFAULT_MAX_PIXELS) -
         except cv2.error:
             img = None
     if img is not None:
-        img = np.ascontiguousarray(img[..., ::-1])
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB, dst=img)   # in place: one copy of a large scan, not two
     elif size is not None:
         img = _pillow_decode(data)
     if img is None:

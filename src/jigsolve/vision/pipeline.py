@@ -9,7 +9,7 @@ and classify the sides.  Every blob ends up either as a piece or in
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from scipy.ndimage import find_objects
 
-from ..files import ignore_interrupts
+from ..parallel import process_pool
 from ..model import Piece, Side, Solution
 from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
@@ -340,7 +340,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     specks = 0
     per_image: list = [None] * len(sources)
     if workers > 1 and len(sources) > 1:
-        with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
+        with process_pool(workers) as pool:
             futures = {pool.submit(_scan_blobs, src, i, cfg): i for i, src in enumerate(sources)}
             for done, fut in enumerate(as_completed(futures), 1):
                 per_image[futures[fut]] = fut.result()

@@ -202,8 +202,10 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     dist = colour_distance(lab, bg)
     t = float(threshold_otsu(dist))
     # Refine: the background as a smooth field over the pixels that are surely background.
-    field = background_field(lab, dist < 0.5 * t, cfg.background_cells, bg)
+    sure = dist < 0.5 * t
     del dist   # the scan's size in floats, twice over, is the peak: hold one at a time
+    field = background_field(lab, sure, cfg.background_cells, bg)
+    del sure
     dist = colour_distance(lab, field)
     del field
     t = float(threshold_otsu(dist))
@@ -218,5 +220,5 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     if len(small):
         labels[np.isin(labels, small)] = 0
         _, labels = cv2.connectedComponents((labels > 0).astype(np.uint8), connectivity=8)
-    labels = split_touching(labels.astype(np.int32), cfg.split_radius, cfg.split_min_part)
+    labels = split_touching(labels.astype(np.int32, copy=False), cfg.split_radius, cfg.split_min_part)
     return Segmentation(dist, t, labels, lab, bg, int(len(small)))
