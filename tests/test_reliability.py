@@ -406,3 +406,15 @@ def test_two_overlapping_pieces_are_not_taken_for_one(capsys, tmp_path):
     _overlapping_scan(tmp_path / "ov.png", tmp_path / "s" / "scan_001.png")
     code, text, err = _run(capsys, "inspect", tmp_path / "ov.png", "--out", tmp_path / "i", "--quiet")
     assert code == 0 and text.startswith("10 pieces") and "too large for one piece" in text
+
+
+def test_a_simulation_mujoco_had_to_reset_gives_no_verdict():
+    from jigsolve.robot.controllers import SimulationUnstable
+    from jigsolve.robot.experiments import SweepConfig, mate, mating_pair, rotation_sweep
+
+    cfg = SweepConfig()
+    fixed, moving = mating_pair(cfg)
+    with pytest.raises(SimulationUnstable):
+        mate(fixed, moving, (0.0, 0.0, float("nan")), cfg, seed=1)
+    with pytest.raises(ValueError, match="finite"):
+        rotation_sweep([float("nan")], 1, cfg)

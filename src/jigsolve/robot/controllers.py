@@ -176,8 +176,14 @@ class PairSim:
     def step(self) -> None:
         self.data.xfrc_applied[self._fixed, 2] = -self.scene.magnet_n   # magnets holding the fixed pieces (III-A)
         mujoco.mj_step(self.model, self.data)
-        if not np.isfinite(self.data.qpos).all() or np.abs(self.data.qvel).max() > 1e3:
+        if not np.isfinite(self.data.qpos).all() or np.abs(self.data.qvel).max() > 1e3 or self._reset_by_mujoco():
             raise SimulationUnstable(f"simulation diverged at t = {self.data.time:.4f} s")
+
+    def _reset_by_mujoco(self) -> bool:
+        """MuJoCo resets a state gone bad (NaN control, position...) by itself and only counts a warning."""
+        w = self.data.warning
+        return any(w[int(k)].number > 0 for k in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                   mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL))
 
     def _to_table(self, vec: np.ndarray) -> np.ndarray:
         """A vector read in the gripper's frame, in the table's axes: turned by the yaw and then the pitch
