@@ -51,6 +51,7 @@ def solved(tmp_path_factory):
     (["generate", "--px", "inf"], "--px"),
     (["generate", "--rows", "2000", "--cols", "2000"], "--rows"),
     (["generate", "--rows", "500", "--cols", "500"], "20000"),
+    (["generate", "--px", "2000"], "megapixels"),
     (["generate", "--workers", "0"], "--workers"),
     (["inspect", "x", "--samples", "0"], "--samples"),
     (["inspect", "x", "--samples", "-5"], "--samples"),
@@ -156,13 +157,14 @@ def test_an_interrupted_solve_leaves_the_earlier_results_whole(capsys, monkeypat
     out = tmp_path / "out"
     assert _run(capsys, "solve", solved / "scans", "--out", out, "--quiet")[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    real = cli.write_solve_outputs
+    import jigsolve.outputs as outputs
+    real = outputs.write_solve
 
-    def killed_after_the_solution(stage, *a, **k):
-        real(stage, *a, **k)
+    def killed_after_the_solution(result, stage):
+        real(result, stage)
         (stage / "report.html").unlink()
         raise KeyboardInterrupt   # Ctrl-C after solution.json, before the report
-    monkeypatch.setattr(cli, "write_solve_outputs", killed_after_the_solution)
+    monkeypatch.setattr(outputs, "write_solve", killed_after_the_solution)
     code, _, err = _run(capsys, "solve", solved / "scans", "--out", out, "--force", "--quiet")
     assert code == 130
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before   # no staging folder left either

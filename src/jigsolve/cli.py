@@ -74,7 +74,6 @@ MAX_GRID = 1000              # rows or columns of a puzzle to solve
 MAX_GENERATED_PIECES = 20_000
 MAX_SHEET_PIXELS = 80_000_000   # a rendered sheet holds 12 bytes a pixel in floats, plus its copies
 DEFAULT_MAX_MEGAPIXELS = 150.0
-MAX_CELLS_PER_PIECE = 4      # a grid given with --rows/--cols: at most this many cells for each piece found
 
 
 # ------------------------------------------------------------ generate -----
@@ -88,15 +87,20 @@ def _workers(n: int | None) -> int:
     return n
 
 
-GENERATED = ("ground_truth.json", "cut.svg")
+def prepare_folder(out: Path, force: bool, is_ours) -> None:
+    """Check the output folder before any work (:func:`jigsolve.outputs.check_folder`), in the CLI's words."""
+    from .outputs import EarlierResults, check_folder
 
-
-def _is_generated(path: Path) -> bool:
-    return path.name in GENERATED or (path.name.startswith("scan_") and path.suffix == ".png")
+    try:
+        check_folder(out, force, is_ours)
+    except EarlierResults as e:
+        raise UsageError(f"{e}; pass --force to replace them") from None
 
 
 def prepare_output_dir(out: Path, force: bool) -> None:
-    prepare_folder(out, force, _is_generated)
+    from .outputs import is_generated
+
+    prepare_folder(out, force, is_generated)
 
 
 def _progress(label: str):
@@ -132,6 +136,7 @@ def synth_config_from_args(args: argparse.Namespace):
 
 def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: int = 1) -> dict:
     from .files import staged_folder
+    from .outputs import is_generated
     from .synth import describe, make_synth
 
     prepare_output_dir(out, force)
@@ -144,7 +149,7 @@ def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: i
     if big.size[0] * big.size[1] > MAX_SHEET_PIXELS:
         raise UsageError(f"jigsolve generate: a sheet of {big.size[0]} x {big.size[1]} pixels would be rendered; at "
                          f"most {MAX_SHEET_PIXELS / 1e6:.0f} megapixels (fewer --per-sheet or a smaller --px)")
-    with staged_folder(out, _is_generated) as stage:
+    with staged_folder(out, is_generated) as stage:
         if quiet:
             synth.write(stage, workers=workers)
         else:
@@ -187,43 +192,6 @@ def cmd_score(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------- inspect -----
 
-INSPECT_OUTPUTS = ("pieces.json",)
-
-
-def _is_inspect_output(path: Path) -> bool:
-    return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
-
-
-def prepare_folder(out: Path, force: bool, is_ours) -> None:
-    """Check that ``out`` can take our outputs without losing anything unasked; touch nothing.
-
-    A folder holding only earlier outputs of the same command may be replaced
-    with ``force`` (the replacing is done by :func:`jigsolve.files.staged_folder`
-    once the new outputs are complete); a folder with anything else in it is
-    never touched.
-    """
-    from .files import is_staging
-
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"output folder {out} is a file")
-    for parent in out.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise UsageError(f"output folder {out}: {parent} is a file, not a folder")
-            break
-    if not out.exists():
-        return
-    try:
-        entries = [p for p in out.iterdir() if not is_staging(p)]
-    except OSError as e:
-        raise UsageError(f"output folder {out}: {e.strerror or e}") from None
-    foreign = [p for p in entries if not is_ours(p)]
-    if foreign:
-        raise UsageError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
-    if entries and not force:
-        raise UsageError(f"output folder {out} already holds earlier results; pass --force to replace them")
-
-
 def vision_config_from_args(args: argparse.Namespace):
     from dataclasses import replace
 
@@ -238,80 +206,59 @@ def vision_config_from_args(args: argparse.Namespace):
         raise UsageError(f"jigsolve: {e}") from None
 
 
-def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
-    """Collect the inputs and run the vision stage with a progress bar; (result, input errors)."""
-    from .vision import collect_inputs, extract_pieces
+def _stage_progress(prog):
+    """A ``progress(stage, done, total)`` callback drawing one rich bar per stage."""
+    tasks: dict[str, int] = {}
 
-    sources, errors = collect_inputs(inputs)
-    if not sources:
-        raise UsageError("; ".join(errors) if errors else "no input images")
+    def update(stage: str, done: int, total: int) -> None:
+        if stage not in tasks:
+            tasks[stage] = prog.add_task(stage, total=total)
+        prog.update(tasks[stage], completed=done, total=total)
+    return update
+
+
+def _with_progress(quiet: bool, call):
+    """Run ``call(progress)`` with rich progress bars on stderr, or with none when ``quiet``."""
     if quiet:
-        result = extract_pieces(sources, cfg, workers=workers)
-    else:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+        return call(None)
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as prog:
-            tasks: dict[str, int] = {}
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=Console(stderr=True)) as prog:
+        return call(_stage_progress(prog))
 
-            def update(stage: str, done: int, total: int) -> None:
-                if stage not in tasks:
-                    tasks[stage] = prog.add_task(stage, total=total)
-                prog.update(tasks[stage], completed=done)
 
-            result = extract_pieces(sources, cfg, progress=update, workers=workers)
+def _library_call(call):
+    """Run a library call; its InputError (unusable input) becomes the CLI's one line and exit 2."""
+    from .api import InputError
+
+    try:
+        return call()
+    except InputError as e:
+        raise UsageError(str(e).replace("rows and cols", "--rows and --cols")) from None
+
+
+def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
+    """The vision stage with progress bars and its warnings printed; (result, input errors)."""
+    from . import api
+
+    result = _library_call(lambda: _with_progress(
+        quiet, lambda progress: api.inspect(inputs, config=cfg, workers=workers, progress=progress)))
     for line in result.warnings:   # an image with no pieces, photos at another scale...
         print(f"warning: {line}", file=sys.stderr)
-    if not result.sources:
-        raise UsageError("no input image could be read: " + "; ".join(errors + result.errors))
-    return result, errors + result.errors
-
-
-def write_overlays(result, out: Path, images: dict | None = None, pieces: list | None = None) -> list[Path]:
-    """One overlay PNG per input image; ``images`` (source -> RGB) saves reading them again; ``pieces``
-    (default: the vision stage's) are drawn instead, e.g. as the assembly left them (breakpoints mended)."""
-    from .vision import draw_overlay, read_image
-
-    drawn = list(result.solution.pieces) if pieces is None else list(pieces)
-    paths = []
-    for i, src in enumerate(result.sources):
-        pieces = [p for p in drawn if p.source == src]
-        rejected = [r for r in result.solution.rejected if r["source"] == src]
-        rgb = images[src] if images is not None else read_image(src)
-        img = draw_overlay(rgb, pieces, rejected)
-        path = out / output_name("overlay", i, src)
-        cv2_write(path, img)
-        paths.append(path)
-    return paths
-
-
-def output_name(kind: str, index: int, source: str) -> str:
-    """The name of an output made from one input image: its kind, number and a safe short form of its name."""
-    from .files import safe_stem
-
-    return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.png"
-
-
-def cv2_write(path: Path, rgb) -> None:
-    from .files import write_image
-
-    write_image(path, rgb)
+    return result, list(result.errors)
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    from .files import staged_folder
-    from .model import write_solution
+    from .outputs import is_inspect_output, save_inspect
 
     out = Path(args.out)
-    prepare_folder(out, args.force, _is_inspect_output)
-    cfg = vision_config_from_args(args)
-    result, errors = run_vision(args.inputs, cfg, args.quiet, _workers(args.workers))
+    prepare_folder(out, args.force, is_inspect_output)
+    result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet, _workers(args.workers))
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
-    with staged_folder(out, _is_inspect_output) as stage:
-        write_solution(result.solution, stage / "pieces.json")
-        write_overlays(result, stage)
+    save_inspect(result, out, force=True)
     sol = result.solution
     kinds = [p.kind for p in sol.pieces]
     print(f"{len(sol.pieces)} pieces ({kinds.count('corner')} corner, {kinds.count('edge')} edge, "
@@ -328,19 +275,17 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------- match -----
 
-def _is_match_output(path: Path) -> bool:
-    return path.name in ("pieces.json", "candidates.json")
-
-
 def cmd_match(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from . import api
     from .files import staged_folder, write_text_atomic
-    from .match import MatchConfig, PictureConfig, all_pairs, candidates_to_dict
+    from .match import MatchConfig, PictureConfig, candidates_to_dict
+    from .outputs import is_match_output
     from .model import read_solution, write_solution
 
     out = Path(args.out)
-    prepare_folder(out, args.force, _is_match_output)
+    prepare_folder(out, args.force, is_match_output)
     errors: list[str] = []
     if len(args.inputs) == 1 and args.inputs[0].endswith(".json"):
         try:
@@ -357,12 +302,12 @@ def cmd_match(args: argparse.Namespace) -> int:
     try:
         cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k,
                       picture=replace(PictureConfig(), mode=args.picture))
-        cand = all_pairs(pieces, cfg, workers=_workers(args.workers), dask_address=args.dask)
+        cand = api.match(pieces, config=cfg, workers=_workers(args.workers), dask_address=args.dask)
     except ValueError as e:
         raise UsageError(f"jigsolve match: {e}") from None
     same_input = sol is None and Path(args.inputs[0]).resolve() == (out / "pieces.json").resolve()
     keep = ("pieces.json",) if same_input else ()
-    with staged_folder(out, _is_match_output, keep=keep) as stage:   # the input pieces.json is never lost
+    with staged_folder(out, is_match_output, keep=keep) as stage:   # the input pieces.json is never lost
         if sol is not None:
             write_solution(sol, stage / "pieces.json")
         write_text_atomic(stage / "candidates.json", json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
@@ -386,143 +331,62 @@ def _add_picture_option(p: argparse.ArgumentParser) -> None:
 
 # --------------------------------------------------------------- solve -----
 
-SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
-
-
-def _is_solve_output(path: Path) -> bool:
-    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
-
-
-def run_solve(inputs: list[str], out: Path, vision_cfg, rows, cols, workers: int, quiet: bool, kbest: int = 200,
-              loop_closure: str = "auto", picture: str = "auto"):
-    """The main job: vision, matching, frame, interior, poses; writes every output. Returns (assembly, errors)."""
-    import time as _time
+def solve_config_from_args(args: argparse.Namespace):
+    """The library's SolveConfig from the solve command's options."""
     from dataclasses import replace
 
-    from .assemble import AssemblyConfig, assemble
+    from .api import SolveConfig
+    from .assemble import AssemblyConfig
     from .assemble.interior import BeamConfig
-    from .files import staged_folder
     from .match import MatchConfig, PictureConfig
 
-    t0 = _time.perf_counter()
-    result, errors = run_vision(inputs, vision_cfg, quiet, workers)
-    t_vision = _time.perf_counter() - t0
-    pieces = list(result.solution.pieces)
-    if len(pieces) < 4:
-        unread = f" ({len(errors)} inputs could not be read: {'; '.join(errors)})" if errors else ""
-        raise UsageError(f"jigsolve solve: only {len(pieces)} pieces found in the input{unread}; nothing to assemble")
-    if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
-        raise UsageError(f"jigsolve solve: a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} "
-                         f"pieces found; check --rows and --cols (at most {MAX_CELLS_PER_PIECE} cells a piece)")
-    cfg = AssemblyConfig(rows=rows, cols=cols, beam=replace(BeamConfig(), kbest=kbest), loop_closure=loop_closure,
-                         match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=picture)))
-    if quiet:
-        asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected, stats=result.solution.stats)
-    else:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as prog:
-            task = prog.add_task("interior (beam search)", total=None)
-            asm = assemble(pieces, cfg, workers=workers, rejected=result.solution.rejected,
-                           stats=result.solution.stats,
-                           progress=lambda d, n: prog.update(task, completed=d, total=n))
-    t0 = _time.perf_counter()
-    with staged_folder(out, _is_solve_output) as stage:
-        timings = write_solve_outputs(stage, result, asm, errors, t_vision, t0)
-    return asm, errors, timings
+    try:
+        assembly = AssemblyConfig(beam=replace(BeamConfig(), kbest=args.kbest), loop_closure=args.loop_closure,
+                                  match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=args.picture)))
+    except ValueError as e:
+        raise UsageError(f"jigsolve solve: {e}") from None
+    return SolveConfig(vision=vision_config_from_args(args), assembly=assembly)
 
 
-def write_solve_outputs(out: Path, result, asm, errors: list[str], t_vision: float, t0: float) -> dict:
-    """solution.json, solution.png, the assembly maps, the overlays and report.html into ``out``; the timings."""
-    import html
-    import time as _time
+def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool):
+    """The main job with progress bars: :func:`jigsolve.solve`, then every output into ``out``; the Result."""
+    from . import api
+    from .outputs import save_solve
 
-    from .assemble import draw_assembly_map, render_assembled
-    from .assemble.pose import grid_pitch
-    from .model import write_solution
-    from .files import write_text_atomic
-    from .vision import read_image
-
-    sol = asm.solution
-    timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
-    sol.stats.setdefault("assembly", {})["timings"] = timings
-    write_solution(sol, out / "solution.json")
-    pieces = list(sol.pieces)   # as the assembly left them (breakpoints may have been mended)
-    by_id = {p.id: p for p in pieces}
-    images = {src: read_image(src) for src in result.sources}
-    outputs = ["solution.json"]
-    if sol.puzzles:
-        pz = sol.puzzles[0]
-        pic = render_assembled(by_id, list(pz.placements), images, pz.rows, pz.cols, grid_pitch(pieces))
-        cv2_write(out / "solution.png", pic)
-        outputs.append("solution.png")
-        where = {pl.piece: pl for pl in pz.placements}
-        for i, src in enumerate(result.sources):
-            labels = [(p, f"r{where[p.id].row} c{where[p.id].col}\nturn {round(where[p.id].rotation_deg) % 360}")
-                      for p in pieces if p.source == src and p.id in where]
-            name = output_name("assembly_map", i, src)
-            cv2_write(out / name, draw_assembly_map(images[src], labels))
-            outputs.append(name)
-    overlays = write_overlays(result, out, images, pieces)   # the pieces as solved: mended breakpoints shown
-    timings["write"] = round(_time.perf_counter() - t0, 3)
-    # One page with inputs, overlays, the frame cycle, score statistics and timings.
-    info = sol.stats.get("assembly", {})
-    rows_html = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>" for k, v in info.items()
-                        if k != "timings")
-    page = ["<!doctype html><meta charset='utf-8'><title>jigsolve report</title>",
-            "<style>body{font-family:sans-serif;margin:2em} img{max-width:100%;border:1px solid #ccc} "
-            "td{padding:2px 8px}</style>",
-            "<h1>jigsolve report</h1>",
-            f"<p>{len(pieces)} pieces from {len(result.sources)} images; {len(sol.rejected)} blobs rejected; "
-            f"{len(sol.unplaced)} pieces unplaced; {'complete' if asm.complete else 'partial'} solution.</p>",
-            "<h2>Solution</h2><img src='solution.png'>" if "solution.png" in outputs else "",
-            "<h2>Frame cycle</h2><p>" + (" &rarr; ".join(str(p) for p in asm.frame.cycle) if asm.frame else "none: pieces missing from the frame, so frame and interior were filled together")
-            + "</p>",
-            "<h2>Statistics</h2><table>" + rows_html + "</table>",
-            "<h2>Timings (s)</h2><table>" + "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in timings.items())
-            + "</table>",
-            "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>"
-                                              for m in result.warnings + asm.messages + errors) + "</ul>",
-            "<h2>Inputs</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in result.sources) + "</ul>",
-            "<h2>Assembly maps</h2>" + "".join(f"<img src='{quote(n)}'>" for n in outputs
-                                               if n.startswith("assembly_map")),
-            "<h2>Overlays</h2>" + "".join(f"<img src='{quote(p.name)}'>" for p in overlays)]
-    write_text_atomic(out / "report.html", "\n".join(page) + "\n")
-    return timings
+    result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
+        inputs, rows=rows, cols=cols, config=config, workers=workers, progress=progress)))
+    for line in result.warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    save_solve(result, out, force=True)
+    return result
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    from .outputs import is_solve_output
+
     if (args.rows is None) != (args.cols is None):
         raise UsageError("give both --rows and --cols, or neither")
-    for name in ("rows", "cols"):
-        if getattr(args, name) is not None and getattr(args, name) < 2:
-            raise UsageError(f"--{name} must be at least 2, got {getattr(args, name)}")
-    if args.kbest < 1:
-        raise UsageError(f"--kbest must be at least 1, got {args.kbest}")
     out = Path(args.out)
-    prepare_folder(out, args.force, _is_solve_output)
-    asm, errors, timings = run_solve(args.inputs, out, vision_config_from_args(args), args.rows, args.cols,
-                                     _workers(args.workers), args.quiet, args.kbest, args.loop_closure,
-                                     args.picture)
-    for line in errors:
+    prepare_folder(out, args.force, is_solve_output)
+    result = run_solve(args.inputs, out, solve_config_from_args(args), args.rows, args.cols,
+                       _workers(args.workers), args.quiet)
+    for line in result.errors:
         print(f"error: {line}", file=sys.stderr)
-    sol = asm.solution
+    sol = result.solution
     if sol.puzzles:
         pz = sol.puzzles[0]
         print(f"placed {len(pz.placements)} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
-              f"({'complete' if asm.complete else 'partial'}); timings {timings}")
+              f"({'complete' if result.complete else 'partial'}); timings {result.timings}")
     pic = sol.stats.get("assembly", {}).get("picture", {})
     if pic.get("used"):
         print(f"the picture cue was used: the surest matings differ in colour {pic['confident_colour_ratio']:.2f} "
               "times as much as a typical pair (--picture off matches shapes alone)")
-    for m in asm.messages:
-        print(f"warning: {m}", file=sys.stderr)
+    for m in result.messages:
+        print(f"warning: {m.replace('rows and cols', '--rows and --cols')}", file=sys.stderr)
     if sol.unplaced:
         print(f"warning: {len(sol.unplaced)} pieces unplaced (see solution.json)", file=sys.stderr)
     print(f"wrote {out}/solution.json, solution.png, assembly maps and report.html")
-    return 0 if asm.complete and not errors else 1
+    return 0 if result.complete and not result.errors else 1
 
 
 # ---------------------------------------------------------------- demo -----
@@ -541,10 +405,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     info = run_generate(config, scans, force=True, quiet=args.quiet, workers=workers)
     print(f"demo: generated the paper's 8 x 13 = {info['pieces']}-piece puzzle as {info['sheets']} simulated scans "
           f"in {scans}/ ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior pieces)")
-    prepare_folder(solved, True, _is_solve_output)
-    from .vision import VisionConfig
+    from .api import SolveConfig
+    from .outputs import is_solve_output
 
-    asm, errors, timings = run_solve([str(scans)], solved, VisionConfig(), None, None, workers, args.quiet)
+    prepare_folder(solved, True, is_solve_output)
+    timings = run_solve([str(scans)], solved, SolveConfig(), None, None, workers, args.quiet).timings
     sc = score(read_solution(solved / "solution.json"), read_solution(scans / "ground_truth.json"),
                truth_dir=scans)
     print(f"demo: solved into {solved}/ (solution.json, solution.png, assembly maps, report.html); timings {timings}")

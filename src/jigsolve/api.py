@@ -1,0 +1,228 @@
+"""The public API: :func:`inspect`, :func:`match` and :func:`solve`, each one call from scans to an answer.
+
+The command line is a thin layer over these three (as black's over
+``format_str``): it parses arguments, calls them, writes the outputs with
+:mod:`jigsolve.outputs` and sets the exit code.  Nothing here prints, names
+a command-line option or writes a file.
+
+Example
+-------
+>>> import jigsolve
+>>> result = jigsolve.solve(["scans/"])                       # doctest: +SKIP
+>>> pz = result.solution.puzzles[0]                           # doctest: +SKIP
+>>> print(pz.rows, pz.cols, result.complete)                  # doctest: +SKIP
+>>> jigsolve.outputs.save_solve(result, "solved")             # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Iterable, Sequence
+
+from .model import Piece, Solution
+
+Progress = Callable[[str, int, int], None]   # (stage, done, total)
+
+MIN_PIECES = 4               # fewer found: nothing to assemble
+MAX_CELLS_PER_PIECE = 4      # a grid given by rows and cols: at most this many cells for each piece found
+
+
+class InputError(ValueError):
+    """The input cannot be used (no image could be read, too few pieces, a grid that cannot fit): one line."""
+
+
+@dataclass(frozen=True)
+class SolveConfig:
+    """Everything :func:`solve` can be told, in two parts.
+
+    Parameters
+    ----------
+    vision : jigsolve.vision.VisionConfig
+        Segmentation, breakpoints, sides (Burdea & Wolfson, II-B 1-6).
+    assembly : jigsolve.assemble.AssemblyConfig
+        Matching (II-B 7), frame and interior (II-C).
+    """
+
+    vision: object = None
+    assembly: object = None
+
+    def __post_init__(self) -> None:
+        from .assemble import AssemblyConfig
+        from .vision import VisionConfig
+
+        if self.vision is None:
+            object.__setattr__(self, "vision", VisionConfig())
+        if self.assembly is None:
+            object.__setattr__(self, "assembly", AssemblyConfig())
+        if not isinstance(self.vision, VisionConfig) or not isinstance(self.assembly, AssemblyConfig):
+            raise ValueError("SolveConfig takes a VisionConfig and an AssemblyConfig")
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """What :func:`solve` found.
+
+    Attributes
+    ----------
+    solution : Solution
+        The puzzles with their placements, the pieces (as the assembly left them: breakpoints it moved are
+        moved), ``unplaced`` and ``rejected`` with their reasons, and ``stats``.
+    complete : bool
+        Every cell of the grid filled and no piece left over.
+    sources : tuple of str
+        The images read, in order.
+    vision : jigsolve.vision.VisionResult
+        The vision stage's own result (pieces as found, rejected blobs), for overlays.
+    frame_cycle : tuple of int or None
+        The frame pieces in cycle order (the paper's ATSP tour); None when frame and interior were filled
+        together.
+    messages, warnings, errors : tuple of str
+        The assembly's messages, the vision stage's warnings, the inputs that could not be read.
+    timings : dict
+        Seconds per stage: vision, match, frame, interior, pose.
+    """
+
+    solution: Solution
+    complete: bool
+    sources: tuple[str, ...]
+    vision: object
+    frame_cycle: tuple[int, ...] | None = None
+    messages: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    errors: tuple[str, ...] = ()
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def pieces(self) -> tuple[Piece, ...]:
+        """The pieces, as placed."""
+        return self.solution.pieces
+
+
+def _sources(inputs: Iterable[str] | str | os.PathLike) -> tuple[list[str], list[str]]:
+    from .vision import collect_inputs
+
+    one = isinstance(inputs, (str, os.PathLike))
+    return collect_inputs([os.fspath(inputs)] if one else [os.fspath(i) for i in inputs])
+
+
+def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, workers: int = 1,
+            progress: Progress | None = None):
+    """Find the pieces in scans: outlines, breakpoints, sides (Burdea & Wolfson, II-B 1-6).
+
+    Parameters
+    ----------
+    inputs : str or sequence of str
+        Image files (png, jpg, tiff, bmp) or folders of them.
+    back : bool
+        The scans show the pieces' backs (mirror images).
+    config : jigsolve.vision.VisionConfig, optional
+    workers : int
+        Processes segmenting images in parallel; the result is the same.
+    progress : callable, optional
+        Called as ``progress(stage, done, total)``.
+
+    Returns
+    -------
+    jigsolve.vision.VisionResult
+        ``solution`` (pieces and rejected blobs), ``errors`` (one line per input that could not be read),
+        ``warnings``, ``sources``.
+
+    Raises
+    ------
+    InputError
+        When no input image can be read, naming each.
+    """
+    from .vision import VisionConfig, extract_pieces
+
+    cfg = replace(config or VisionConfig(), back=back) if back else (config or VisionConfig())
+    sources, errors = _sources(inputs)
+    if not sources:
+        raise InputError("; ".join(errors) if errors else "no input images")
+    result = replace(extract_pieces(sources, cfg, progress=progress, workers=workers))
+    result.errors = errors + result.errors
+    if not result.sources:
+        raise InputError("no input image could be read: " + "; ".join(result.errors))
+    return result
+
+
+def match(pieces: Sequence[Piece], *, config=None, workers: int = 1, dask_address=None,
+          progress: Progress | None = None):
+    """Score every compatible pair of sides by least squares (Burdea & Wolfson, II-B 7).
+
+    Parameters
+    ----------
+    pieces : sequence of Piece
+        From :func:`inspect` (``result.solution.pieces``) or a ``pieces.json``.
+    config : jigsolve.match.MatchConfig, optional
+    workers : int
+        Threads scoring blocks of pairs.
+    dask_address : str or distributed.Client, optional
+        A dask.distributed scheduler to run the blocks on.
+    progress : callable, optional
+        Called as ``progress("matching", done, total)``.
+
+    Returns
+    -------
+    jigsolve.match.Candidates
+        Each side's best candidates with their scores and rigid motions.
+    """
+    from .match import MatchConfig, all_pairs
+
+    cb = (lambda d, n: progress("matching", d, n)) if progress else None
+    return all_pairs(list(pieces), config or MatchConfig(), workers=workers, dask_address=dask_address,
+                     progress=cb)
+
+
+def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | None = None, back: bool = False,
+          config: SolveConfig | None = None, workers: int = 1, progress: Progress | None = None) -> Result:
+    """The main job: from scans of the loose pieces to the assembled puzzle (Burdea & Wolfson, Fig. 1).
+
+    Parameters
+    ----------
+    inputs : str or sequence of str
+        Image files or folders of them.
+    rows, cols : int, optional
+        The grid, when pieces are missing or the frame cannot tell it; both or neither.
+    back : bool
+        The scans show the pieces' backs.
+    config : SolveConfig, optional
+    workers : int
+        Processes and threads.
+    progress : callable, optional
+        Called as ``progress(stage, done, total)``.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    InputError
+        No readable image, fewer than 4 pieces, or a grid with far more cells than pieces.
+    """
+    from .assemble import assemble
+
+    cfg = config or SolveConfig()
+    if (rows is None) != (cols is None):
+        raise InputError("give both rows and cols, or neither")
+    t0 = time.perf_counter()
+    vis = inspect(inputs, back=back, config=cfg.vision, workers=workers, progress=progress)
+    t_vision = time.perf_counter() - t0
+    pieces = list(vis.solution.pieces)
+    if len(pieces) < MIN_PIECES:
+        unread = f" ({len(vis.errors)} inputs could not be read: {'; '.join(vis.errors)})" if vis.errors else ""
+        raise InputError(f"only {len(pieces)} pieces found in the input{unread}; nothing to assemble")
+    if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
+        raise InputError(f"a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} pieces found "
+                         f"(at most {MAX_CELLS_PER_PIECE} cells a piece): check the grid")
+    asm_cfg = replace(cfg.assembly, rows=rows, cols=cols) if rows is not None else cfg.assembly
+    cb = (lambda d, n: progress("interior (beam search)", d, n)) if progress else None
+    asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected, stats=vis.solution.stats,
+                   progress=cb)
+    timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
+    asm.solution.stats.setdefault("assembly", {})["timings"] = timings
+    return Result(solution=asm.solution, complete=asm.complete, sources=tuple(vis.sources), vision=vis,
+                  frame_cycle=tuple(asm.frame.cycle) if asm.frame else None, messages=tuple(asm.messages),
+                  warnings=tuple(vis.warnings), errors=tuple(vis.errors), timings=timings)

@@ -1,0 +1,165 @@
+"""Writing what :func:`jigsolve.solve` and :func:`jigsolve.inspect` found: solution.json, images, the report.
+
+Every ``save_*`` function checks the output folder first (it may hold only
+earlier outputs of the same kind, replaced only with ``force``), builds the
+new outputs in a staging folder and moves them in when all are written
+(:func:`jigsolve.files.staged_folder`), so earlier results are never lost to
+a failed or interrupted run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from ..files import OutputError, is_staging, safe_stem, staged_folder, write_image, write_text_atomic
+from .report import report_html
+
+SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
+INSPECT_OUTPUTS = ("pieces.json",)
+MATCH_OUTPUTS = ("pieces.json", "candidates.json")
+GENERATED = ("ground_truth.json", "cut.svg")
+
+
+class EarlierResults(OutputError):
+    """The output folder holds earlier results and replacing them was not asked for."""
+
+
+def is_solve_output(path: Path) -> bool:
+    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
+
+
+def is_inspect_output(path: Path) -> bool:
+    return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
+
+
+def is_match_output(path: Path) -> bool:
+    return path.name in MATCH_OUTPUTS
+
+
+def is_generated(path: Path) -> bool:
+    return path.name in GENERATED or (path.name.startswith("scan_") and path.suffix == ".png")
+
+
+def check_folder(out: str | Path, force: bool, is_ours: Callable[[Path], bool]) -> None:
+    """Check that ``out`` can take new outputs without losing anything unasked; touch nothing.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, lies under a file, cannot be listed, or holds files that are not ours.
+    EarlierResults
+        ``out`` holds earlier outputs and ``force`` is False.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output folder {out} is a file")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"output folder {out}: {parent} is a file, not a folder")
+            break
+    if not out.exists():
+        return
+    try:
+        entries = [p for p in out.iterdir() if not is_staging(p)]
+    except OSError as e:
+        raise OutputError(f"output folder {out}: {e.strerror or e}") from None
+    foreign = [p for p in entries if not is_ours(p)]
+    if foreign:
+        raise OutputError(f"output folder {out} holds other files (e.g. {foreign[0].name}); choose an empty folder")
+    if entries and not force:
+        raise EarlierResults(f"output folder {out} already holds earlier results")
+
+
+def output_name(kind: str, index: int, source: str) -> str:
+    """The name of an output made from one input image: its kind, number and a safe short form of its name."""
+    return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.png"
+
+
+def write_overlays(vision, out: Path, images: dict | None = None, pieces: list | None = None) -> list[Path]:
+    """One overlay PNG per input image of a :class:`jigsolve.vision.VisionResult` into ``out``.
+
+    ``images`` (source -> RGB) saves reading the scans again; ``pieces`` (default: the vision stage's)
+    are drawn instead, e.g. as the assembly left them (breakpoints mended).
+    """
+    from ..vision import draw_overlay, read_image
+
+    drawn = list(vision.solution.pieces) if pieces is None else list(pieces)
+    paths = []
+    for i, src in enumerate(vision.sources):
+        mine = [p for p in drawn if p.source == src]
+        rejected = [r for r in vision.solution.rejected if r["source"] == src]
+        rgb = images[src] if images is not None else read_image(src)
+        path = out / output_name("overlay", i, src)
+        write_image(path, draw_overlay(rgb, mine, rejected))
+        paths.append(path)
+    return paths
+
+
+def write_solve(result, out: Path) -> list[str]:
+    """solution.json, solution.png, the assembly maps, the overlays and report.html of a Result into ``out``.
+
+    Returns
+    -------
+    list of str
+        The names written.  ``result.timings`` gains ``write``, the seconds this took.
+    """
+    import time
+
+    from ..model import write_solution
+    from ..vision import read_image
+
+    t0 = time.perf_counter()
+    sol = result.solution
+    write_solution(sol, out / "solution.json")
+    images = {src: read_image(src) for src in result.sources}
+    names = ["solution.json"] + (write_pictures(result, out, images) if sol.puzzles else [])
+    overlays = write_overlays(result.vision, out, images, list(sol.pieces))   # mended breakpoints shown
+    result.timings["write"] = round(time.perf_counter() - t0, 3)
+    write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays]))
+    return names + [p.name for p in overlays] + ["report.html"]
+
+
+def write_pictures(result, out: Path, images: dict) -> list[str]:
+    """The assembled picture (solution.png) and one assembly map per scan: each piece's cell and turn."""
+    from ..assemble import draw_assembly_map, render_assembled
+    from ..assemble.pose import grid_pitch
+
+    pieces = list(result.solution.pieces)
+    by_id = {p.id: p for p in pieces}
+    pz = result.solution.puzzles[0]
+    write_image(out / "solution.png",
+                render_assembled(by_id, list(pz.placements), images, pz.rows, pz.cols, grid_pitch(pieces)))
+    names = ["solution.png"]
+    where = {pl.piece: pl for pl in pz.placements}
+    for i, src in enumerate(result.sources):
+        labels = [(p, f"r{where[p.id].row} c{where[p.id].col}\nturn {round(where[p.id].rotation_deg) % 360}")
+                  for p in pieces if p.source == src and p.id in where]
+        name = output_name("assembly_map", i, src)
+        write_image(out / name, draw_assembly_map(images[src], labels))
+        names.append(name)
+    return names
+
+
+def save_solve(result, out: str | Path, force: bool = False) -> list[str]:
+    """Write every output of :func:`jigsolve.solve` into ``out``, replacing earlier ones only with ``force``.
+
+    Raises
+    ------
+    OutputError
+        The folder cannot take the outputs (see :func:`check_folder`) or cannot be written.
+    """
+    check_folder(out, force, is_solve_output)
+    with staged_folder(out, is_solve_output) as stage:
+        return write_solve(result, stage)
+
+
+def save_inspect(vision, out: str | Path, force: bool = False) -> None:
+    """pieces.json and one overlay per scan of :func:`jigsolve.inspect`'s result into ``out``."""
+    from ..model import write_solution
+
+    check_folder(out, force, is_inspect_output)
+    with staged_folder(out, is_inspect_output) as stage:
+        write_solution(vision.solution, stage / "pieces.json")
+        write_overlays(vision, stage)

@@ -1,0 +1,54 @@
+"""report.html: one self-contained page of a solve's inputs, pictures, frame cycle, statistics and timings."""
+
+from __future__ import annotations
+
+import html
+from urllib.parse import quote
+
+STYLE = ("<style>body{font-family:sans-serif;margin:2em} img{max-width:100%;border:1px solid #ccc} "
+         "td{padding:2px 8px}</style>")
+
+
+def _table(rows) -> str:
+    return "<table>" + "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
+                               for k, v in rows) + "</table>"
+
+
+def _images(names) -> str:
+    return "".join(f"<img src='{quote(n)}'>" for n in names)
+
+
+def report_html(result, outputs: list[str], overlays: list[str]) -> str:
+    """The report page of a :class:`jigsolve.api.Result`, linking the images named in ``outputs`` and ``overlays``.
+
+    Parameters
+    ----------
+    result : jigsolve.api.Result
+    outputs : list of str
+        Files written beside it (solution.png, assembly maps).
+    overlays : list of str
+        The overlay images, one per scan.
+
+    Returns
+    -------
+    str
+        The HTML page.
+    """
+    sol = result.solution
+    info = sol.stats.get("assembly", {})
+    cycle = (" &rarr; ".join(str(p) for p in result.frame_cycle) if result.frame_cycle
+             else "none: pieces missing from the frame, so frame and interior were filled together")
+    messages = list(result.warnings) + list(result.messages) + list(result.errors)
+    page = ["<!doctype html><meta charset='utf-8'><title>jigsolve report</title>", STYLE,
+            "<h1>jigsolve report</h1>",
+            f"<p>{len(sol.pieces)} pieces from {len(result.sources)} images; {len(sol.rejected)} blobs rejected; "
+            f"{len(sol.unplaced)} pieces unplaced; {'complete' if result.complete else 'partial'} solution.</p>",
+            "<h2>Solution</h2><img src='solution.png'>" if "solution.png" in outputs else "",
+            f"<h2>Frame cycle</h2><p>{cycle}</p>",
+            "<h2>Statistics</h2>" + _table((k, v) for k, v in info.items() if k != "timings"),
+            "<h2>Timings (s)</h2>" + _table(result.timings.items()),
+            "<h2>Messages</h2><ul>" + "".join(f"<li>{html.escape(m)}</li>" for m in messages) + "</ul>",
+            "<h2>Inputs</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in result.sources) + "</ul>",
+            "<h2>Assembly maps</h2>" + _images(n for n in outputs if n.startswith("assembly_map")),
+            "<h2>Overlays</h2>" + _images(overlays)]
+    return "\n".join(page) + "\n"
