@@ -5,6 +5,8 @@ from jigsolve.assemble import AssemblyConfig, assemble, solve_atsp_exact, solve_
 from jigsolve.assemble.frame import frame_sides, grid_from_counts, tour_cost
 from jigsolve.assemble.pose import fit_rigid
 from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation
+from jigsolve.assemble.interior import BeamConfig
+from jigsolve.match import MatchConfig
 from jigsolve.score import score
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
@@ -73,10 +75,54 @@ def test_synthetic_puzzle_is_solved_perfectly(tmp_path, back):
     assert asm.complete and asm.messages == []
     sc = score(asm.solution, synth.truth, truth_dir=tmp_path, allow_mirror=back)
     assert sc.perfect, sc.as_dict()
-    # the poses put each piece's outline where the truth puts it (up to the grid's own placement)
-    truth_t = {pl.piece: pl.transform for pl in synth.truth.puzzles[0].placements}
     assert all(pl.mirrored == back for pl in asm.solution.puzzles[0].placements)
-    assert len(truth_t) == 35
+    _poses_agree_with_the_truth(asm.solution, synth.truth, tmp_path)
+
+
+def _posed(transform, points):
+    t = np.asarray(transform)
+    return np.asarray(points, float) @ t[:, :2].T + t[:, 2]
+
+
+def _poses_agree_with_the_truth(sol, truth, truth_dir, tolerance=0.03):
+    """Each piece's corners, posed by the solution, lie where the truth poses them, up to one similarity
+    transform of the whole picture (the grid's turn, scale and place), within ``tolerance`` of a cell."""
+    from jigsolve.score import match_pieces
+
+    match = match_pieces(sol, truth, truth_dir=truth_dir)
+    s_t = {pl.piece: pl.transform for pl in sol.puzzles[0].placements}
+    t_t = {pl.piece: pl.transform for pl in truth.puzzles[0].placements}
+    sp, tp = sol.piece_by_id(), truth.piece_by_id()
+    ids = [(s, t) for s, t in match.items() if s in s_t]
+    a = np.array([_posed(s_t[s], [sp[s].centroid])[0] for s, _ in ids])
+    b = np.array([_posed(t_t[t], [tp[t].centroid])[0] for _, t in ids])
+    ca, cb = a.mean(0), b.mean(0)
+    u, sv, vt = np.linalg.svd((b - cb).T @ (a - ca))
+    rot = u @ vt                                   # a mirror allowed: backs are posed mirrored
+    scale = sv.sum() / ((a - ca) ** 2).sum()
+    def to_truth(p):
+        return (np.asarray(p) - ca) @ (scale * rot).T + cb
+    cell = float(truth.stats["piece_px"])
+    assert len(ids) == len(tp)
+    assert np.abs(to_truth(a) - b).max() < tolerance * cell
+    for s, t in ids:
+        mine, true = to_truth(_posed(s_t[s], sp[s].corners)), _posed(t_t[t], tp[t].corners)
+        nearest = np.linalg.norm(mine[:, None] - true[None], axis=-1).min(axis=1)
+        assert nearest.max() < tolerance * cell, (s, t, nearest)
+
+
+def test_a_pose_moved_by_30_px_is_caught(tmp_path, small_synth):
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    sol = assemble(pieces).solution
+    _poses_agree_with_the_truth(sol, small_synth.truth, tmp_path)
+    from dataclasses import replace
+    pz = sol.puzzles[0]
+    moved = [replace(pl, transform=np.asarray(pl.transform) + [[0, 0, 30], [0, 0, 0]]) if k == 3 else pl
+             for k, pl in enumerate(pz.placements)]
+    bad = replace(sol, puzzles=(replace(pz, placements=tuple(moved)),))
+    with pytest.raises(AssertionError):
+        _poses_agree_with_the_truth(bad, small_synth.truth, tmp_path)
 
 
 def test_missing_pieces_give_a_partial_solution(tmp_path):
@@ -148,7 +194,7 @@ def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
     sc = score(asm.solution, synth.truth, truth_dir=tmp_path)
     assert sc.puzzles[0].placed == len(present) == 26
     assert sc.puzzles[0].correct_cells == len(present), sc.as_dict()
-    with pytest.raises(ValueError, match="--rows and --cols"):
+    with pytest.raises(ValueError, match=r"give the grid \(rows and cols\)"):
         from jigsolve.assemble.frame import assemble_frame
         from jigsolve.assemble.sides import PairCost
         from jigsolve.match import all_pairs
@@ -321,10 +367,38 @@ def test_a_grid_far_from_the_piece_count_says_to_give_it(tmp_path):
     synth = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=130, per_sheet=20), seed=3))
     synth.write(tmp_path)
     pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
-    hint = "give the grid with --rows and --cols"
+    hint = "give the grid with rows and cols"
     assert not any(hint in m for m in assemble(pieces).messages)
     inner = [p for p in pieces if p.kind == "interior"]
     extra = [replace(p, id=1000 + k) for k, p in enumerate(inner * 3)]   # 18 more pieces than the 20 cells
     asm = assemble(pieces + extra)
     assert any("4 x 5 grid, 20 cells for 38 pieces" in m and hint in m for m in asm.messages)
     assert not asm.complete
+
+
+def test_the_stages_one_at_a_time(small_synth, tmp_path):
+    """assemble() is its stages in order: each can be run and checked alone on the state it hands on."""
+    from jigsolve.assemble.solve import (AssemblyState, elimination_stage, fill_stage, finish_stage, frame_stage,
+                                         grid_stage, match_stage)
+    from jigsolve.vision import collect_inputs, extract_pieces
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    st = AssemblyState(pieces, AssemblyConfig(), (), None)
+    match_stage(st, 1, None)
+    assert len(st.corners) == 4 and len(st.frame_ids) == 2 * (4 + 5) - 4 and len(st.interior) == 6
+    grid_stage(st)
+    assert not st.gaps and st.rows is None
+    assert frame_stage(st) is None and {st.rows, st.cols} == {4, 5} and len(st.frame.cycle) == 14
+    fill_stage(st, None)
+    assert len(st.cells) == 20
+    elimination_stage(st)
+    asm = finish_stage(st)
+    assert asm.complete and score(asm.solution, small_synth.truth, truth_dir=tmp_path).perfect
+
+
+@pytest.mark.parametrize("make", [lambda: BeamConfig(kbest=0), lambda: BeamConfig(loop_weight=float("nan")),
+                                  lambda: MatchConfig(top_k=0), lambda: AssemblyConfig(loop_closure="maybe")])
+def test_configs_check_their_own_values(make):
+    with pytest.raises(ValueError):
+        make()

@@ -218,7 +218,7 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
                    rows: int | None = None, cols: int | None = None, n_total: int | None = None) -> Frame:
     """Order the frame pieces; the result starts at a corner beginning a top row of ``cols`` pieces."""
     if len(frame) < 4 or len(corners) != 4:
-        hint = "" if rows and cols else "; with pieces missing, give the grid (--rows and --cols)"
+        hint = "" if rows and cols else "; with pieces missing, give the grid (rows and cols)"
         raise ValueError(f"need 4 corner pieces and a frame round them, found {len(corners)} corners "
                          f"among {len(frame)} frame pieces{hint}")
     M = frame_costs(frame, cost)

@@ -23,6 +23,12 @@ from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, faci
 
 @dataclass(frozen=True)
 class BeamConfig:
+    """The beam search of the interior (II-C).
+
+    ``kbest`` is the user's (the paper's KBEST: partial solutions kept per cell); the rest are constants
+    tuned by measurement on the synthetic and real sets.
+    """
+
     kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
     per_side: int = 40    # at most this many candidate mates taken from each placed neighbour's side,
     per_side_min: int = 10  # at least this many,
@@ -32,6 +38,17 @@ class BeamConfig:
     empty_penalty: float = 4.0  # cost of an adjacency with an empty cell, in median best scores
     loop_weight: float = 1.5    # weight of the loop-closure error of each closed 2 x 2 block; 0: off
     loop_cap: float = 3.0       # a block's error counts at most this many empty adjacencies
+
+    def __post_init__(self) -> None:
+        for name in ("kbest", "per_side", "per_side_min"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise ValueError(f"BeamConfig.{name} must be a whole number of at least 1, got {getattr(self, name)!r}")
+        if not self.spare_skips >= 0:
+            raise ValueError(f"BeamConfig.spare_skips must be 0 or more, got {self.spare_skips!r}")
+        for name in ("per_side_ratio", "empty_penalty", "loop_weight", "loop_cap"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"BeamConfig.{name} must be a finite number of at least 0, got {v!r}")
 
 
 class _State:
@@ -203,28 +220,27 @@ def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior:
     return beam_fill(frame_cells, order, lambda cell: any_turn, cost, cand, cfg, progress)
 
 
-def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
-              cost: PairCost, cand: Candidates, cfg: BeamConfig = BeamConfig(), progress=None
-              ) -> tuple[dict[tuple[int, int], tuple[int, int]], float]:
-    """Fill ``order``'s cells, in that order, by a beam search keeping the KBEST partial solutions.
+@dataclass(eq=False)
+class _Search:
+    """What every step of :func:`beam_fill` reads: the cells, the pieces, the costs and their caches."""
 
-    Parameters
-    ----------
-    fixed : dict
-        (row, col) -> (piece, orientation) placed beforehand (the frame).
-    order : list of (row, col)
-        Cells to fill; each should have a placed neighbour to its left or above
-        when it comes (row-major order from a placed frame or corner).
-    allowed : callable
-        ``allowed(cell)`` -> dict piece -> orientations the piece may take in
-        that cell (frame cells take frame pieces with their flat sides out).
+    fixed: dict
+    order: list
+    allowed: object
+    cost: PairCost
+    cfg: BeamConfig
+    bit: dict                  # piece -> its bit in a partial solution's mask of used pieces
+    mates: object              # (piece, side) -> its candidate mates among the pool
+    free_cells: int            # cells a partial solution may leave empty
+    empty_cost: float          # an adjacency with an empty cell
+    unit: float                # the loop closure's unit
+    rank: dict                 # cell -> its place in the order
+    in_grid: set
+    feedback: bool             # the verification loop has ruled matings in or out
+    loop_cache: dict
 
-    Returns
-    -------
-    (cells, cost)
-        All placements (``fixed`` included) of the best full solution and the
-        cost of what it added.
-    """
+
+def _search(fixed, order, allowed, cost: PairCost, cand: Candidates, cfg: BeamConfig) -> _Search:
     t = cand.table
     index = {(int(p), int(s)): i for i, (p, s) in enumerate(zip(t.piece, t.side))}
     pool = sorted({p for cell in order for p in allowed(cell)})
@@ -246,77 +262,125 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     # Every grid adjacency is counted once, when the later of its two cells is decided: the
     # mating's score when both hold a piece, else ``empty_cost``.  So partial solutions with and
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
-    empty_cost = cfg.empty_penalty * cost.median_best
-    unit = loop_unit(cost) if cfg.loop_weight else 1.0
-    loop_cache: dict = {}
+    return _Search(fixed, order, allowed, cost, cfg, bit, mates, free_cells, cfg.empty_penalty * cost.median_best,
+                   loop_unit(cost) if cfg.loop_weight else 1.0, {cell: k for k, cell in enumerate(order)},
+                   set(order) | set(fixed), bool(cost.overrides or cost.confirmed), {})
 
-    rank = {cell: k for k, cell in enumerate(order)}
-    in_grid = set(order) | set(fixed)
-    feedback = bool(cost.overrides or cost.confirmed)
+
+def _around(sx: _Search, step: int, cell) -> tuple[list, tuple]:
+    """The neighbours of ``cell`` decided before it, and the 2 x 2 blocks it closes (three other cells decided)."""
+    r, c = cell
+
+    def decided_before(x):
+        return x in sx.in_grid and (x in sx.fixed or sx.rank.get(x, step) < step)
+
+    decided = [(r + dr, c + dc) for dr, dc in STEP.values() if decided_before((r + dr, c + dc))]
+    blocks = tuple((dr, dc) for dr, dc in _DIAGONALS
+                   if all(decided_before(x) for x in ((r, c + dc), (r + dr, c), (r + dr, c + dc)))
+                   ) if sx.cfg.loop_weight else ()
+    return decided, blocks
+
+
+def _candidates(sx: _Search, st: _State, around, ok) -> list[tuple[int, int]]:
+    """(piece, orientation) among the left neighbour's mates, then the upper one's, unused and allowed here."""
+    seen = set()
+    cands = []
+    for direction, facing_side in around:
+        if direction not in (LEFT, TOP):
+            continue
+        for pid, side in sx.mates(facing_side):
+            o = (side - direction) % 4  # that side must face the neighbour
+            if pid in ok and o in ok[pid] and not st.used & sx.bit[pid] and (pid, o) not in seen:
+                seen.add((pid, o))
+                cands.append((pid, o))
+    return cands
+
+
+def _expand(sx: _Search, st: _State, cell, ok, decided, blocks, expanded: list) -> None:
+    """Every way ``st`` can go on at ``cell``, with a lower bound of its cost, appended to ``expanded``."""
+    placed = _lookup(st, sx.fixed, sx.rank)
+    n_empty = sum(placed(nb) is None for nb in decided)
+    around = placed_neighbours(placed, cell)
+    base = st.cost + sx.empty_cost * n_empty
+    scored = [(cost_against(sx.cost, around, pid, o), pid, o) for pid, o in _candidates(sx, st, around, ok)]
+    if not scored or (sx.feedback and min(x[0] for x in scored) >= BIG):
+        # No candidate among the neighbours' best mates, or (with verification feedback) all of them
+        # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
+        # (measured on the 104s) for states that are wrong anyway.
+        scored = [(cost_against(sx.cost, around, p, o), p, o)
+                  for p, turns in ok.items() if not st.used & sx.bit[p] for o in turns]
+    for mating_cost, pid, o in scored:
+        # The loop closure comes later, for the few that may still make the beam (it only adds).
+        expanded.append((base + mating_cost, st, pid, o, placed if blocks and mating_cost < BIG else None))
+    if st.skips < sx.free_cells:
+        expanded.append((st.cost + sx.empty_cost * (max(1, len(decided)) + sx.cfg.loop_weight * len(blocks)),
+                         st, None, None, None))
+
+
+def _keep_kbest(sx: _Search, expanded: list, cell, blocks, step: int) -> list[_State]:
+    """The KBEST cheapest expansions, the loop closure added to those that may still make it."""
+    cfg = sx.cfg
+    expanded.sort(key=lambda e: e[0])
+    kept: list = []  # max-heap by cost (negated) of the KBEST best so far
+    for k, (lower, st, pid, o, placed) in enumerate(expanded):
+        if len(kept) >= cfg.kbest and lower >= -kept[0][0]:
+            break  # sorted by a lower bound: nothing later can enter
+        total = lower
+        if placed is not None:
+            # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
+            # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
+            # (a cap of one empty adjacency lost --similar seed 1).
+            err, n_open = loop_closure(placed, sx.cost, cell, pid, o, blocks,
+                                       cfg.loop_cap * sx.empty_cost / sx.unit, sx.loop_cache)
+            total += cfg.loop_weight * (err * sx.unit + sx.empty_cost * n_open)
+        item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
+        if len(kept) < cfg.kbest:
+            heapq.heappush(kept, item)
+        elif total < -kept[0][0]:
+            heapq.heapreplace(kept, item)
+    kept.sort(key=lambda e: (-e[0], -e[1]))
+    return [_State(-neg, st.used | sx.bit[pid] if pid is not None else st.used, st, cell, pid, o,
+                   st.skips + (pid is None), step) for neg, _, st, pid, o in kept]
+
+
+def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
+              cost: PairCost, cand: Candidates, cfg: BeamConfig = BeamConfig(), progress=None
+              ) -> tuple[dict[tuple[int, int], tuple[int, int]], float]:
+    """Fill ``order``'s cells, in that order, by a beam search keeping the KBEST partial solutions (II-C).
+
+    Parameters
+    ----------
+    fixed : dict
+        (row, col) -> (piece, orientation) placed beforehand (the frame).
+    order : list of (row, col)
+        Cells to fill; each should have a placed neighbour to its left or above
+        when it comes (row-major order from a placed frame or corner).
+    allowed : callable
+        ``allowed(cell)`` -> dict piece -> orientations the piece may take in
+        that cell (frame cells take frame pieces with their flat sides out).
+    cost, cand
+        The pair costs and the matching stage's candidates.
+    cfg : BeamConfig
+    progress : callable, optional
+        ``progress(done, total)`` after each cell.
+
+    Returns
+    -------
+    (cells, cost)
+        All placements (``fixed`` included) of the best full solution and the
+        cost of what it added.
+    """
+    sx = _search(fixed, order, allowed, cost, cand, cfg)
     beam = [_State(0.0, 0, None, None, None, None)]
     for step, cell in enumerate(order):
-        r, c = cell
         ok = allowed(cell)
-        def decided_before(x):
-            return x in in_grid and (x in fixed or rank.get(x, step) < step)
-
-        decided = [(r + dr, c + dc) for dr, dc in STEP.values() if decided_before((r + dr, c + dc))]
-        # The 2 x 2 blocks this cell closes (its three other cells decided), each counted once as well.
-        blocks = tuple((dr, dc) for dr, dc in _DIAGONALS
-                       if all(decided_before(x) for x in ((r, c + dc), (r + dr, c), (r + dr, c + dc)))
-                       ) if cfg.loop_weight else ()
-        expanded = []
+        decided, blocks = _around(sx, step, cell)
+        expanded: list = []
         for st in beam:
-            placed = _lookup(st, fixed, rank)
-            n_empty = sum(placed(nb) is None for nb in decided)
-            seen = set()
-            cands = []
-            around = placed_neighbours(placed, cell)
-            for direction, facing_side in around:   # the left neighbour's mates, then the upper one's
-                if direction not in (LEFT, TOP):
-                    continue
-                for pid, side in mates(facing_side):
-                    o = (side - direction) % 4  # that side must face the neighbour
-                    if pid in ok and o in ok[pid] and not st.used & bit[pid] and (pid, o) not in seen:
-                        seen.add((pid, o))
-                        cands.append((pid, o))
-            base = st.cost + empty_cost * n_empty
-            scored = [(cost_against(cost, around, pid, o), pid, o) for pid, o in cands]
-            if not scored or (feedback and min(x[0] for x in scored) >= BIG):
-                # No candidate among the neighbours' best mates, or (with verification feedback) all of them
-                # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
-                # (measured on the 104s) for states that are wrong anyway.
-                scored = [(cost_against(cost, around, p, o), p, o)
-                          for p, turns in ok.items() if not st.used & bit[p] for o in turns]
-            for mating_cost, pid, o in scored:
-                # The loop closure comes later, for the few that may still make the beam (it only adds).
-                expanded.append((base + mating_cost, st, pid, o, placed if blocks and mating_cost < BIG else None))
-            if st.skips < free_cells:
-                expanded.append((st.cost + empty_cost * (max(1, len(decided)) + cfg.loop_weight * len(blocks)),
-                                 st, None, None, None))
+            _expand(sx, st, cell, ok, decided, blocks, expanded)
         if not expanded:
             break
-        expanded.sort(key=lambda e: e[0])
-        kept: list = []  # max-heap by cost (negated) of the KBEST best so far
-        for k, (lower, st, pid, o, placed) in enumerate(expanded):
-            if len(kept) >= cfg.kbest and lower >= -kept[0][0]:
-                break  # sorted by a lower bound: nothing later can enter
-            total = lower
-            if placed is not None:
-                # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
-                # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
-                # (a cap of one empty adjacency lost --similar seed 1).
-                err, n_open = loop_closure(placed, cost, cell, pid, o, blocks, cfg.loop_cap * empty_cost / unit,
-                                           loop_cache)
-                total += cfg.loop_weight * (err * unit + empty_cost * n_open)
-            item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
-            if len(kept) < cfg.kbest:
-                heapq.heappush(kept, item)
-            elif total < -kept[0][0]:
-                heapq.heapreplace(kept, item)
-        kept.sort(key=lambda e: (-e[0], -e[1]))
-        beam = [_State(-neg, st.used | bit[pid] if pid is not None else st.used, st, cell, pid, o,
-                       st.skips + (pid is None), step) for neg, _, st, pid, o in kept]
+        beam = _keep_kbest(sx, expanded, cell, blocks, step)
         if progress:
             progress(step + 1, len(order))
     best = beam[0]

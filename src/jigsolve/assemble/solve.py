@@ -171,168 +171,257 @@ class Assembly:
     cells: dict | None = None  # (row, col) -> (piece, orientation)
 
 
-def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
-             rejected: tuple = (), stats: dict | None = None,
-             matching: tuple[Candidates, PairCost] | None = None) -> Assembly:
-    """Solve one puzzle from its pieces: match all sides, the frame by ATSP, the interior by beam search, poses.
+@dataclass(eq=False)
+class AssemblyState:
+    """What the stages of :func:`assemble` hand on to each other, in the order they fill it in."""
 
-    Pieces that cannot be placed are listed in ``unplaced`` with the reason;
-    ``complete`` is True when every cell of the grid is filled and no piece
-    is left over.  ``matching`` passes the candidates and a cost (with the
-    verification loop's feedback in it) from an earlier call instead of
-    matching again.
-    """
-    timings: dict[str, float] = {}
-    messages: list[str] = []
-    t0 = time.perf_counter()
-    repaired: list[dict] = []
+    pieces: list[Piece]
+    cfg: "AssemblyConfig"
+    rejected: tuple
+    stats: dict | None
+    messages: list[str] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    unplaced: list[dict] = field(default_factory=list)
+    repaired: list[dict] = field(default_factory=list)
+    cand: Candidates | None = None
+    cost: PairCost | None = None
+    flats: dict = field(default_factory=dict)        # piece -> its flat sides
+    corners: set = field(default_factory=set)
+    frame_ids: list[int] = field(default_factory=list)
+    interior: list[int] = field(default_factory=list)
+    rows: int | None = None
+    cols: int | None = None
+    first: Frame | None = None   # the frame cycle, when it was needed before the frame stage
+    frame: Frame | None = None
+    gaps: bool = False           # pieces missing from the frame: frame and interior filled together
+    loops: bool = False          # the loop closure on
+    beam_cfg: BeamConfig | None = None
+    cells: dict = field(default_factory=dict)        # (row, col) -> (piece, orientation)
+    frame_cells: dict = field(default_factory=dict)
+    beam_cost: float = 0.0
+    whole_grid: dict | None = None
+
+
+def match_stage(st: AssemblyState, workers: int, matching) -> None:
+    """All pairs of sides scored (II-B 7); pieces whose sides match nothing get their breakpoints repaired."""
+    cfg = st.cfg
     if matching is None:
-        cand = all_pairs(pieces, cfg.match, workers=workers)
-        pieces, repaired = repair_breakpoints(list(pieces), cand, cfg.match, cfg.breakpoints)
-        if repaired:
-            cand = all_pairs(pieces, cfg.match, workers=workers)
-            messages.append("breakpoints moved on " + ", ".join(
+        cand = all_pairs(st.pieces, cfg.match, workers=workers)
+        st.pieces, st.repaired = repair_breakpoints(list(st.pieces), cand, cfg.match, cfg.breakpoints)
+        if st.repaired:
+            cand = all_pairs(st.pieces, cfg.match, workers=workers)
+            st.messages.append("breakpoints moved on " + ", ".join(
                 f"piece {r['piece']} (its sides' best matings {r['before']:g} -> {r['after']:g} x the median)"
-                for r in repaired))
-        cost = PairCost(pieces, cand)
+                for r in st.repaired))
+        st.cand, st.cost = cand, PairCost(st.pieces, cand)
     else:
-        cand, cost = matching
-    by_id = {p.id: p for p in pieces}
-    timings["match"] = time.perf_counter() - t0
-    flats = {p.id: cost.flats(p.id) for p in pieces}
-    corners = {p for p, f in flats.items() if len(f) == 2}
-    frame_ids = [p for p, f in flats.items() if f]
-    interior = [p for p, f in flats.items() if not f]
-    unplaced: list[dict] = []
-    t0 = time.perf_counter()
-    R, C = cfg.rows, cfg.cols
-    first = None   # the frame cycle, when it is needed before the frame stage (kept for it)
-    if not (R and C) and len(corners) == 4 and grid_from_counts(len(frame_ids), len(pieces)) is None:
+        st.cand, st.cost = matching
+    st.flats = {p.id: st.cost.flats(p.id) for p in st.pieces}
+    st.corners = {p for p, f in st.flats.items() if len(f) == 2}
+    st.frame_ids = [p for p, f in st.flats.items() if f]
+    st.interior = [p for p, f in st.flats.items() if not f]
+
+
+def grid_stage(st: AssemblyState) -> None:
+    """The grid: given, or from a frame whose longer runs make one of exactly the pieces; loop closure or not."""
+    cfg, n = st.cfg, len(st.pieces)
+    st.rows, st.cols = cfg.rows, cfg.cols
+    if not (st.rows and st.cols) and len(st.corners) == 4 and grid_from_counts(len(st.frame_ids), n) is None:
         try:
-            first = assemble_frame(list(frame_ids), corners, cost, cfg.frame, n_total=len(pieces))
+            st.first = assemble_frame(list(st.frame_ids), st.corners, st.cost, cfg.frame, n_total=n)
         except ValueError:
-            first = None   # the frame stage says why
-        guess = _grid_from_longer_runs(first.runs, len(pieces)) if first is not None else None
+            st.first = None   # the frame stage says why
+        guess = _grid_from_longer_runs(st.first.runs, n) if st.first is not None else None
         if guess is not None:
-            R, C = guess
-            messages.append(f"{len(frame_ids)} frame pieces fit no grid of {len(pieces)} pieces, but the frame's "
-                            f"longer runs make {R} x {C} = {len(pieces)}: frame pieces were taken for interior "
-                            "ones, so frame and interior are filled together")
-    gaps = bool(R and C and (len(corners) < 4 or len(frame_ids) < 2 * (R + C) - 4))
+            st.rows, st.cols = guess
+            st.messages.append(f"{len(st.frame_ids)} frame pieces fit no grid of {n} pieces, but the frame's "
+                               f"longer runs make {st.rows} x {st.cols} = {n}: frame pieces were taken for "
+                               "interior ones, so frame and interior are filled together")
+    R, C = st.rows, st.cols
+    st.gaps = bool(R and C and (len(st.corners) < 4 or len(st.frame_ids) < 2 * (R + C) - 4))
     # With pieces missing from the frame "auto" leaves the loop closure off: many sides then have no mate,
     # which lowers the mutual-best fraction without the shapes being alike, and measured, the loops lost
     # present pieces there (6 x 8 with 15 missing, seed 2: 9 of 33 in place against 24 without; the real
     # sets with pieces missing came out the same either way).
-    mutual = cost.mutual_fraction
-    loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below and not gaps)
-    beam_cfg = cfg.beam if loops else replace(cfg.beam, loop_weight=0.0)
-    frame = None
-    if not gaps:
-        try:
-            frame = _frame_cycle(frame_ids, corners, cost, cfg, len(pieces), unplaced, messages, first)
-        except ValueError as e:
-            messages.append(f"no frame: {e}")
-            sol = Solution((), tuple(pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in pieces),
-                           tuple(rejected), {**(stats or {}), "assembly": {"timings": timings}})
-            return Assembly(sol, None, False, messages, timings)
-        R, C = frame.rows, frame.cols
-        if not (cfg.rows and cfg.cols) and not 0.8 <= R * C / len(pieces) <= 1.25:
-            # The runs between the corners set the grid; far from the piece count, some corner is no corner
-            # (animals-513: a 13 x 13 grid for 513 pieces).
-            messages.append(f"the frame's corners make a {R} x {C} grid, {R * C} cells for {len(pieces)} pieces: "
-                            "some corner pieces are probably wrong; give the grid with --rows and --cols")
-    timings["frame"] = time.perf_counter() - t0
+    mutual = st.cost.mutual_fraction
+    st.loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below
+                                            and not st.gaps)
+    st.beam_cfg = cfg.beam if st.loops else replace(cfg.beam, loop_weight=0.0)
+
+
+def frame_stage(st: AssemblyState) -> Assembly | None:
+    """The frame cycle (II-C, an asymmetric TSP) and the grid its runs give; an Assembly when there is none."""
+    if st.gaps:
+        return None
+    cfg, n = st.cfg, len(st.pieces)
+    try:
+        st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first)
+    except ValueError as e:
+        st.messages.append(f"no frame: {e}")
+        sol = Solution((), tuple(st.pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in st.pieces),
+                       tuple(st.rejected), {**(st.stats or {}), "assembly": {"timings": st.timings}})
+        return Assembly(sol, None, False, st.messages, st.timings)
+    st.rows, st.cols = R, C = st.frame.rows, st.frame.cols
+    if not (cfg.rows and cfg.cols) and not 0.8 <= R * C / n <= 1.25:
+        # The runs between the corners set the grid; far from the piece count, some corner is no corner
+        # (animals-513: a 13 x 13 grid for 513 pieces).
+        st.messages.append(f"the frame's corners make a {R} x {C} grid, {R * C} cells for {n} pieces: "
+                           "some corner pieces are probably wrong; give the grid with rows and cols")
+    return None
+
+
+def fill_stage(st: AssemblyState, progress) -> None:
+    """The interior by the beam search keeping KBEST partial solutions (II-C), or the whole grid with gaps."""
+    R, C = st.rows, st.cols
     seq = frame_cell_sequence(R, C)
-    if (R - 2) * (C - 2) != len(interior):
-        messages.append(f"{len(interior)} interior pieces for {(R - 2) * (C - 2)} interior cells of {R} x {C}")
-    t0 = time.perf_counter()
-    if gaps:
+    if (R - 2) * (C - 2) != len(st.interior):
+        st.messages.append(f"{len(st.interior)} interior pieces for {(R - 2) * (C - 2)} interior cells of {R} x {C}")
+    if st.gaps:
         # Frame pieces missing: with gaps, the frame's runs could slide along it, so the frame
         # alone cannot be trusted.  Fill the whole grid at once instead, frame pieces (flat sides
         # out) in frame cells, so that the interior pins the frame down as it goes.
-        messages.append(f"{len(seq) - len(frame_ids)} of {len(seq)} frame cells have no piece: "
-                        "frame and interior are filled together")
-        cells, beam_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand, beam_cfg, progress,
-                                           zigzag=False)
-        frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
+        st.messages.append(f"{len(seq) - len(st.frame_ids)} of {len(seq)} frame cells have no piece: "
+                           "frame and interior are filled together")
+        st.cells, st.beam_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
+                                                 st.beam_cfg, progress, zigzag=False)
+        st.frame_cells = {cell: st.cells[cell] for cell, _ in seq if cell in st.cells}
     else:
+        frame = st.frame
         if len(seq) != len(frame.cycle):
-            messages.append(f"the frame has {len(frame.cycle)} pieces, a {R} x {C} grid needs {len(seq)}")
-        frame_cells = {cell: (pid, frame_orientation(flats[pid], outward))
-                       for (cell, outward), pid in zip(seq, frame.cycle)}
+            st.messages.append(f"the frame has {len(frame.cycle)} pieces, a {R} x {C} grid needs {len(seq)}")
+        st.frame_cells = {cell: (pid, frame_orientation(st.flats[pid], outward))
+                          for (cell, outward), pid in zip(seq, frame.cycle)}
         for pid in frame.cycle[len(seq):]:
-            unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
+            st.unplaced.append({"piece": pid, "reason": "frame piece left over by the frame cycle"})
         in_cycle = set(frame.cycle)
-        for pid in frame_ids:
-            if pid not in in_cycle and all(u["piece"] != pid for u in unplaced):
-                unplaced.append({"piece": pid, "reason": f"frame piece left out: the {R} x {C} frame is cheaper "
-                                 "without it (a piece of another puzzle?)"})
-        cells, beam_cost = fill_interior(frame_cells, interior, R, C, cost, cand, beam_cfg, progress)
-    cells, swaps = repair_by_swaps(cells, cost, set(frame_cells)) if cfg.repair else (cells, 0)
+        for pid in st.frame_ids:
+            if pid not in in_cycle and all(u["piece"] != pid for u in st.unplaced):
+                st.unplaced.append({"piece": pid, "reason": f"frame piece left out: the {R} x {C} frame is cheaper "
+                                    "without it (a piece of another puzzle?)"})
+        st.cells, st.beam_cost = fill_interior(st.frame_cells, st.interior, R, C, st.cost, st.cand, st.beam_cfg,
+                                               progress)
+    st.cells, swaps = repair_by_swaps(st.cells, st.cost, set(st.frame_cells)) if st.cfg.repair else (st.cells, 0)
     if swaps:
-        messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
-    whole_grid = None
-    if (not gaps and loops and cfg.whole_grid_kbest and len(pieces) <= cfg.whole_grid_limit and frame_ids
-            and interior):
-        other, other_cost = whole_grid_beam(R, C, frame_ids, interior, flats, cost, cand,
-                                            replace(beam_cfg, kbest=cfg.whole_grid_kbest), progress)
-        other, _ = repair_by_swaps(other, cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
-        mine, theirs = grid_cost(cells, cost, beam_cfg), grid_cost(other, cost, beam_cfg)
-        whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
-                      # the same answer found both ways (often turned half round) keeps the frame-first one
-                      "kept": bool(len(other) >= len(cells) and theirs < mine * (1.0 - 1e-6))}
-        if whole_grid["kept"]:
-            messages.append(f"frame and interior filled together (KBEST {cfg.whole_grid_kbest}) cost "
-                            f"{theirs:.4f} against {mine:.4f} frame first: kept")
-            cells, beam_cost = other, other_cost
-            frame_cells = {cell: cells[cell] for cell, _ in seq if cell in cells}
-            placed_now = {pid for pid, _ in cells.values()}
-            unplaced = [u for u in unplaced if u["piece"] not in placed_now]
-            for pid in frame_ids:
-                if pid not in placed_now and all(u["piece"] != pid for u in unplaced):
-                    unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
-    timings["interior"] = time.perf_counter() - t0
-    # Empty cells left by the beam take the pieces left over (those set aside from the frame
-    # too), the cheapest first: by elimination a wrongly classed piece still finds its cell.
+        st.messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
+
+
+def whole_grid_stage(st: AssemblyState, progress) -> None:
+    """For ambiguous shapes, also fill frame and interior together and keep the cheaper grid."""
+    cfg, R, C = st.cfg, st.rows, st.cols
+    if not (not st.gaps and st.loops and cfg.whole_grid_kbest and len(st.pieces) <= cfg.whole_grid_limit
+            and st.frame_ids and st.interior):
+        return
+    seq = frame_cell_sequence(R, C)
+    other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
+                                        replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress)
+    other, _ = repair_by_swaps(other, st.cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
+    mine, theirs = grid_cost(st.cells, st.cost, st.beam_cfg), grid_cost(other, st.cost, st.beam_cfg)
+    st.whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
+                     # the same answer found both ways (often turned half round) keeps the frame-first one
+                     "kept": bool(len(other) >= len(st.cells) and theirs < mine * (1.0 - 1e-6))}
+    if not st.whole_grid["kept"]:
+        return
+    st.messages.append(f"frame and interior filled together (KBEST {cfg.whole_grid_kbest}) cost "
+                       f"{theirs:.4f} against {mine:.4f} frame first: kept")
+    st.cells, st.beam_cost = other, other_cost
+    st.frame_cells = {cell: st.cells[cell] for cell, _ in seq if cell in st.cells}
+    placed_now = {pid for pid, _ in st.cells.values()}
+    st.unplaced = [u for u in st.unplaced if u["piece"] not in placed_now]
+    for pid in st.frame_ids:
+        if pid not in placed_now and all(u["piece"] != pid for u in st.unplaced):
+            st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
+
+
+def elimination_stage(st: AssemblyState) -> None:
+    """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell."""
+    cells = st.cells
     placed_ids = {pid for pid, _ in cells.values()}
-    empty_cells = [(r, c) for r in range(R) for c in range(C) if (r, c) not in cells]
-    left = [pid for pid in interior if pid not in placed_ids] + [u["piece"] for u in unplaced]
+    empty_cells = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in cells]
+    left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
     while empty_cells and left:
-        best = min(((neighbour_cost(cells.get, cost, cell, pid, o), cell, pid, o)
+        best = min(((neighbour_cost(cells.get, st.cost, cell, pid, o), cell, pid, o)
                     for cell in empty_cells for pid in left for o in range(4)), key=lambda x: x[0])
         _, cell, pid, o = best
         cells[cell] = (pid, o)
         empty_cells.remove(cell)
         left.remove(pid)
-        messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
-    unplaced = [u for u in unplaced if u["piece"] in left]
+        st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
+    st.unplaced = [u for u in st.unplaced if u["piece"] in left]
     placed_ids = {pid for pid, _ in cells.values()}
-    for pid in interior:
+    for pid in st.interior:
         if pid not in placed_ids:
-            unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
+            st.unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
+
+
+def finish_stage(st: AssemblyState) -> Assembly:
+    """Poses fitted to the cells, the checks (empty cells, impossible matings) and the solution."""
+    R, C, cells, cost, frame = st.rows, st.cols, st.cells, st.cost, st.frame
     t0 = time.perf_counter()
-    pitch = grid_pitch(pieces)
-    transforms = fit_poses(cells, by_id, pitch)
+    pitch = grid_pitch(st.pieces)
+    transforms = fit_poses(cells, {p.id: p for p in st.pieces}, pitch)
     placements = tuple(Placement(pid, r, c, transforms[pid]) for (r, c), (pid, o) in sorted(cells.items()))
-    timings["pose"] = time.perf_counter() - t0
+    st.timings["pose"] = time.perf_counter() - t0
     empty = R * C - len(cells)
     if empty:
-        messages.append(f"{empty} of {R * C} cells left empty")
+        st.messages.append(f"{empty} of {R * C} cells left empty")
     impossible = count_big(cells, cost)
     if impossible:
-        messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a flat "
-                        "side inside): the solution is wrong there")
-    complete = not unplaced and not empty and not impossible
+        st.messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a "
+                           "flat side inside): the solution is wrong there")
+    complete = not st.unplaced and not empty and not impossible
+    cand = st.cand
     info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact if frame else None,
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
-            "interior_cost": round(beam_cost, 6),
+            "interior_cost": round(st.beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
-            "grid_cost": round(grid_cost(cells, cost, beam_cfg), 6), "whole_grid": whole_grid,
-            "mutual_best_fraction": round(mutual, 4), "loop_closure": loops, "picture": cand.picture,
-            "breakpoints_repaired": repaired,
+            "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
+            "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
+            "breakpoints_repaired": st.repaired,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "either_kind_sides": int(cand.table.either.sum()),
-            "timings": {k: round(v, 3) for k, v in timings.items()}}
-    sol = Solution((PuzzleSolution(R, C, placements),), tuple(pieces), tuple(unplaced), tuple(rejected),
-                   {**(stats or {}), "assembly": info})
-    return Assembly(sol, frame, complete, messages, timings, cells)
+            "timings": {k: round(v, 3) for k, v in st.timings.items()}}
+    sol = Solution((PuzzleSolution(R, C, placements),), tuple(st.pieces), tuple(st.unplaced), tuple(st.rejected),
+                   {**(st.stats or {}), "assembly": info})
+    return Assembly(sol, frame, complete, st.messages, st.timings, cells)
+
+
+def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
+             rejected: tuple = (), stats: dict | None = None,
+             matching: tuple[Candidates, PairCost] | None = None) -> Assembly:
+    """Solve one puzzle from its pieces: match all sides, the frame by ATSP, the interior by beam search, poses.
+
+    Parameters
+    ----------
+    pieces : list of Piece
+    cfg : AssemblyConfig
+    workers : int
+        Threads matching the sides.
+    progress : callable, optional
+        ``progress(done, total)`` as the beam fills the cells.
+    rejected, stats
+        Carried into the solution (the vision stage's).
+    matching : (Candidates, PairCost), optional
+        From an earlier call, with the verification loop's feedback in the cost, instead of matching again.
+
+    Returns
+    -------
+    Assembly
+        Pieces that cannot be placed are listed in ``unplaced`` with the reason; ``complete`` is True when
+        every cell of the grid is filled and no piece is left over.
+    """
+    st = AssemblyState(list(pieces), cfg, rejected, stats)
+    t0 = time.perf_counter()
+    match_stage(st, workers, matching)
+    st.timings["match"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    grid_stage(st)
+    failed = frame_stage(st)
+    if failed is not None:
+        return failed
+    st.timings["frame"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fill_stage(st, progress)
+    whole_grid_stage(st, progress)
+    st.timings["interior"] = time.perf_counter() - t0
+    elimination_stage(st)
+    return finish_stage(st)

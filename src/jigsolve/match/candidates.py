@@ -27,12 +27,20 @@ from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, 
 
 @dataclass(frozen=True)
 class MatchConfig:
+    """Local matching (II-B 7): ``slack`` and ``top_k`` are the user's, ``chunk`` and ``dense_limit`` tuning."""
+
     slack: int = 0             # samples left out at each end of a side; see side_score
     top_k: int = 40            # candidates kept per side (the beam takes up to 40 on ambiguous sides)
     chunk: int = 512           # tabs per work unit
     dense_limit: int = 6000    # keep the dense matrix when tabs x blanks is at most this squared
     prefilter: PrefilterConfig = field(default_factory=PrefilterConfig)
     picture: PictureConfig = field(default_factory=PictureConfig)
+
+    def __post_init__(self) -> None:
+        for name, lo in (("slack", 0), ("top_k", 1), ("chunk", 1), ("dense_limit", 1)):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= lo):
+                raise ValueError(f"MatchConfig.{name} must be a whole number of at least {lo}, got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
