@@ -27,7 +27,8 @@ from jigsolve.robot.experiments import SweepConfig
 from jigsolve.robot.scene import SceneConfig
 from jigsolve.score import match_pieces, score
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
-from jigsolve.verify import LoopConfig, OracleVerifier, RobotVerifier, verification_loop
+from jigsolve.robot.verifier import RobotVerifier
+from jigsolve.verify import LoopConfig, OracleVerifier, verification_loop
 from jigsolve.vision import collect_inputs, extract_pieces
 
 OUT = Path(__file__).resolve().parents[1] / "bench-out" / "verify"

@@ -27,7 +27,7 @@ from jigsolve.score import match_pieces
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.synth.scan import apply_pose
 from jigsolve.vision import VisionConfig, collect_inputs, extract_pieces
-from jigsolve.vision.evaluate import vision_accuracy
+from jigsolve.evaluate import vision_accuracy
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"

@@ -6,7 +6,7 @@ import pytest
 
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import VisionConfig, collect_inputs, extract_pieces
-from jigsolve.vision.evaluate import vision_accuracy
+from jigsolve.evaluate import vision_accuracy
 
 
 @pytest.fixture(scope="module")

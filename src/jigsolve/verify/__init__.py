@@ -1,8 +1,11 @@
-"""Verification of matings and the feedback loop (Burdea & Wolfson, Fig. 1)."""
+"""Verification of matings and the feedback loop (Burdea & Wolfson, Fig. 1).
+
+The robot's verifier lives in :mod:`jigsolve.robot.verifier`: robot uses verify, never the reverse.
+"""
 
 from .loop import LoopConfig, LoopResult, LoopRound, solution_matings, verification_loop
 from .protocol import Mating, Verdict, Verifier
-from .verifiers import OracleVerifier, RobotVerifier
+from .verifiers import OracleVerifier
 
-__all__ = ["LoopConfig", "LoopResult", "LoopRound", "Mating", "OracleVerifier", "RobotVerifier", "Verdict",
+__all__ = ["LoopConfig", "LoopResult", "LoopRound", "Mating", "OracleVerifier", "Verdict",
            "Verifier", "solution_matings", "verification_loop"]

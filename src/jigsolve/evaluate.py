@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import Solution
-from ..score import match_pieces
+from .model import Solution
+from .score import match_pieces
 
 
 @dataclass(frozen=True)
