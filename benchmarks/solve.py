@@ -126,7 +126,8 @@ def main() -> None:
                 print(f"{name} seed {seed}: perfect {r['perfect']}, neighbour {r['neighbour_accuracy']}, "
                       f"{r['seconds_total']} s {r['seconds']}", flush=True)
             report[name] = {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs),
-                            "mean_neighbour_accuracy": round(float(np.mean([r["neighbour_accuracy"] for r in runs])), 4),
+                            "mean_neighbour_accuracy": round(float(np.mean([r["neighbour_accuracy"]
+                                                                            for r in runs])), 4),
                             "heuristic_frame_as_good": sum(bool(r["heuristic_frame_as_good"]) for r in runs),
                             "max_seconds": max(r["seconds_total"] for r in runs), "details": runs}
             print(f"{name}: {report[name]['perfect']} of {len(runs)} perfect", flush=True)

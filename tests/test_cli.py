@@ -112,7 +112,8 @@ def test_match_from_scans_and_from_pieces_json(capsys, tmp_path):
     code, text, _ = _run(capsys, "match", str(scans), "--out", str(tmp_path / "m"), "--quiet", "--workers", "1")
     assert code == 0 and "9 pieces" in text
     d = json.loads((tmp_path / "m" / "candidates.json").read_text())
-    assert d["format"] == "jigsolve-candidates/1" and len(d["sides"]) == 24 and d["pairs"]  # 12 inner cuts, two sides each
+    # 12 inner cuts, two sides each
+    assert d["format"] == "jigsolve-candidates/1" and len(d["sides"]) == 24 and d["pairs"]
     # a plain card: the picture cue is checked and left out, with the reason; the side colours travel in pieces.json
     assert "picture cue not used (the colours do not tell" in text
     assert all(len(p["side_colours"]) == 4 for p in json.loads((tmp_path / "m" / "pieces.json").read_text())["pieces"])

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from jigsolve.cli import UsageError, build_parser
 from jigsolve.model import Piece, Placement, PuzzleSolution, Side, Solution, read_solution, write_solution
 
-SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 json_values = st.recursive(
     st.none() | st.booleans() | st.integers(-(2 ** 80), 2 ** 80) | st.floats(allow_nan=True, allow_infinity=True)

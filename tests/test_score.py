@@ -1,7 +1,6 @@
 import os
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
 from jigsolve.model import Placement, PuzzleSolution, Solution

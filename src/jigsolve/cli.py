@@ -15,7 +15,6 @@ import os
 import re
 import sys
 from pathlib import Path
-from urllib.parse import quote
 
 from . import __version__
 
@@ -560,19 +559,24 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--cols", type=int_in(1, 1000), default=13, help="columns of pieces (default: %(default)s)")
     g.add_argument("--seed", type=SEED, default=0, help="random seed; everything is reproducible from it")
     g.add_argument("--similar", action="store_true", help="nearly identical tabs (the paper's hard case)")
-    g.add_argument("--per-sheet", type=int_in(1, 1000), default=12, help="pieces per scanned image; 1 = one image per piece "
+    g.add_argument("--per-sheet", type=int_in(1, 1000), default=12,
+                   help="pieces per scanned image; 1 = one image per piece "
                    "(default: %(default)s)")
     g.add_argument("--background", default="black", help=f"background colour: {', '.join(BACKGROUNDS)} or #RRGGBB "
                    "(default: %(default)s)")
     g.add_argument("--picture", default="plain", choices=PICTURES, help="plain white pieces or a printed "
                    "scikit-image sample picture (default: %(default)s)")
-    g.add_argument("--px", type=float_in(40, 2000), default=250.0, help="pixels across a piece, i.e. a grid cell without its "
+    g.add_argument("--px", type=float_in(40, 2000), default=250.0,
+                   help="pixels across a piece, i.e. a grid cell without its "
                    "tabs (default: %(default)s)")
     g.add_argument("--back", action="store_true", help="scan the backs: mirrored outlines, plain grey card")
-    g.add_argument("--noise", type=float_in(0, 10), default=1.0, help="scale of blur, sensor noise, uneven lighting and JPEG "
+    g.add_argument("--noise", type=float_in(0, 10), default=1.0,
+                   help="scale of blur, sensor noise, uneven lighting and JPEG "
                    "artefacts; 0 = clean (default: %(default)s)")
-    g.add_argument("--puzzles", type=int_in(1, 50), default=1, help="mix this many different puzzles (default: %(default)s)")
-    g.add_argument("--cell-mm", type=float_in(0, 1000, lo_open=True), default=25.0, help="cell size in cut.svg, mm (default: %(default)s)")
+    g.add_argument("--puzzles", type=int_in(1, 50), default=1,
+                   help="mix this many different puzzles (default: %(default)s)")
+    g.add_argument("--cell-mm", type=float_in(0, 1000, lo_open=True), default=25.0,
+                   help="cell size in cut.svg, mm (default: %(default)s)")
     g.add_argument("--force", action="store_true", help="replace an earlier generated set in the output folder")
     g.add_argument("--workers", type=WORKERS, default=None, help="processes rendering sheets (default: all cores)")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -604,7 +608,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_vision_options(m, "match", "threads/processes (default: all cores)")
     m.add_argument("--slack", type=int_in(0, 16), default=0, help="samples left out at each end of a side, which may "
                    "then slide (default: %(default)s, measured best)")
-    m.add_argument("--top-k", type=int_in(1, 1000), default=None, help="candidates kept per side (default: as the solver keeps)")
+    m.add_argument("--top-k", type=int_in(1, 1000), default=None,
+                   help="candidates kept per side (default: as the solver keeps)")
     m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
                    "e.g. tcp://host:8786")
     _add_picture_option(m)
@@ -618,9 +623,11 @@ def build_parser() -> argparse.ArgumentParser:
                        "a partial one, 2 for unusable input.")
     v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
     _add_vision_options(v, "solved", "processes/threads (default: all cores)")
-    v.add_argument("--rows", type=int_in(2, MAX_GRID), default=None, help="rows of the puzzle (default: from the frame; give "
+    v.add_argument("--rows", type=int_in(2, MAX_GRID), default=None,
+                   help="rows of the puzzle (default: from the frame; give "
                    "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
-    v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None, help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None,
+                   help="columns of the puzzle (default: from the frame)")
     v.add_argument("--kbest", type=int_in(1, 100_000), default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
@@ -662,7 +669,8 @@ def build_parser() -> argparse.ArgumentParser:
     ra.add_argument("solution", metavar="SOLUTION.json", help="a solution written by jigsolve solve")
     ra.add_argument("--pieces", type=int_in(1, 1_000_000), default=None, help="only the first N pieces (default: all)")
     ra.add_argument("--out", default="robot_assembly.png", help="the drawing to write (default: %(default)s)")
-    ra.add_argument("--cell-mm", type=float_in(5, 200), default=25.0, help="size of a grid cell in mm (default: %(default)s)")
+    ra.add_argument("--cell-mm", type=float_in(5, 200), default=25.0,
+                    help="size of a grid cell in mm (default: %(default)s)")
     _add_strategy_option(ra)
     ra.add_argument("--seed", type=SEED, default=0, help="random seed of the robot errors (default: %(default)s)")
     ra.add_argument("--force", action="store_true", help="replace an existing picture")

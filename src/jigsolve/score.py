@@ -188,7 +188,7 @@ def score(solution: Solution, truth: Solution, allow_mirror: bool = False, solut
         for s in range(len(solution.puzzles)):
             best_adj = best_cells = 0
             for sym in syms:
-                def g(pid: int) -> tuple[int, int]:
+                def g(pid: int, cell_of=cell_of, tp=tp, sym=sym) -> tuple[int, int]:
                     return map_cell(*cell_of[pid], tp.rows, tp.cols, sym)
                 adj = 0
                 for a, b in pairs:

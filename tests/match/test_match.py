@@ -25,7 +25,7 @@ def _brute_force(u, v, slack=0):
     best = np.inf
     for d in range(len(v_rev) - len(core) + 1):
         w = v_rev[d: d + len(core)]
-        f = lambda x: ((_move(core, x[0], x[1:]) - w) ** 2).sum()
+        f = lambda x, w=w: ((_move(core, x[0], x[1:]) - w) ** 2).sum()
         for th0 in np.linspace(-np.pi, np.pi, 8, endpoint=False):
             res = minimize(f, [th0, 0, 0], method="BFGS")
             best = min(best, res.fun)

@@ -1,4 +1,3 @@
-import math
 import xml.etree.ElementTree as ET
 
 import cv2

@@ -59,7 +59,7 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     the picture follows the real, jittered cut instead of a square grid.
     """
     corner_of = {}
-    for (r, c), (pid, o) in cells.items():
+    for (_r, _c), (pid, o) in cells.items():
         p = pieces[pid]
         front = [(o + k) % 4 for k in range(4)]
         corner_of[pid] = common_corners(p)[[(-j) % 4 for j in front] if p.back else front]

@@ -476,7 +476,7 @@ def _transition_moves(sim: PairSim, start: np.ndarray, u: np.ndarray, v: np.ndar
         # (level, that is the seated fraction of the thickness above the table).
         drop_to = hc - (1.0 - move.seated_fraction) * t if tilt else move.seated_fraction * t
         dropped = sim.slide(u, trans.back_mm + trans.slide_mm, trans.speed_mm_s,
-                            lambda f, e: e[2] < drop_to,     # contact with P1's top lost
+                            lambda f, e, drop_to=drop_to: e[2] < drop_to,     # contact with P1's top lost
                             press_mm=trans.press_mm)
         if not dropped:
             continue

@@ -126,7 +126,7 @@ def rotation_sweep(angles_deg: list[float], trials: int = 20, cfg: SweepConfig =
         ok = 0
         verdicts = {v.value: 0 for v in Verdict}
         unstable = 0
-        for k in range(trials):
+        for _ in range(trials):
             sign = rng.choice([-1.0, 1.0])
             shift = random_shift(rng, cfg.translation_residual_mm)
             try:

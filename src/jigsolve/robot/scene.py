@@ -150,7 +150,8 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
     fixed_assets = "\n".join(assets)
     xml = f"""<mujoco model="jigsolve mating">
   <option timestep="{cfg.timestep}" gravity="0 0 -9.81" cone="elliptic" impratio="5"/>
-  <default><geom friction="{cfg.friction} 0.005 0.0001" condim="4" solref="0.002 1" solimp="0.95 0.99 0.0005"/></default>
+  <default><geom friction="{cfg.friction} 0.005 0.0001" condim="4" solref="0.002 1"
+                 solimp="0.95 0.99 0.0005"/></default>
   <asset>{fixed_assets}
 {a2}</asset>
   <worldbody>

@@ -237,13 +237,15 @@ class Cut:
     def svg_paths(self, scale: float, offset: tuple[float, float] = (0.0, 0.0), samples: int = 120) -> list[str]:
         """Every cut line once, as SVG path data, scaled by ``scale`` (e.g. mm per cell)."""
         R, C = self.cfg.rows, self.cfg.cols
-        keys = [("h", i, j) for i in range(1, R) for j in range(C)] + [("v", i, j) for i in range(R) for j in range(1, C)]
+        keys = ([("h", i, j) for i in range(1, R) for j in range(C)]
+                + [("v", i, j) for i in range(R) for j in range(1, C)])
         ox, oy = offset
         paths = []
         for key in keys:
             pts = self.side_curve(key, samples) * scale + (ox, oy)
             paths.append("M " + " L ".join(f"{x:.3f},{y:.3f}" for x, y in pts))
         w, h = C * scale, R * scale
-        paths.append(f"M {ox:.3f},{oy:.3f} L {ox + w:.3f},{oy:.3f} L {ox + w:.3f},{oy + h:.3f} L {ox:.3f},{oy + h:.3f} Z")
+        paths.append(f"M {ox:.3f},{oy:.3f} L {ox + w:.3f},{oy:.3f} L {ox + w:.3f},{oy + h:.3f} "
+                     f"L {ox:.3f},{oy + h:.3f} Z")
         return paths
 

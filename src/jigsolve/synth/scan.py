@@ -117,7 +117,8 @@ def apply_pose(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return pts @ T[:, :2].T + T[:, 2]
 
 
-def shelf_layout(sizes: np.ndarray, gap: float, rng: np.random.Generator, per_row: int) -> tuple[np.ndarray, tuple[int, int]]:
+def shelf_layout(sizes: np.ndarray, gap: float, rng: np.random.Generator,
+                 per_row: int) -> tuple[np.ndarray, tuple[int, int]]:
     """Lay boxes of (w, h) in rows with random gaps; return top-left corners and the sheet size.
 
     Boxes never overlap: each row's height is that of its tallest box, and

@@ -11,5 +11,6 @@ from .smooth import gaussian_smooth, shortest_path_in_strip
 __all__ = ["piece_boundary", "resample_closed", "resample_open", "signed_area", "Breakpoints", "CornerConfig",
            "find_breakpoints", "IMAGE_SUFFIXES", "Blob", "VisionConfig", "VisionResult", "collect_inputs",
            "draw_overlay", "extract_pieces", "image_blobs", "piece_from_blob", "read_image", "SegmentConfig",
-           "estimate_background", "segment", "SideConfig", "classify_side", "front_view_sides", "split_sides", "gaussian_smooth",
+           "estimate_background", "segment", "SideConfig", "classify_side", "front_view_sides", "split_sides",
+           "gaussian_smooth",
            "shortest_path_in_strip"]

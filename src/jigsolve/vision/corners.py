@@ -55,7 +55,8 @@ def interior_angles(points: np.ndarray, arm: int) -> tuple[np.ndarray, np.ndarra
     b = np.roll(points, -arm, axis=0) - points
     cos = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
     ang = np.arccos(np.clip(cos, -1.0, 1.0))
-    cross = (points - np.roll(points, arm, axis=0))[:, 0] * b[:, 1] - (points - np.roll(points, arm, axis=0))[:, 1] * b[:, 0]
+    back = points - np.roll(points, arm, axis=0)
+    cross = back[:, 0] * b[:, 1] - back[:, 1] * b[:, 0]
     convex = np.sign(cross) == np.sign(signed_area(points))
     return ang, convex
 

@@ -420,7 +420,7 @@ def draw_overlay(rgb: np.ndarray, pieces: list[Piece], rejected: list[dict], max
             pts = (s.points / p.scale + p.centroid) * scale
             cv2.polylines(img, [np.round(pts * 16).astype(np.int32)], False, SIDE_COLOURS[s.kind], thick,
                           cv2.LINE_AA, shift=4)
-        for k, c in enumerate(p.corners * scale):
+        for c in p.corners * scale:
             cv2.circle(img, tuple(int(v) for v in np.round(c)), thick + 3, (255, 0, 255), -1, cv2.LINE_AA)
         cx, cy = (np.array(p.centroid) * scale).astype(int)
         label = f"{p.id} {p.kind[0].upper()}"
