@@ -1,12 +1,13 @@
-# The two commands of the README's contract: `make demo` and `make test`.
+# The two commands of the README's contract: `make demo` and `make test` (lint, types and every test: what CI
+# runs, also as `make check`); `make test-fast` leaves out the tests marked slow.
 # Each creates .venv when missing and installs the package into it.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-TESTSTAMP := $(VENV)/.installed-test
+DEVSTAMP := $(VENV)/.installed-dev
 
-.PHONY: demo test install clean
+.PHONY: demo test test-fast lint types check install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,8 +17,9 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-$(TESTSTAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+# The tests, the robot (MuJoCo), dask, and the linters.
+$(DEVSTAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $@ $(STAMP)
 
 install: $(STAMP)
@@ -25,8 +27,19 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/jigsolve demo --out demo
 
-test: $(TESTSTAMP)
+test: lint types
 	$(BIN)/python -m pytest -q
+
+test-fast: $(DEVSTAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+lint: $(DEVSTAMP)
+	$(BIN)/ruff check src tests benchmarks
+
+types: $(DEVSTAMP)
+	$(BIN)/mypy src/jigsolve
+
+check: test
 
 clean:
 	rm -rf demo bench-out .pytest_cache

@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Sequence
 
 from .model import Piece, Solution
 
@@ -45,8 +45,8 @@ class SolveConfig:
         Matching (II-B 7), frame and interior (II-C).
     """
 
-    vision: object = None
-    assembly: object = None
+    vision: Any = None
+    assembly: Any = None
 
     def __post_init__(self) -> None:
         from .assemble import AssemblyConfig
@@ -100,7 +100,7 @@ class Result:
         return self.solution.pieces
 
 
-def _sources(inputs: Iterable[str] | str | os.PathLike) -> tuple[list[str], list[str]]:
+def _sources(inputs: Any) -> tuple[list[str], list[str]]:
     from .vision import collect_inputs
 
     one = isinstance(inputs, (str, os.PathLike))

@@ -678,7 +678,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "(the default falls back to the drawing where OpenGL is missing)")
     ra.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     ra.set_defaults(func=cmd_robot_assemble)
-    r.set_defaults(func=lambda a: (r.print_help(), 2)[1])
+    def robot_help(args: argparse.Namespace) -> int:
+        r.print_help()
+        return 2
+    r.set_defaults(func=robot_help)
     return p
 
 
@@ -730,6 +733,7 @@ def _internal_error(e: BaseException, debug: bool) -> int:
 def run_command(argv: list[str]) -> int:
     """Parse ``argv`` and run its command; errors the user can cause become UsageError."""
     from .files import OutputError
+    from .extras import MissingExtra
 
     parser = build_parser()
     try:
@@ -739,6 +743,8 @@ def run_command(argv: list[str]) -> int:
             return 2
         return args.func(args)
     except OutputError as e:
+        raise UsageError(str(e)) from None
+    except MissingExtra as e:
         raise UsageError(str(e)) from None
     except MemoryError:
         raise UsageError("out of memory: the input is too large for this machine (see --max-pixels)") from None

@@ -222,7 +222,7 @@ class Solution:
 
 # ---------------------------------------------------------------- JSON -----
 
-def _round(a: np.ndarray, nd: int = 3) -> list:
+def _round(a: Any, nd: int = 3) -> list:
     return np.round(np.asarray(a, dtype=float), nd).tolist()
 
 

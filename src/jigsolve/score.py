@@ -189,7 +189,8 @@ def score(solution: Solution, truth: Solution, allow_mirror: bool = False, solut
             best_adj = best_cells = 0
             for sym in syms:
                 def g(pid: int, cell_of=cell_of, tp=tp, sym=sym) -> tuple[int, int]:
-                    return map_cell(*cell_of[pid], tp.rows, tp.cols, sym)
+                    r, c = cell_of[pid]
+                    return map_cell(r, c, tp.rows, tp.cols, sym)
                 adj = 0
                 for a, b in pairs:
                     wa, wb = where.get(a), where.get(b)

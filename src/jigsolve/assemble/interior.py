@@ -14,6 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -226,11 +227,11 @@ class _Search:
 
     fixed: dict
     order: list
-    allowed: object
+    allowed: Callable
     cost: PairCost
     cfg: BeamConfig
     bit: dict                  # piece -> its bit in a partial solution's mask of used pieces
-    mates: object              # (piece, side) -> its candidate mates among the pool
+    mates: Callable            # (piece, side) -> its candidate mates among the pool
     free_cells: int            # cells a partial solution may leave empty
     empty_cost: float          # an adjacency with an empty cell
     unit: float                # the loop closure's unit

@@ -44,7 +44,7 @@ class AssemblyConfig:
 
 def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
     """Frame cells walked clockwise from the top-left corner, each with its outward directions."""
-    seq = []
+    seq: list[tuple[tuple[int, int], tuple[int, ...]]] = []
     for c in range(cols):
         seq.append(((0, c), (TOP, LEFT) if c == 0 else (TOP, RIGHT) if c == cols - 1 else (TOP,)))
     for r in range(1, rows):

@@ -19,6 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..extras import require
 from ..model import Piece
 from .picture import (PictureConfig, colour_distance, pair_colour_distance, picture_informative,
                       table_colours)
@@ -383,7 +384,7 @@ def _connect(address: str, timeout_s: float = 10.0):
 
 def _run_jobs(jobs, workers: int, dask_address, progress):
     if dask_address is not None:
-        from distributed import Client
+        Client = require("distributed", "dask", "matching on a dask cluster").Client
 
         client = dask_address if isinstance(dask_address, Client) else _connect(dask_address)
         try:

@@ -17,3 +17,7 @@ GL_BACKENDS = ("egl", "osmesa", "glfw", "glx", "cgl", "wgl", "enable", "enabled"
 if os.environ.get("MUJOCO_GL", "egl").lower().strip() not in GL_BACKENDS:
     os.environ["MUJOCO_GL"] = "egl"
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from ..extras import require  # noqa: E402 - after MUJOCO_GL is set, before MuJoCo is imported
+
+require("mujoco", "robot", "the robot")

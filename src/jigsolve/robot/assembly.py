@@ -61,7 +61,7 @@ def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(),
     order = sorted(solution.puzzles[0].placements, key=lambda p: (p.row, p.col))
     if max_pieces is not None:
         order = order[:max_pieces]
-    at = {}
+    at: dict = {}
     rng = np.random.default_rng(seed)
     results = []
     for k, pl in enumerate(order):

@@ -30,6 +30,8 @@ goes into a separate field that is never read by a decision:
 
 from __future__ import annotations
 
+from typing import Any
+
 from dataclasses import dataclass, field
 
 import mujoco
@@ -330,7 +332,7 @@ def attempt_mating(fixed_mm: np.ndarray, moving_mm: np.ndarray, error: tuple[flo
                    placed=(float(e[0]), float(e[1]), float(e[3])))
 
 
-def _away_from(fixed_mm: np.ndarray, moving_mm: np.ndarray) -> np.ndarray:
+def _away_from(fixed_mm: Any, moving_mm: np.ndarray) -> np.ndarray:
     """Unit vector along P1G1, from P1's centre of gravity towards P2's, from the proposed pose."""
     from shapely.geometry import Polygon
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -42,7 +44,7 @@ class SweepConfig:
             raise ValueError(f"unknown strategy {self.strategy!r}; choose from {', '.join(STRATEGIES)}")
 
 
-def mate(fixed_mm: np.ndarray, moving_mm: np.ndarray, error, cfg: "SweepConfig", seed: int):
+def mate(fixed_mm: Any, moving_mm: np.ndarray, error, cfg: "SweepConfig", seed: int):
     """One mating attempt with the configured strategy."""
     if cfg.strategy == "guarded":
         return attempt_mating(fixed_mm, moving_mm, error, cfg.scene, cfg.move, seed=seed)
@@ -196,7 +198,9 @@ def four_piece_assembly(cfg: SweepConfig = SweepConfig(), error_mm: float = 0.3,
     rng = np.random.default_rng(seed)
 
     placed = [o[(0, 0)]]
-    verdicts, motions, sensed = [], {}, {}
+    verdicts: list = []
+    motions: dict = {}
+    sensed: dict = {}
     for rc in [(0, 1), (1, 0), (1, 1)]:
         err = random_pose_error(rng, error_mm, error_deg)
         aim = o[rc]

@@ -16,6 +16,8 @@ the world, beside its own joint encoders.
 
 from __future__ import annotations
 
+from typing import Any
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,7 +122,7 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
     centroid on its underside.
     """
     t = cfg.thickness_mm * 1e-3
-    fixed_list = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
+    fixed_list: list[Any] = [fixed_mm] if np.asarray(fixed_mm[0]).ndim == 1 else list(fixed_mm)
     if cfg.reach_mm < 1.5 * cfg.thickness_mm:
         raise ValueError(f"work envelope {cfg.reach_mm} mm is too small")
     fixed_parts = [piece_parts_m(f, cfg, "fixed piece" if k == 0 else f"fixed piece {k + 1}", cfg.clearance_mm / 2)

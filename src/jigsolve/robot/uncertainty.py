@@ -15,6 +15,8 @@ covariance for independent Gaussian errors, and a Monte Carlo of the exact
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -64,8 +66,8 @@ def monte_carlo(joints: np.ndarray, point: np.ndarray, sigma_t: float, sigma_the
     q = np.asarray(joints, float)
     out = np.empty((n, 2))
     draw = (lambda size, s: rng.uniform(-s, s, size)) if uniform else (lambda size, s: rng.normal(0, s, size))
-    dth = draw((n, len(q)), sigma_theta)
-    dt = draw((n, len(q), 2), sigma_t)
+    dth: Any = draw((n, len(q)), sigma_theta)
+    dt: Any = draw((n, len(q), 2), sigma_t)
     for i in range(n):
         R, t = np.eye(2), np.zeros(2)       # accumulated error motion x -> R x + t
         for k, qk in enumerate(q):

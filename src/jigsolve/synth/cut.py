@@ -104,9 +104,9 @@ def tab_control_points(t: TabParams) -> np.ndarray:
         (0.95, 0.2 * t.wave2),
         (1.0, 0.0),
     ]
-    pts = np.array(pts)
-    pts[:, 1] *= t.sign
-    return pts
+    arr = np.array(pts)
+    arr[:, 1] *= t.sign
+    return arr
 
 
 class Cut:

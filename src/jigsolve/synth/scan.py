@@ -208,5 +208,5 @@ def degrade(sheet: np.ndarray, cfg: ScanConfig, rng: np.random.Generator) -> np.
     out = np.clip(np.round(sheet), 0, 255).astype(np.uint8)
     if k > 0 and cfg.jpeg_quality > 0:
         ok, buf = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, int(cfg.jpeg_quality)])
-        out = cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+        out = np.asarray(cv2.imdecode(buf, cv2.IMREAD_COLOR), np.uint8)[..., ::-1]
     return out

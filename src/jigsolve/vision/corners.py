@@ -68,7 +68,7 @@ def corner_candidates(points: np.ndarray, arm: int, max_angle: float, max_count:
     n = len(points)
     order = np.argsort(ang)
     taken = np.zeros(n, bool)
-    out = []
+    out: list = []
     for i in order[ok[order]]:
         if taken[i]:
             continue
@@ -202,7 +202,7 @@ def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), t
         raise ValueError("no four corners with a plausible aspect ratio")
     if worst_all[best] > cfg.max_angle_error:
         raise ValueError(f"corners do not form a rectangle (an angle is {worst_all[best]:.0f} degrees off 90)")
-    out = []
+    out: list = []
     for k in np.argsort(-score):
         if len(out) >= top or not np.isfinite(score[k]):
             break

@@ -367,7 +367,8 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
         read.append(src)
     inside = [b.area for b in blobs if not b.touches_border]
     typical = float(np.median(inside)) if inside else 0.0
-    pieces, rejected = [], []
+    pieces: list[Piece] = []
+    rejected: list[dict] = []
     for k, blob in enumerate(blobs):
         reason = None
         if blob.touches_border:

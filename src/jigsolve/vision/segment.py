@@ -10,6 +10,7 @@ per image (Otsu) and hysteresis, never a fixed grey level.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -71,7 +72,8 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) 
     for y in range(0, lab.shape[0], stripe):   # in stripes: the temporaries stay a few MB on any scan
         part = lab[y:y + stripe]
         # OpenCV's kernels and one squaring in place: about twice NumPy's broadcast and einsum, the same values
-        d = cv2.subtract(part, b[y:y + stripe] if b.ndim == 3 else (*map(float, b), 0.0))
+        other: Any = b[y:y + stripe] if b.ndim == 3 else (*map(float, b), 0.0)
+        d = cv2.subtract(part, other)
         np.multiply(d, d, out=d)
         out[y:y + stripe] = cv2.sqrt(cv2.transform(d, np.ones((1, 3), np.float32))).reshape(part.shape[:2])
     return out
