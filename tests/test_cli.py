@@ -71,6 +71,7 @@ def test_generate_then_score_json(capsys, tmp_path):
     assert d["neighbour_accuracy"] == 1.0 and d["perfect"] is True and d["placed"] == 6
 
 
+@pytest.mark.slow
 def test_demo_generates_and_solves_the_papers_104_pieces(capsys, tmp_path):
     out = tmp_path / "demo"
     code, text, _ = _run(capsys, "demo", "--out", str(out), "--quiet")
@@ -80,6 +81,7 @@ def test_demo_generates_and_solves_the_papers_104_pieces(capsys, tmp_path):
     assert _run(capsys, "demo", "--out", str(out), "--quiet")[0] == 0  # the demo replaces its own output
 
 
+@pytest.mark.slow
 def test_console_script_help():
     res = subprocess.run([sys.executable, "-m", "jigsolve.cli", "generate", "--help"], capture_output=True, text=True)
     assert res.returncode == 0 and "--per-sheet" in res.stdout and "--similar" in res.stdout
@@ -128,6 +130,7 @@ def test_match_from_scans_and_from_pieces_json(capsys, tmp_path):
     assert code == 2 and "nope.json: no such file" in err
 
 
+@pytest.mark.slow
 def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
     scans = tmp_path / "set"
     assert _run(capsys, "generate", "--out", str(scans), "--rows", "3", "--cols", "4", "--px", "130",
@@ -160,12 +163,14 @@ def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
     assert code == 2 and "nothing to assemble" in err
 
 
+@pytest.mark.slow
 def test_robot_sweep_json(capsys):
     code, out, err = _run(capsys, "robot", "sweep", "--angles", "0,4", "--trials", "2", "--json")
     assert code == 0
     assert json.loads(out) == {"0": 1.0, "4": 0.0}   # 4 degrees is past the geometric bound of this pair
 
 
+@pytest.mark.slow
 def test_robot_assemble_a_solution_and_bad_inputs(capsys, tmp_path):
     from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 

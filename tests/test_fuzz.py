@@ -4,9 +4,12 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "fuzz.py"
 
 
+@pytest.mark.slow
 def test_a_fuzz_subset_gives_no_traceback_and_no_hang(shared_data, tmp_path):
     spec = importlib.util.spec_from_file_location("fuzz_bench", BENCH)
     fuzz = importlib.util.module_from_spec(spec)

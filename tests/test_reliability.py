@@ -328,6 +328,7 @@ def test_every_image_mode_that_decodes_gives_the_same_pieces(capsys, solved, tmp
         assert code == 0 and text.startswith("6 pieces"), (f.name, text, err)
 
 
+@pytest.mark.slow
 def test_a_scan_wider_than_opencvs_remap_limit(capsys, solved, tmp_path):
     import cv2
 
@@ -359,6 +360,7 @@ def test_names_that_are_not_utf8_or_very_long(capsys, solved):
     assert (out / "solution.json").is_file() and any(p.name.startswith("overlay_001_sss") for p in out.iterdir())
 
 
+@pytest.mark.slow
 def test_mujoco_gl_unusable_falls_back(solved, tmp_path):
     env = dict(os.environ, MUJOCO_GL="bogus")
     res = subprocess.run([sys.executable, "-m", "jigsolve.cli", "robot", "assemble",

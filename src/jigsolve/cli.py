@@ -543,13 +543,9 @@ def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_he
     p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _add_generate(sub) -> None:
+    """The generate command's options."""
     from .synth import BACKGROUNDS, PICTURES
-
-    p = _Parser(prog="jigsolve", description="Solve apictorial jigsaw puzzles from scans of the loose pieces "
-                "(after Burdea & Wolfson, 1989).")
-    p.add_argument("--version", action="version", version=f"jigsolve {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     g = sub.add_parser("generate", help="cut a synthetic puzzle and simulate scans of its pieces, with ground truth",
                        description="Cut a synthetic R x C puzzle into classic pieces and write simulated scans of "
@@ -582,6 +578,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--quiet", action="store_true", help="no progress bar")
     g.set_defaults(func=cmd_generate)
 
+
+def _add_score(sub) -> None:
+    """The score command's options."""
     s = sub.add_parser("score", help="score a solution against the ground truth",
                        description="Compare SOLUTION with TRUTH (both jigsolve-solution/1 JSON): neighbour "
                        "accuracy, direct accuracy, perfect, placed and unplaced counts.")
@@ -591,6 +590,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--allow-mirror", action="store_true", help="also accept a mirrored solution")
     s.set_defaults(func=cmd_score)
 
+
+def _add_inspect(sub) -> None:
+    """The inspect command's options."""
     i = sub.add_parser("inspect", help="find the pieces in scans: corners, sides and their classes",
                        description="Find every piece in the scans (image files or folders of them): its outline, "
                        "four corners and four sides classed flat/tab/blank. Writes DIR/pieces.json and an overlay "
@@ -600,6 +602,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_vision_options(i, "inspect", "processes segmenting images (default: all cores)")
     i.set_defaults(func=cmd_inspect)
 
+
+def _add_match(sub) -> None:
+    """The match command's options."""
     m = sub.add_parser("match", help="score every compatible pair of sides (local matching)",
                        description="Find the pieces (as inspect) or read them from a pieces.json, then score every "
                        "tab against every compatible blank by least squares and keep each side's best "
@@ -615,6 +620,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_picture_option(m)
     m.set_defaults(func=cmd_match)
 
+
+def _add_solve(sub) -> None:
+    """The solve command's options."""
     v = sub.add_parser("solve", help="the main job: solve the puzzle in the scans",
                        description="Find the pieces (as inspect), score every pair of sides, assemble the frame "
                        "(asymmetric TSP) and the interior (beam search), and write DIR/solution.json, "
@@ -636,6 +644,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_picture_option(v)
     v.set_defaults(func=cmd_solve)
 
+
+def _add_demo(sub) -> None:
+    """The demo command's options."""
     d = sub.add_parser("demo", help="the built-in default job (make demo)",
                        description="Generate the paper's 8 x 13 = 104-piece puzzle as simulated scans into "
                        "DIR/scans, solve it into DIR/solved and score the solution against the ground truth.")
@@ -645,6 +656,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_demo)
 
+
+def _add_robot(sub) -> None:
+    """The robot commands' options."""
     r = sub.add_parser("robot", help="simulated force-guided assembly (MuJoCo)",
                        description="Experiments with a simulated Cartesian robot that mates pieces by force "
                        "sensing (Burdea & Wolfson, III).")
@@ -682,6 +696,16 @@ def build_parser() -> argparse.ArgumentParser:
         r.print_help()
         return 2
     r.set_defaults(func=robot_help)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The whole command line: one subcommand per stage of the job, and the main job (solve)."""
+    p = _Parser(prog="jigsolve", description="Solve apictorial jigsaw puzzles from scans of the loose pieces "
+                "(after Burdea & Wolfson, 1989).")
+    p.add_argument("--version", action="version", version=f"jigsolve {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for add in (_add_generate, _add_score, _add_inspect, _add_match, _add_solve, _add_demo, _add_robot):
+        add(sub)
     return p
 
 

@@ -180,6 +180,7 @@ def test_swap_repair_undoes_a_swap(tmp_path):
     assert fixed[a] == asm.cells[a] and fixed[b] == asm.cells[b]
 
 
+@pytest.mark.slow
 def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
     # A corner and two edge pieces gone (no frame cycle exists): with the grid given, frame and
     # interior are filled together, and each present piece lands in its own cell.
@@ -203,6 +204,7 @@ def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
                        {p.id for p in present if p.kind == "corner"}, cost)
 
 
+@pytest.mark.slow
 def test_extra_pieces_from_another_puzzle_and_a_piece_scanned_twice(tmp_path):
     from dataclasses import replace
 
@@ -283,6 +285,7 @@ def total_cost_of(cells, cost):
     return total_cost(cells, cost)
 
 
+@pytest.mark.slow
 def test_similar_pieces_need_the_loop_closure(tmp_path):
     # --similar shapes: pair scores alone put the pieces wrong; with the 2 x 2 loop closure and the
     # whole grid filled at once the puzzle comes out perfect (seed 3: measured, see benchmarks/solve.py).
@@ -298,6 +301,7 @@ def test_similar_pieces_need_the_loop_closure(tmp_path):
     assert asm.solution.stats["assembly"]["whole_grid"]["kept"]
 
 
+@pytest.mark.slow
 def test_real_photos_of_toystory_48_are_assembled_whole(shared_data):
     """Real photos (4 of them, 48 pieces on black): the grid comes out 6 x 8, complete, with no impossible
     mating and the picture cue used, as the solution judged right by eye in benchmarks/solve.py."""
@@ -310,6 +314,7 @@ def test_real_photos_of_toystory_48_are_assembled_whole(shared_data):
     assert len(asm.solution.puzzles[0].placements) == 48
 
 
+@pytest.mark.slow
 def test_photos_at_different_scales_are_brought_to_one(tmp_path):
     """One of two scans shrunk to 0.8 (a photo taken from farther away): the pieces' sides are brought to
     one scale, the puzzle comes out as from the unshrunk scans, and each pose carries its photo's scale;

@@ -1,3 +1,4 @@
+import pytest
 import numpy as np
 
 from jigsolve.assemble import AssemblyConfig, assemble
@@ -14,6 +15,7 @@ def _pieces(tmp_path):
     return synth, list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
 
 
+@pytest.mark.slow
 def test_wrong_breakpoints_are_mended_by_matching(tmp_path):
     synth, pieces = _pieces(tmp_path)
     assert repair_breakpoints(pieces, all_pairs(pieces)) == (pieces, [])   # right corners: nothing to mend

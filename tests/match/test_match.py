@@ -166,6 +166,7 @@ def test_workers_and_top_k(truth_pieces):
     assert len(kept) <= 3 * len(one.table)
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_result(truth_pieces):
     distributed = pytest.importorskip("distributed")
     _, pieces = truth_pieces
@@ -288,6 +289,7 @@ def test_a_blank_classed_tab_by_its_shoulder_still_meets_its_tab(truth_pieces):
     assert PairCost(bad, off)(tab, blank) == BIG
 
 
+@pytest.mark.slow
 def test_tart_blanks_classed_tabs_find_their_true_tabs(shared_data):
     """Real photos: on tart-324 vision classes both sides of some true matings as tabs (a blank's shoulder
     sticks out farther than its hollow goes in).  Matched as either kind, each pair is mutual best; without

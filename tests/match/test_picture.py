@@ -59,6 +59,7 @@ def _synth_pieces(picture):
     return pieces
 
 
+@pytest.mark.slow
 def test_the_picture_cue_is_used_on_a_picture_and_not_on_a_plain_card():
     from jigsolve.assemble.sides import PairCost
 

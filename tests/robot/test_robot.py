@@ -55,6 +55,7 @@ def test_true_mating_goes_in_and_a_wrong_one_is_blocked(pair, wrong_piece):
     assert attempt_mating(fixed, other).verdict == Verdict.INCORRECT
 
 
+@pytest.mark.slow
 def test_decision_never_reads_the_ground_truth(pair, monkeypatch):
     # With every read of the simulator's body state made to fail, and the truth field blanked,
     # the attempt still runs and gives the same verdict and force trace: the decision uses only
@@ -83,6 +84,7 @@ def test_decision_never_reads_the_ground_truth(pair, monkeypatch):
     np.testing.assert_array_equal(d.trace["tz_nmm"], e.trace["tz_nmm"])
 
 
+@pytest.mark.slow
 def test_verdicts_unchanged_when_the_time_step_is_halved(pair):
     fixed, moving = pair
     half = replace(SceneConfig(), timestep=SceneConfig().timestep / 2)
@@ -97,6 +99,7 @@ def test_simulation_never_beats_the_geometric_bound(pair):
     assert attempt_mating(fixed, moving, (0, 0, bound + 0.5)).verdict != Verdict.CORRECT
 
 
+@pytest.mark.slow
 def test_transition_moves_remove_the_translation_error(pair):
     fixed, moving = pair
     err = (0.4, -0.3, 1.0)   # past the clearance: the guarded move alone is blocked
@@ -109,6 +112,7 @@ def test_transition_moves_remove_the_translation_error(pair):
     assert search_mating(fixed, moving, err, half, seed=1).verdict == Verdict.CORRECT
 
 
+@pytest.mark.slow
 def test_transition_moves_do_not_force_a_wrong_mating(pair, wrong_piece):
     fixed, moving = pair
     other = wrong_piece
@@ -116,6 +120,7 @@ def test_transition_moves_do_not_force_a_wrong_mating(pair, wrong_piece):
     assert r.verdict == Verdict.INCORRECT and r.slides > 3
 
 
+@pytest.mark.slow
 def test_assembling_a_solution_checks_every_mating_and_catches_a_swap():
     from jigsolve.model import PuzzleSolution, Solution
     from jigsolve.robot.assembly import assemble_in_simulation, draw_assembly
@@ -143,6 +148,7 @@ def test_assembling_a_solution_checks_every_mating_and_catches_a_swap():
     assert bad and bad <= {a.piece, b.piece} | {r.piece for r in res if r.neighbour in (a.piece, b.piece)}
 
 
+@pytest.mark.slow
 def test_four_piece_block_and_the_misalignment_the_fourth_piece_meets():
     from jigsolve.robot.experiments import four_piece_assembly, moved
 
@@ -185,6 +191,7 @@ def test_final_state_is_rendered_offscreen_with_verdict_colours(pair):
     assert right[1] > right[0] + 40 and abs(float(left[1]) - float(left[0])) < 25
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sign", [1, -1])
 def test_fine_assembly_turns_back_against_the_elbow_hit(pair, sign):
     # 5 degrees: past the geometric bound (about 3.5), so no planar move at that turn can mate the pieces
@@ -197,6 +204,7 @@ def test_fine_assembly_turns_back_against_the_elbow_hit(pair, sign):
     assert abs(r.truth["p2_bottom_mm"]) < 0.1            # the simulator agrees: down on the table
 
 
+@pytest.mark.slow
 def test_fine_assembly_does_not_force_a_wrong_mating(pair, wrong_piece):
     fixed, moving = pair
     other = wrong_piece
@@ -238,6 +246,7 @@ def test_centring_finds_four_edges_and_leaves_p2_midway(pair):
     np.testing.assert_allclose(r.placed, r.truth["p2_motion"], atol=1e-3)
 
 
+@pytest.mark.slow
 def test_a_piece_beside_p1_held_by_friction_is_not_judged_mated():
     # From the benchmark's confusion matrix (3 x 3 cut, seed 101): another piece at the mate's place drops
     # beside P1, and pulling it meets the friction of the robot's weight on the table, like a held tab.

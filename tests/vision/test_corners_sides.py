@@ -70,6 +70,7 @@ def test_no_corners_in_a_circle():
         find_breakpoints(circle)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("image, centre", [("04.jpg", (1363, 1851)), ("03.jpg", (1351, 754))])
 def test_edge_pieces_whose_tabs_look_like_corners_keep_their_straight_side(shared_data, image, centre):
     # tart-324: two edge pieces (checked by eye) whose tab tips made a bigger rectangle than their true

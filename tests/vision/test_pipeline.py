@@ -82,6 +82,7 @@ def _kinds(pieces):
     return kinds.count("corner"), kinds.count("edge"), kinds.count("interior")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("folder, expected", [
     ("toystory-48", (4, 20, 24)),
     ("horses-numbered-104", (4, 34, 66)),
@@ -92,6 +93,7 @@ def test_real_scans_give_the_grids_counts(shared_data, folder, expected):
     assert res.solution.rejected == ()
 
 
+@pytest.mark.slow
 def test_the_same_pieces_scanned_three_ways_give_the_same_classes(shared_data):
     def classes(folder):
         res = extract_pieces(collect_inputs([str(shared_data / folder)])[0])
@@ -130,6 +132,7 @@ def test_back_scans_mirror_to_the_fronts(tmp_path):
         assert area(front_view_sides(back[c])) == pytest.approx(area(fp.sides), rel=0.03)
 
 
+@pytest.mark.slow
 def test_parallel_segmentation_gives_the_same_pieces(synth_set):
     _, out = synth_set
     sources = collect_inputs([str(out)])[0]

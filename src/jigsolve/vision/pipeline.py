@@ -318,9 +318,61 @@ def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], in
     return blobs, specks, None, image_digest(rgb)
 
 
+def segment_scans(sources: list[str], cfg: VisionConfig, progress=None, workers: int = 1) -> list:
+    """Each scan's blobs, dust specks, error line and pixel digest (:func:`_scan_blobs`), in input order."""
+    per_image: list = [None] * len(sources)
+    if workers > 1 and len(sources) > 1:
+        with process_pool(workers) as pool:
+            futures = {pool.submit(_scan_blobs, src, i, cfg): i for i, src in enumerate(sources)}
+            for done, fut in enumerate(as_completed(futures), 1):
+                per_image[futures[fut]] = fut.result()
+                if progress:
+                    progress("segmenting", done, len(sources))
+    else:
+        for i, src in enumerate(sources):
+            per_image[i] = _scan_blobs(src, i, cfg)
+            if progress:
+                progress("segmenting", i + 1, len(sources))
+    return per_image
+
+
+def _blob_reason(blob: Blob, typical: float, cfg: VisionConfig) -> str | None:
+    """Why a blob is no piece (cut off, too small, too large), or None."""
+    if blob.touches_border:
+        return "cut off by the image border"
+    if blob.area < cfg.min_area_ratio * typical:
+        return f"too small for a piece ({blob.area / typical:.2f} of the typical piece area)"
+    if blob.area > cfg.max_area_ratio * typical:
+        return f"too large for a piece ({blob.area / typical:.2f} times the typical piece area)"
+    return None
+
+
+def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tuple[list[Piece], list[dict], float]:
+    """The pieces among the blobs (breakpoints and sides, II-B 4-6) and the rest with their reasons;
+    also the typical blob area they were judged against."""
+    inside = [b.area for b in blobs if not b.touches_border]
+    typical = float(np.median(inside)) if inside else 0.0
+    pieces: list[Piece] = []
+    rejected: list[dict] = []
+    for k, blob in enumerate(blobs):
+        reason = _blob_reason(blob, typical, cfg)
+        if reason is None:
+            try:
+                pieces.append(piece_from_blob(blob, len(pieces), cfg))
+            except ValueError as e:
+                reason = str(e)
+        if reason is not None:
+            cx, cy = blob.centroid if blob.boundary is not None and len(blob.boundary) > 2 else (np.nan, np.nan)
+            rejected.append({"source": blob.source, "centroid": [round(cx, 2), round(cy, 2)], "reason": reason,
+                             "area": round(blob.area, 1)})
+        if progress:
+            progress("pieces", k + 1, len(blobs))
+    return pieces, rejected, typical
+
+
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
                    progress: Callable[[str, int, int], None] | None = None, workers: int = 1) -> VisionResult:
-    """Run the vision stage over image files.
+    """Run the vision stage over image files (Burdea & Wolfson, II-B 1-6).
 
     Parameters
     ----------
@@ -335,24 +387,13 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     Returns
     -------
     VisionResult
+        Pieces and rejected blobs, one error line per unreadable input, warnings (no pieces in an image, the
+        same image twice, photos rescaled), the images read.
     """
     errors, warnings, blobs, read = [], [], [], []
     specks = 0
-    per_image: list = [None] * len(sources)
-    if workers > 1 and len(sources) > 1:
-        with process_pool(workers) as pool:
-            futures = {pool.submit(_scan_blobs, src, i, cfg): i for i, src in enumerate(sources)}
-            for done, fut in enumerate(as_completed(futures), 1):
-                per_image[futures[fut]] = fut.result()
-                if progress:
-                    progress("segmenting", done, len(sources))
-    else:
-        for i, src in enumerate(sources):
-            per_image[i] = _scan_blobs(src, i, cfg)
-            if progress:
-                progress("segmenting", i + 1, len(sources))
     seen: dict[str, str] = {}
-    for src, (found, sp, err, digest) in zip(sources, per_image):
+    for src, (found, sp, err, digest) in zip(sources, segment_scans(sources, cfg, progress, workers)):
         if err is not None:
             errors.append(err)
             continue
@@ -365,29 +406,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
             warnings.append(f"{src}: no pieces found")
         blobs += found
         read.append(src)
-    inside = [b.area for b in blobs if not b.touches_border]
-    typical = float(np.median(inside)) if inside else 0.0
-    pieces: list[Piece] = []
-    rejected: list[dict] = []
-    for k, blob in enumerate(blobs):
-        reason = None
-        if blob.touches_border:
-            reason = "cut off by the image border"
-        elif blob.area < cfg.min_area_ratio * typical:
-            reason = f"too small for a piece ({blob.area / typical:.2f} of the typical piece area)"
-        elif blob.area > cfg.max_area_ratio * typical:
-            reason = f"too large for a piece ({blob.area / typical:.2f} times the typical piece area)"
-        if reason is None:
-            try:
-                pieces.append(piece_from_blob(blob, len(pieces), cfg))
-            except ValueError as e:
-                reason = str(e)
-        if reason is not None:
-            cx, cy = blob.centroid if blob.boundary is not None and len(blob.boundary) > 2 else (np.nan, np.nan)
-            rejected.append({"source": blob.source, "centroid": [round(cx, 2), round(cy, 2)], "reason": reason,
-                             "area": round(blob.area, 1)})
-        if progress:
-            progress("pieces", k + 1, len(blobs))
+    pieces, rejected, typical = pieces_from_blobs(blobs, cfg, progress)
     pieces, merged = split_oversized(pieces, cfg.max_piece_ratio)
     rejected += merged
     scales = photo_scales(pieces, cfg.scale_tolerance, cfg.scale_min_pieces)
