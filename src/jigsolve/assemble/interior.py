@@ -461,6 +461,56 @@ def count_big(cells: dict, cost: PairCost) -> int:
     return sum(1 for c in adjacent_costs(cells, cost) if c >= BIG)
 
 
+def _swap_suspects(cells: dict, cost: PairCost, frame_cells: set, worst_fraction: float,
+                   max_suspects: int) -> list:
+    """The non-frame cells next to matings clearly worse than usual (among the costliest ``worst_fraction``,
+    over three times the median), sorted, at most ``max_suspects``: a right solution has none."""
+    edges = []
+    for (r, c), (pid, o) in cells.items():
+        for direction in (RIGHT, BOTTOM):
+            dr, dc = STEP[direction]
+            nb = cells.get((r + dr, c + dc))
+            if nb is not None:
+                edges.append((cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))),
+                              (r, c), (r + dr, c + dc)))
+    if not edges:
+        return []
+    edges.sort(key=lambda e: -e[0])
+    k = max(1, int(len(edges) * worst_fraction))
+    median = edges[len(edges) // 2][0]
+    suspects: list = []
+    for e in (e for e in edges[:k] if e[0] > 3.0 * median):
+        for cell in e[1:]:
+            if cell not in frame_cells and cell not in suspects:
+                suspects.append(cell)
+    return sorted(suspects[:max_suspects])
+
+
+def _best_swap(cells: dict, cost: PairCost, suspects: list):
+    """The swap of two suspects (each turned its best way) that lowers the cost most: (gain, a, b, new a, new b)."""
+    def local(cell, pid, o, grid):
+        return neighbour_cost(grid.get, cost, cell, pid, o)
+
+    best = None
+    for i, a in enumerate(suspects):
+        for b in suspects[i + 1:]:
+            pa, oa = cells[a]
+            pb, ob = cells[b]
+            before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
+            trial = dict(cells)
+            trial[a], trial[b] = (pb, ob), (pa, oa)
+            oa_best = min(range(4), key=lambda o, a=a, pb=pb, trial=trial: local(a, pb, o, trial))
+            trial[a] = (pb, oa_best)
+            ob_best = min(range(4), key=lambda o, b=b, pa=pa, trial=trial: local(b, pa, o, trial))
+            trial[b] = (pa, ob_best)
+            after = local(a, pb, oa_best, trial) + local(b, pa, ob_best, trial)
+            # a shared edge (adjacent a, b) is counted in both sums before and after alike
+            gain = before - after
+            if gain > 1e-12 and (best is None or gain > best[0]):
+                best = (gain, a, b, (pb, oa_best), (pa, ob_best))
+    return best
+
+
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
                     worst_fraction: float = 0.1, max_suspects: int = 60) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
@@ -474,51 +524,10 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     cells = dict(cells)
     swaps = 0
     for _ in range(max_rounds):
-        edges = []
-        for (r, c), (pid, o) in cells.items():
-            for direction in (RIGHT, BOTTOM):
-                dr, dc = STEP[direction]
-                nb = cells.get((r + dr, c + dc))
-                if nb is not None:
-                    edges.append((cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))),
-                                  (r, c), (r + dr, c + dc)))
-        if not edges:
-            break
-        edges.sort(key=lambda e: -e[0])
-        k = max(1, int(len(edges) * worst_fraction))
-        # Only matings clearly worse than usual (three times the median) make suspects, at most
-        # max_suspects cells: a right solution has none and costs nothing here.
-        median = edges[len(edges) // 2][0]
-        bad_edges = [e for e in edges[:k] if e[0] > 3.0 * median]
-        suspects = []
-        for e in bad_edges:
-            for cell in e[1:]:
-                if cell not in frame_cells and cell not in suspects:
-                    suspects.append(cell)
-        suspects = sorted(suspects[:max_suspects])
+        suspects = _swap_suspects(cells, cost, frame_cells, worst_fraction, max_suspects)
         if len(suspects) < 2:
             break
-
-        def local(cell, pid, o, grid):
-            return neighbour_cost(grid.get, cost, cell, pid, o)
-
-        best = None
-        for i, a in enumerate(suspects):
-            for b in suspects[i + 1:]:
-                pa, oa = cells[a]
-                pb, ob = cells[b]
-                before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
-                trial = dict(cells)
-                trial[a], trial[b] = (pb, ob), (pa, oa)
-                oa_best = min(range(4), key=lambda o: local(a, pb, o, trial))
-                trial[a] = (pb, oa_best)
-                ob_best = min(range(4), key=lambda o: local(b, pa, o, trial))
-                trial[b] = (pa, ob_best)
-                after = local(a, pb, oa_best, trial) + local(b, pa, ob_best, trial)
-                # a shared edge (adjacent a, b) is counted in both sums before and after alike
-                gain = before - after
-                if gain > 1e-12 and (best is None or gain > best[0]):
-                    best = (gain, a, b, (pb, oa_best), (pa, ob_best))
+        best = _best_swap(cells, cost, suspects)
         if best is None:
             break
         _, a, b, na, nb_ = best
