@@ -23,6 +23,7 @@ from ..match import Candidates, MatchConfig
 from ..match.candidates import best_scores_against
 from ..model import Piece
 from ..vision.corners import CornerConfig
+from ..config import check_numbers
 
 
 def _looser_corners() -> CornerConfig:
@@ -43,6 +44,8 @@ class BreakpointRepairConfig:
     max_suspects: int = 40         # more suspects than this: not a few bad corners (pieces missing, another
                                    # puzzle mixed in), leave them
 
+    def __post_init__(self) -> None:
+        check_numbers(self)
 
 def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Candidates, cfg: MatchConfig,
                   median: float, cap: float = 20.0) -> float:

@@ -23,6 +23,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import lil_matrix
 
 from .sides import BIG, PairCost
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,8 @@ class FrameConfig:
     exact_seconds: float = 20.0   # time budget of the exact solver
     heuristic_starts: int = 20    # nearest-neighbour starts for the heuristic
 
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("heuristic_starts",))
 
 def frame_sides(flats: list[int]) -> tuple[int, int]:
     """(out side, in side) of a frame piece walked clockwise, from the indices of its flat sides.

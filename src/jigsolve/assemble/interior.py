@@ -491,6 +491,9 @@ def _best_swap(cells: dict, cost: PairCost, suspects: list):
     def local(cell, pid, o, grid):
         return neighbour_cost(grid.get, cost, cell, pid, o)
 
+    def best_turn(cell, pid, grid) -> int:
+        return min(range(4), key=lambda o: local(cell, pid, o, grid))
+
     best = None
     for i, a in enumerate(suspects):
         for b in suspects[i + 1:]:
@@ -499,9 +502,9 @@ def _best_swap(cells: dict, cost: PairCost, suspects: list):
             before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
             trial = dict(cells)
             trial[a], trial[b] = (pb, ob), (pa, oa)
-            oa_best = min(range(4), key=lambda o, a=a, pb=pb, trial=trial: local(a, pb, o, trial))
+            oa_best = best_turn(a, pb, trial)
             trial[a] = (pb, oa_best)
-            ob_best = min(range(4), key=lambda o, b=b, pa=pa, trial=trial: local(b, pa, o, trial))
+            ob_best = best_turn(b, pa, trial)
             trial[b] = (pa, ob_best)
             after = local(a, pb, oa_best, trial) + local(b, pa, ob_best, trial)
             # a shared edge (adjacent a, b) is counted in both sums before and after alike

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,8 @@ class PrefilterConfig:
     # real sets is 0.42, on the generator's pieces 0.1, so nothing changes there).  0 or above 1: never.
     either_kind_ratio: float = 0.7
 
+    def __post_init__(self) -> None:
+        check_numbers(self)
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Arclength and depth (farthest distance from the chord), px, of sides (K, n, 2)."""

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,8 @@ class SceneConfig:
     simplify_mm: float = 0.05       # outline simplification before the convex partition
     reach_mm: float = 150.0         # work envelope: x and y within this of the fixed piece's centre
 
+    def __post_init__(self) -> None:
+        check_numbers(self, positive=("thickness_mm",))
 
 def check_outline(outline: np.ndarray, name: str = "outline") -> Polygon:
     """The outline as a valid polygon; ValueError naming it when it self-intersects or is degenerate."""

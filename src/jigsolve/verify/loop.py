@@ -18,6 +18,7 @@ from ..assemble.sides import PairCost
 from ..match import all_pairs
 from ..model import Piece
 from .protocol import Mating, Verdict, Verifier
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,8 @@ class LoopConfig:
     max_rounds: int = 6
     cell_mm: float = 25.0   # physical size of a grid cell, for the verifier
 
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("max_rounds",), positive=("cell_mm",))
 
 @dataclass(frozen=True)
 class LoopRound:

@@ -17,6 +17,7 @@ from itertools import combinations
 import numpy as np
 
 from .contour import signed_area
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,8 @@ class CornerConfig:
     weight_straight: float = 0.3   # bonus per side that runs straight between its corners (a frame side)
     straight_deviation: float = 0.04  # ... farthest from its chord as a fraction of the chord
 
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("max_candidates",), positive=("arm", "max_aspect"))
 
 @dataclass(frozen=True, eq=False)
 class Breakpoints:

@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage as ndi
 from skimage.filters import threshold_otsu
 from skimage.segmentation import watershed
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class SegmentConfig:
     split_radius: int = 6              # touching pieces are split where an erosion up to this radius parts them
     split_min_part: float = 0.15       # ... into parts each at least this fraction of the blob
 
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
     """CIELAB (L in 0-100) of an RGB uint8 image, float32."""

@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from .contour import resample_open
+from ..config import check_numbers
 
 
 @dataclass(frozen=True)
@@ -20,6 +21,10 @@ class SideConfig:
     samples: int = 64              # points per side, at equal arclength
     flat_deviation: float = 0.08   # a side whose farthest point is within this fraction of its chord is flat
 
+    def __post_init__(self) -> None:
+        check_numbers(self, positive=("flat_deviation",))
+        if not (isinstance(self.samples, int) and self.samples >= 8):
+            raise ValueError(f"SideConfig.samples must be a whole number of at least 8, got {self.samples!r}")
 
 def split_sides(points: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
     """The four stretches of a closed boundary between consecutive breakpoints, ends included."""
