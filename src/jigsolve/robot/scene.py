@@ -113,6 +113,39 @@ def piece_parts_m(outline_mm: np.ndarray, cfg: SceneConfig, name: str, shrink_mm
     return convex_parts(shapely.affinity.scale(poly, 1e-3, 1e-3, origin=(0, 0)))
 
 
+# Links of the Cartesian robot are light; the servo sees the piece's mass (and the links').
+LINK_MASS, LINK_INERTIA = 0.02, 1e-6
+WRIST_MASS = 1e-4   # the pitch link: light, so that adding it leaves the servos' loads as they were
+
+
+def _robot_xml(cfg: SceneConfig, c2: np.ndarray, g2: str, mz: float, t: float,
+               pitch_axis: tuple[float, float]) -> str:
+    """The Cartesian robot (x, y, z slides, pitch and yaw hinges) holding P2 (geoms ``g2``) at ``c2``."""
+    link_mass, inertia, wrist_mass = LINK_MASS, LINK_INERTIA, WRIST_MASS
+
+    def damp(kp, mass):
+        return 2 * cfg.damping_ratio * np.sqrt(kp * mass)
+
+    return f"""    <body name="rx" pos="{c2[0]} {c2[1]} 0">
+      <joint name="x" type="slide" axis="1 0 0" damping="{damp(cfg.kp_xy, mz + 2 * link_mass):.5f}"/>
+      <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+      <body name="ry"><joint name="y" type="slide" axis="0 1 0" damping="{damp(cfg.kp_xy, mz + link_mass):.5f}"/>
+        <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+        <body name="rz"><joint name="z" type="slide" axis="0 0 1" damping="{damp(cfg.kp_z, mz):.5f}"/>
+          <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+          <body name="wrist"><joint name="pitch" type="hinge" axis="{pitch_axis[0]} {pitch_axis[1]} 0"
+              damping="{damp(cfg.kp_pitch, 1e-5):.6f}"/>
+            <inertial pos="0 0 0" mass="{wrist_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
+            <body name="p2"><joint name="yaw" type="hinge" axis="0 0 1" damping="{damp(cfg.kp_yaw, 1e-5):.6f}"/>
+              <site name="gripper" pos="0 0 {t}"/>
+              {g2}
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>"""
+
+
 def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarray, cfg: SceneConfig = SceneConfig(),
                    pitch_axis: tuple[float, float] = (0.0, 1.0)) -> tuple[str, np.ndarray]:
     """MJCF of the fixed piece(s) (``fixed_mm``, one outline or a list, world frame) and the moving piece P2
@@ -143,14 +176,9 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
     a2, n2 = prism_mesh_assets("p2", p2, t)
     m2 = cfg.density * t * sum(p.area for p in p2)   # kg
 
-    def damp(kp, mass):
-        return 2 * cfg.damping_ratio * np.sqrt(kp * mass)
-
     g2 = "\n".join(f'<geom type="mesh" mesh="{n}" density="{cfg.density}"/>' for n in n2)
-    # Links of the Cartesian robot are light; the servo sees the piece's mass (and the links').
-    link_mass, inertia = 0.02, 1e-6
-    wrist_mass = 1e-4   # the pitch link: light, so that adding it leaves the servos' loads as they were
-    mz = m2 + link_mass
+    mz = m2 + LINK_MASS
+    robot = _robot_xml(cfg, c2, g2, mz, t, pitch_axis)
     fixed_bodies = "\n    ".join(bodies)
     fixed_assets = "\n".join(assets)
     xml = f"""<mujoco model="jigsolve mating">
@@ -162,24 +190,7 @@ def pair_scene_xml(fixed_mm: np.ndarray | list[np.ndarray], moving_mm: np.ndarra
   <worldbody>
     <geom name="table" type="plane" size="0.4 0.4 0.01" pos="0 0 0"/>
     {fixed_bodies}
-    <body name="rx" pos="{c2[0]} {c2[1]} 0">
-      <joint name="x" type="slide" axis="1 0 0" damping="{damp(cfg.kp_xy, mz + 2 * link_mass):.5f}"/>
-      <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
-      <body name="ry"><joint name="y" type="slide" axis="0 1 0" damping="{damp(cfg.kp_xy, mz + link_mass):.5f}"/>
-        <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
-        <body name="rz"><joint name="z" type="slide" axis="0 0 1" damping="{damp(cfg.kp_z, mz):.5f}"/>
-          <inertial pos="0 0 0" mass="{link_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
-          <body name="wrist"><joint name="pitch" type="hinge" axis="{pitch_axis[0]} {pitch_axis[1]} 0"
-              damping="{damp(cfg.kp_pitch, 1e-5):.6f}"/>
-            <inertial pos="0 0 0" mass="{wrist_mass}" diaginertia="{inertia} {inertia} {inertia}"/>
-            <body name="p2"><joint name="yaw" type="hinge" axis="0 0 1" damping="{damp(cfg.kp_yaw, 1e-5):.6f}"/>
-              <site name="gripper" pos="0 0 {t}"/>
-              {g2}
-            </body>
-          </body>
-        </body>
-      </body>
-    </body>
+{robot}
   </worldbody>
   <actuator>
     <position name="x" joint="x" kp="{cfg.kp_xy}"/>

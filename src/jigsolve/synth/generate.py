@@ -158,6 +158,40 @@ def _pose_for(theta: float, mirror: bool, centroid: np.ndarray, outline: np.ndar
     return T, np.stack([pts.min(axis=0), pts.max(axis=0)])
 
 
+def _lay_out_sheet(tmp: SynthSet, name: str, chunk: list, rng: np.random.Generator, pieces: list[Piece],
+                   placements: dict[int, list[Placement]], per_row: int) -> Sheet:
+    """One sheet: its pieces turned at random and laid out on shelves; their truth appended to ``pieces`` and
+    ``placements``."""
+    scan, px, cuts = tmp.config.scan, tmp.config.scan.px, tmp.cuts
+    posed = []
+    for pid, (k, r, c) in chunk:
+        outline = tmp.outline_px(k, r, c)
+        centroid = np.array(Polygon(outline).centroid.coords[0])
+        T, box = _pose_for(rng.uniform(0, 2 * np.pi), scan.back, centroid, outline)
+        posed.append((pid, k, r, c, T, box, outline, centroid))
+    sizes = np.array([box[1] - box[0] for *_, box, _, _ in posed])
+    slots, size = shelf_layout(sizes, scan.gap * px, rng, per_row)
+    on_sheet = []
+    for (pid, k, r, c, T, box, outline, centroid), tl in zip(posed, slots):
+        T = T.copy()
+        T[:, 2] += tl - box[0]  # move the posed piece's box to its slot
+        on_sheet.append(PieceOnSheet(pid, k, r, c, T))
+        cut = cuts[k]
+        corners_src = apply_pose(T, cut.piece_corners(r, c) * px)
+        kinds = cut.side_kinds(r, c)
+        if scan.back:  # a mirror reverses the turning sense: keep corners counter-clockwise on screen
+            corners_src = corners_src[[0, 3, 2, 1]]
+            kinds = kinds[::-1]
+        outline_src = apply_pose(T, outline)
+        pieces.append(Piece(
+            id=pid, source=name, centroid=tuple(apply_pose(T, centroid[None])[0]),
+            corners=corners_src, sides=tuple(Side(kd) for kd in kinds),
+            outline=outline_src[::8],
+        ))
+        placements[k].append(Placement(piece=pid, row=r, col=c, transform=invert_pose(T)))
+    return Sheet(name, size, tuple(on_sheet))
+
+
 def make_synth(config: SynthConfig) -> SynthSet:
     """Cut the puzzles, lay the pieces on sheets and build the ground truth (no rendering)."""
     scan = config.scan
@@ -178,33 +212,7 @@ def make_synth(config: SynthConfig) -> SynthSet:
     for s in range(n_sheets):
         name = f"scan_{s + 1:0{digits}d}.png"
         chunk = list(enumerate(cells))[s * scan.per_sheet:(s + 1) * scan.per_sheet]
-        posed = []
-        for pid, (k, r, c) in chunk:
-            outline = tmp.outline_px(k, r, c)
-            centroid = np.array(Polygon(outline).centroid.coords[0])
-            T, box = _pose_for(rng.uniform(0, 2 * np.pi), scan.back, centroid, outline)
-            posed.append((pid, k, r, c, T, box, outline, centroid))
-        sizes = np.array([box[1] - box[0] for *_, box, _, _ in posed])
-        slots, size = shelf_layout(sizes, scan.gap * px, rng, per_row)
-        on_sheet = []
-        for (pid, k, r, c, T, box, outline, centroid), tl in zip(posed, slots):
-            T = T.copy()
-            T[:, 2] += tl - box[0]  # move the posed piece's box to its slot
-            on_sheet.append(PieceOnSheet(pid, k, r, c, T))
-            cut = cuts[k]
-            corners_src = apply_pose(T, cut.piece_corners(r, c) * px)
-            kinds = cut.side_kinds(r, c)
-            if scan.back:  # a mirror reverses the turning sense: keep corners counter-clockwise on screen
-                corners_src = corners_src[[0, 3, 2, 1]]
-                kinds = kinds[::-1]
-            outline_src = apply_pose(T, outline)
-            pieces.append(Piece(
-                id=pid, source=name, centroid=tuple(apply_pose(T, centroid[None])[0]),
-                corners=corners_src, sides=tuple(Side(kd) for kd in kinds),
-                outline=outline_src[::8],
-            ))
-            placements[k].append(Placement(piece=pid, row=r, col=c, transform=invert_pose(T)))
-        sheets.append(Sheet(name, size, tuple(on_sheet)))
+        sheets.append(_lay_out_sheet(tmp, name, chunk, rng, pieces, placements, per_row))
 
     puzzles = tuple(
         PuzzleSolution(config.cut.rows, config.cut.cols, tuple(sorted(placements[k], key=lambda p: (p.row, p.col))))

@@ -77,29 +77,8 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
     deep = cv2.erode(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * depth + 1,) * 2)).astype(bool)
     if lab is not None and deep.sum() > 50 and ring_out.any():
-        piece = np.median(lab[deep], axis=0)
-        spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
-        bg = np.median(lab[ring_out], axis=0)
-        axis = piece - bg
-        if spread < plain_spread and float(axis @ axis) > 1e-6:
-            # A plain piece: halfway along the colour axis from background to piece.
-            img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
-            if on_lid:
-                # A white scanner lid: pieces cast wide shadows (the background darkened,
-                # same hue) that the blob includes, even across the mouth of a blank.
-                # Leave shadow to the colour axis; other colours clearly off the
-                # background count as piece.  Only inside the band, so the sub-pixel
-                # edge itself is left to the colour axis.
-                delta = lab - bg
-                shadow = (delta[..., 0] < 0) & (np.hypot(delta[..., 1], delta[..., 2]) < shadow_chroma)
-                mid = 0.5 * (float(np.median(distance[ring_out])) + float(np.median(distance[deep])))
-                clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
-                img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)
-            else:
-                # Shadows are faint off a lid: force all but the band, as for a printed piece, so
-                # that dark print at the edge of a mostly plain piece cannot cut in (toystory-48).
-                inner = cv2.erode(m, k).astype(bool)
-                img[inner] = np.maximum(img[inner], 1.0)
+        img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
+        if img is not None:
             return _finish(img, outer, 0.5, 0.0)
     # A printed piece: halfway in colour distance between the background and the piece.
     inner = cv2.erode(m, k).astype(bool)
@@ -109,6 +88,36 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     img = distance.astype(float).copy()
     img[inner] = max(fg_level, level + 1.0)
     return _finish(img, outer, level, min(bg_level, level - 1.0))
+
+
+def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: np.ndarray, ring_out: np.ndarray,
+                       deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float) -> np.ndarray | None:
+    """For a plain piece, each pixel's place along the colour axis from background (0) to piece (1), all but
+    the band round the edge forced to the piece; None for a printed piece (its colours spread too much)."""
+    piece = np.median(lab[deep], axis=0)
+    spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
+    bg = np.median(lab[ring_out], axis=0)
+    axis = piece - bg
+    if not (spread < plain_spread and float(axis @ axis) > 1e-6):
+        return None
+    img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
+    if on_lid:
+        # A white scanner lid: pieces cast wide shadows (the background darkened,
+        # same hue) that the blob includes, even across the mouth of a blank.
+        # Leave shadow to the colour axis; other colours clearly off the
+        # background count as piece.  Only inside the band, so the sub-pixel
+        # edge itself is left to the colour axis.
+        delta = lab - bg
+        shadow = (delta[..., 0] < 0) & (np.hypot(delta[..., 1], delta[..., 2]) < shadow_chroma)
+        mid = 0.5 * (float(np.median(distance[ring_out])) + float(np.median(distance[deep])))
+        clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
+        img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)
+    else:
+        # Shadows are faint off a lid: force all but the band, as for a printed piece, so
+        # that dark print at the edge of a mostly plain piece cannot cut in (toystory-48).
+        inner = cv2.erode(m, k).astype(bool)
+        img[inner] = np.maximum(img[inner], 1.0)
+    return img
 
 
 def _finish(img: np.ndarray, outer: np.ndarray, level: float, lo: float) -> np.ndarray:

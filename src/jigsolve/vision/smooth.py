@@ -29,6 +29,56 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 
+def _path_length_and_grad(q: np.ndarray, closed: bool, delta: float) -> tuple[float, np.ndarray]:
+    """The polygon's length, smoothed by ``delta`` where vertices meet, and its gradient."""
+    d = (np.roll(q, -1, axis=0) - q) if closed else np.diff(q, axis=0)
+    seg = np.sqrt((d * d).sum(axis=1) + delta * delta)
+    u = d / seg[:, None]
+    if closed:
+        return float(seg.sum()), np.roll(u, 1, axis=0) - u
+    g = np.zeros_like(q)
+    g[:-1] -= u
+    g[1:] += u
+    return float(seg.sum()), g
+
+
+def _project_to_strip(q: np.ndarray, b: np.ndarray, epsilon: float, closed: bool) -> np.ndarray:
+    """Each vertex moved back into the disc of radius ``epsilon`` round its boundary point; open ends fixed."""
+    o = q - b
+    r = np.linalg.norm(o, axis=1)
+    q = b + o * np.minimum(1.0, epsilon / np.maximum(r, 1e-12))[:, None]
+    if not closed:
+        q[0], q[-1] = b[0], b[-1]
+    return q
+
+
+def _fista(x: np.ndarray, length_and_grad, project, step: float, max_iter: int, tol: float) -> np.ndarray:
+    """Accelerated projected gradient descent with backtracking and adaptive restart (O'Donoghue and
+    Candes, 2015): from ``x``, until no vertex moves more than ``tol``."""
+    fx, _ = length_and_grad(x)
+    y, t = x.copy(), 1.0
+    for _ in range(max_iter):
+        fy, gy = length_and_grad(y)
+        while True:
+            x_new = project(y - step * gy)
+            diff = x_new - y
+            f_new, _ = length_and_grad(x_new)
+            if f_new <= fy + (gy * diff).sum() + (diff * diff).sum() / (2 * step) + 1e-12:
+                break
+            step *= 0.5
+        moved = float(np.abs(x_new - x).max())
+        if f_new > fx:  # momentum overshot: restart from the last point
+            y, t = x.copy(), 1.0
+            continue
+        t_new = 0.5 * (1 + np.sqrt(1 + 4 * t * t))
+        y = x_new + ((t - 1) / t_new) * (x_new - x)
+        x, fx, t = x_new, f_new, t_new
+        step *= 1.1
+        if moved < tol:
+            break
+    return x
+
+
 def shortest_path_in_strip(points: np.ndarray, epsilon: float, closed: bool = True, max_iter: int = 3000,
                            tol: float = 1e-4) -> np.ndarray:
     """Shortest polygonal path inside the 2-epsilon strip around a boundary.
@@ -72,48 +122,13 @@ def shortest_path_in_strip(points: np.ndarray, epsilon: float, closed: bool = Tr
     delta = 0.02 * max(spacing, 1e-9)  # keeps the length differentiable where vertices meet
 
     def length_and_grad(q: np.ndarray) -> tuple[float, np.ndarray]:
-        d = (np.roll(q, -1, axis=0) - q) if closed else np.diff(q, axis=0)
-        seg = np.sqrt((d * d).sum(axis=1) + delta * delta)
-        u = d / seg[:, None]
-        if closed:
-            return float(seg.sum()), np.roll(u, 1, axis=0) - u
-        g = np.zeros_like(q)
-        g[:-1] -= u
-        g[1:] += u
-        return float(seg.sum()), g
+        return _path_length_and_grad(q, closed, delta)
 
     def project(q: np.ndarray) -> np.ndarray:
-        o = q - b
-        r = np.linalg.norm(o, axis=1)
-        q = b + o * np.minimum(1.0, epsilon / np.maximum(r, 1e-12))[:, None]
-        if not closed:
-            q[0], q[-1] = b[0], b[-1]
-        return q
+        return _project_to_strip(q, b, epsilon, closed)
 
     # FISTA with backtracking and adaptive restart (O'Donoghue and Candes, 2015).
-    x = b.copy()
-    fx, _ = length_and_grad(x)
-    y, t, step = x.copy(), 1.0, 0.25 * spacing
-    for _ in range(max_iter):
-        fy, gy = length_and_grad(y)
-        while True:
-            x_new = project(y - step * gy)
-            diff = x_new - y
-            f_new, _ = length_and_grad(x_new)
-            if f_new <= fy + (gy * diff).sum() + (diff * diff).sum() / (2 * step) + 1e-12:
-                break
-            step *= 0.5
-        moved = float(np.abs(x_new - x).max())
-        if f_new > fx:  # momentum overshot: restart from the last point
-            y, t = x.copy(), 1.0
-            continue
-        t_new = 0.5 * (1 + np.sqrt(1 + 4 * t * t))
-        y = x_new + ((t - 1) / t_new) * (x_new - x)
-        x, fx, t = x_new, f_new, t_new
-        step *= 1.1
-        if moved < tol:
-            break
-    return x
+    return _fista(b.copy(), length_and_grad, project, 0.25 * spacing, max_iter, tol)
 
 
 def gaussian_smooth(points: np.ndarray, sigma: float, closed: bool = True) -> np.ndarray:
