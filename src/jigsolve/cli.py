@@ -97,6 +97,7 @@ def prepare_folder(out: Path, force: bool, is_ours) -> None:
 
 
 def prepare_output_dir(out: Path, force: bool) -> None:
+    """Check ``generate``'s output folder (only an earlier generated set may be replaced, with ``force``)."""
     from .outputs import is_generated
 
     prepare_folder(out, force, is_generated)
@@ -118,6 +119,7 @@ def _progress(label: str):
 
 
 def synth_config_from_args(args: argparse.Namespace):
+    """The generator's SynthConfig from ``generate``'s options."""
     from .synth import CutConfig, ScanConfig, SynthConfig
 
     try:
@@ -134,6 +136,8 @@ def synth_config_from_args(args: argparse.Namespace):
 
 
 def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: int = 1) -> dict:
+    """Cut, lay out and render a synthetic set into ``out`` (staged: earlier sets are replaced only when
+    complete); its description."""
     from .files import staged_folder
     from .outputs import is_generated
     from .synth import describe, make_synth
@@ -161,6 +165,7 @@ def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: i
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    """``jigsolve generate``."""
     info = run_generate(synth_config_from_args(args), Path(args.out), args.force, args.quiet, _workers(args.workers))
     print(f"wrote {info['pieces']} pieces ({info['corner']} corner, {info['edge']} edge, {info['interior']} interior) "
           f"of {info['puzzles']} puzzle(s) on {info['sheets']} scans to {info['out']}/, "
@@ -171,6 +176,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------- score -----
 
 def cmd_score(args: argparse.Namespace) -> int:
+    """``jigsolve score``: a solution against a ground truth."""
     from .model import read_solution
     from .score import format_score, score
 
@@ -192,6 +198,7 @@ def cmd_score(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------- inspect -----
 
 def vision_config_from_args(args: argparse.Namespace):
+    """The VisionConfig from the options shared by inspect, match and solve."""
     from dataclasses import replace
 
     from .vision import SideConfig, VisionConfig
@@ -250,6 +257,7 @@ def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
+    """``jigsolve inspect``: the vision stage and its overlays."""
     from .outputs import is_inspect_output, save_inspect
 
     out = Path(args.out)
@@ -275,6 +283,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------- match -----
 
 def cmd_match(args: argparse.Namespace) -> int:
+    """``jigsolve match``: every pair of sides scored, from scans or a pieces.json."""
     from dataclasses import replace
 
     from . import api
@@ -361,6 +370,7 @@ def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, qu
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``jigsolve solve``: the main job."""
     from .outputs import is_solve_output
 
     if (args.rows is None) != (args.cols is None):
@@ -391,6 +401,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------- demo -----
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """``jigsolve demo``: the paper's 104-piece puzzle generated, solved and scored."""
     from .model import read_solution
     from .score import format_score, score
     from .synth import CutConfig, SynthConfig
@@ -430,6 +441,7 @@ def _angles(text: str) -> list[float]:
 
 
 def cmd_robot_sweep(args: argparse.Namespace) -> int:
+    """``jigsolve robot sweep``: the robot's success against rotation error."""
     import json
 
     from .robot.experiments import SweepConfig, rotation_sweep
@@ -458,6 +470,7 @@ def cmd_robot_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_robot_assemble(args: argparse.Namespace) -> int:
+    """``jigsolve robot assemble``: a solution's pieces mated one by one in simulation."""
     from .model import read_solution
     from .robot.assembly import assemble_in_simulation, draw_assembly
     from .robot.experiments import SweepConfig

@@ -16,6 +16,8 @@ from .score import match_pieces
 
 @dataclass(frozen=True)
 class VisionAccuracy:
+    """The vision stage against the truth: pieces found, corner errors (fractions of a side), side classes right."""
+
     truth_pieces: int
     found: int                   # vision pieces matched to a truth piece
     corner_errors: np.ndarray    # per matched corner: distance / mean side length of the true piece

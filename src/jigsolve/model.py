@@ -227,6 +227,7 @@ def _round(a: Any, nd: int = 3) -> list:
 
 
 def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
+    """A piece as its ``jigsolve-solution/1`` dictionary (``with_outline``: with its outline)."""
     d: dict[str, Any] = {
         "id": p.id,
         "source": p.source,
@@ -250,6 +251,8 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
 
 
 def piece_from_dict(d: dict) -> Piece:
+    """A piece from its ``jigsolve-solution/1`` dictionary (validated by :mod:`jigsolve.schema` first when read
+    from a file)."""
     pts = d.get("side_points") or [None] * 4
     arcs = d.get("side_arclength") or [None] * 4
     cols = d.get("side_colours") or [None] * 4

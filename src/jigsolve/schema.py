@@ -31,6 +31,8 @@ class _Model(BaseModel):
 
 
 class PlacementDoc(_Model):
+    """A placement: a known piece, its cell, its 2 x 3 transform of finite numbers."""
+
     piece: Id
     row: Annotated[int, Field(ge=0, lt=MAX_GRID)]
     col: Annotated[int, Field(ge=0, lt=MAX_GRID)]
@@ -39,6 +41,8 @@ class PlacementDoc(_Model):
 
 
 class PuzzleDoc(_Model):
+    """A puzzle: its grid and placements, one piece per cell, every cell inside the grid."""
+
     rows: Annotated[int, Field(ge=1, le=MAX_GRID)]
     cols: Annotated[int, Field(ge=1, le=MAX_GRID)]
     placements: Annotated[list[PlacementDoc], Field(max_length=MAX_PIECES)]
@@ -58,6 +62,9 @@ class PuzzleDoc(_Model):
 
 
 class PieceDoc(_Model):
+    """A piece: integral id, source, centroid, four corners and four side kinds, optional outline and side
+    samples."""
+
     id: Id
     source: Annotated[str, Field(max_length=4096)]
     centroid: Point
@@ -88,15 +95,21 @@ Size = Annotated[float, Field(allow_inf_nan=False, gt=0, le=1e6)]
 
 
 class AssemblyStatsDoc(_Model):
+    """The assembly's statistics that other commands read (the grid pitch)."""
+
     pitch_px: Optional[Size] = None       # read by the robot and the verification loop
 
 
 class StatsDoc(_Model):
+    """The statistics that other commands read (the generator's cell size)."""
+
     piece_px: Size = None                 # absent, or a size (read by the scorer)
     assembly: AssemblyStatsDoc = AssemblyStatsDoc()
 
 
 class SolutionDoc(_Model):
+    """A whole document: unique ids, each piece placed at most once."""
+
     format: Literal["jigsolve-solution/1"]
     puzzles: Annotated[list[PuzzleDoc], Field(max_length=10_000)] = []
     pieces: Annotated[list[PieceDoc], Field(max_length=MAX_PIECES)] = []

@@ -24,6 +24,7 @@ Symmetry = tuple[int, bool]
 
 
 def grid_symmetries(allow_mirror: bool) -> list[Symmetry]:
+    """The turns of the whole grid (and, with ``allow_mirror``, their mirror images) a solution may differ by."""
     return [(k, m) for m in ((False, True) if allow_mirror else (False,)) for k in range(4)]
 
 
@@ -64,6 +65,8 @@ class PuzzleScore:
 
 @dataclass(frozen=True)
 class Score:
+    """A solution against the truth: per truth puzzle, and neighbour and direct accuracy over all."""
+
     puzzles: tuple[PuzzleScore, ...]
     matched: int      # solution pieces matched to a truth piece
     extra: int        # solution pieces that match no truth piece

@@ -34,6 +34,9 @@ def _looser_corners() -> CornerConfig:
 
 @dataclass(frozen=True)
 class BreakpointRepairConfig:
+    """Which pieces get other breakpoints tried (those whose sides match nothing) and how many; tuned on
+    tart-324."""
+
     enabled: bool = True
     suspect_ratio: float = 3.0     # a side whose best candidate scores above this x the median best (or has none)
                                    # makes its piece a suspect
@@ -46,6 +49,7 @@ class BreakpointRepairConfig:
 
     def __post_init__(self) -> None:
         check_numbers(self)
+
 
 def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Candidates, cfg: MatchConfig,
                   median: float, cap: float = 20.0) -> float:

@@ -28,12 +28,16 @@ from ..config import check_numbers
 
 @dataclass(frozen=True)
 class FrameConfig:
+    """The frame cycle's solver: exact (integer programme with HiGHS) up to ``exact_limit`` pieces within
+    ``exact_seconds``, else the nearest-neighbour heuristic improved by or-opt moves."""
+
     exact_limit: int = 400        # frame pieces up to which the integer programme is tried
     exact_seconds: float = 20.0   # time budget of the exact solver
     heuristic_starts: int = 20    # nearest-neighbour starts for the heuristic
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("heuristic_starts",))
+
 
 def frame_sides(flats: list[int]) -> tuple[int, int]:
     """(out side, in side) of a frame piece walked clockwise, from the indices of its flat sides.
@@ -67,6 +71,7 @@ def frame_costs(frame: list[int], cost: PairCost) -> np.ndarray:
 
 
 def tour_cost(M: np.ndarray, tour: list[int]) -> float:
+    """The cost of the closed tour ``tour`` over the cost matrix ``M`` (sum of M[i, next i])."""
     return float(sum(M[tour[i], tour[(i + 1) % len(tour)]] for i in range(len(tour))))
 
 

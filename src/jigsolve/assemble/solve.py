@@ -17,6 +17,9 @@ from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
 @dataclass(frozen=True)
 class AssemblyConfig:
+    """Global assembly (II-C): ``rows``, ``cols`` and ``loop_closure`` are the user's; the nested configs and the
+    rest are tuned by measurement."""
+
     match: MatchConfig = field(default_factory=MatchConfig)
     frame: FrameConfig = field(default_factory=FrameConfig)
     beam: BeamConfig = field(default_factory=BeamConfig)
@@ -163,6 +166,9 @@ def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "
 
 @dataclass(eq=False)
 class Assembly:
+    """What :func:`assemble` returns: the solution, the frame cycle, whether it is complete, the messages, the
+    timings and the cells."""
+
     solution: Solution
     frame: Frame | None
     complete: bool

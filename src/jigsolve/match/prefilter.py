@@ -19,6 +19,9 @@ from ..config import check_numbers
 
 @dataclass(frozen=True)
 class PrefilterConfig:
+    """The cheap pre-filters of II-B 7: sides whose lengths or depths differ by more than these fractions of the
+    mean side are not scored."""
+
     max_length_difference: float = 0.12  # |L_a - L_b| / mean L
     max_depth_difference: float = 0.08   # |depth_a - depth_b| / mean L
     # A side that also bulges the other way across its chord, by at least this fraction of its depth, is
@@ -30,6 +33,7 @@ class PrefilterConfig:
 
     def __post_init__(self) -> None:
         check_numbers(self)
+
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Arclength and depth (farthest distance from the chord), px, of sides (K, n, 2)."""

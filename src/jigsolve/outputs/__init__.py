@@ -26,18 +26,22 @@ class EarlierResults(OutputError):
 
 
 def is_solve_output(path: Path) -> bool:
+    """True for a file ``solve`` writes (and so may replace)."""
     return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
 
 
 def is_inspect_output(path: Path) -> bool:
+    """True for a file ``inspect`` writes."""
     return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
 
 
 def is_match_output(path: Path) -> bool:
+    """True for a file ``match`` writes."""
     return path.name in MATCH_OUTPUTS
 
 
 def is_generated(path: Path) -> bool:
+    """True for a file ``generate`` writes."""
     return path.name in GENERATED or (path.name.startswith("scan_") and path.suffix == ".png")
 
 

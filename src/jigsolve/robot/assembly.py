@@ -23,6 +23,8 @@ from .experiments import SweepConfig, mate, random_pose_error
 
 @dataclass(frozen=True)
 class MatingResult:
+    """One piece's mating in ``robot assemble``: its cell, the neighbour it was mated with, the robot's verdict."""
+
     piece: int
     row: int
     col: int

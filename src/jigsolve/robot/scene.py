@@ -47,6 +47,7 @@ class SceneConfig:
     def __post_init__(self) -> None:
         check_numbers(self, positive=("thickness_mm",))
 
+
 def check_outline(outline: np.ndarray, name: str = "outline") -> Polygon:
     """The outline as a valid polygon; ValueError naming it when it self-intersects or is degenerate."""
     p = np.asarray(outline, float)

@@ -64,6 +64,8 @@ class PieceOnSheet:
 
 @dataclass(frozen=True, eq=False)
 class Sheet:
+    """One simulated scan: its file name, size (width, height in px) and the pieces on it with their poses."""
+
     name: str
     size: tuple[int, int]  # (width, height) in pixels
     pieces: tuple[PieceOnSheet, ...]

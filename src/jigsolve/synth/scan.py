@@ -109,11 +109,13 @@ def rigid_pose(theta: float, mirror: bool, centre_from: np.ndarray, centre_to: n
 
 
 def invert_pose(T: np.ndarray) -> np.ndarray:
+    """The inverse of a 2 x 3 affine pose."""
     A_inv = np.linalg.inv(T[:, :2])
     return np.hstack([A_inv, (-A_inv @ T[:, 2])[:, None]])
 
 
 def apply_pose(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Points (n, 2) moved by a 2 x 3 affine pose."""
     return pts @ T[:, :2].T + T[:, 2]
 
 

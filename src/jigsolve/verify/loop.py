@@ -23,14 +23,20 @@ from ..config import check_numbers
 
 @dataclass(frozen=True)
 class LoopConfig:
+    """The loop of Fig. 1: at most ``max_rounds`` rounds; ``cell_mm``, a grid cell's physical size for the
+    verifier."""
+
     max_rounds: int = 6
     cell_mm: float = 25.0   # physical size of a grid cell, for the verifier
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_rounds",), positive=("cell_mm",))
 
+
 @dataclass(frozen=True)
 class LoopRound:
+    """One round of the loop: how many matings its solution has, how many were verified, with what verdicts."""
+
     round: int
     matings: int        # matings in this round's solution
     verified: int       # of them, newly verified this round
@@ -42,6 +48,8 @@ class LoopRound:
 
 @dataclass
 class LoopResult:
+    """The loop's end: the last assembly and every round."""
+
     assembly: object                         # the last round's Assembly
     rounds: list[LoopRound] = field(default_factory=list)
     verdicts: dict = field(default_factory=dict)   # ((piece, side), (piece, side)) -> Verdict

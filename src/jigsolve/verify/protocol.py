@@ -17,6 +17,8 @@ import numpy as np
 
 
 class Verdict(str, Enum):
+    """A verifier's answer about one mating."""
+
     CORRECT = "correct"
     INCORRECT = "incorrect"
     UNDECIDABLE = "undecidable"
@@ -42,6 +44,8 @@ class Mating:
 
 
 class Verifier(Protocol):
+    """Anything that can judge a mating (the robot, an oracle, a person)."""
+
     def verify(self, mating: Mating) -> Verdict:
         """Attempt the mating; decide from what the verifier senses, never from ground truth."""
         ...

@@ -41,6 +41,7 @@ class CornerConfig:
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_candidates",), positive=("arm", "max_aspect"))
 
+
 @dataclass(frozen=True, eq=False)
 class Breakpoints:
     """Four corners: indices into the boundary and refined positions (counter-clockwise on screen)."""

@@ -94,6 +94,9 @@ class Blob:
 
 @dataclass(eq=False)
 class VisionResult:
+    """What the vision stage found: pieces and rejected blobs, the blobs, unreadable inputs, warnings, images
+    read."""
+
     solution: Solution                 # pieces and rejected, no puzzles
     blobs: list[Blob]
     errors: list[str]                  # unreadable inputs, one line each
@@ -159,6 +162,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
 
 
 def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
+    """The boundary smoothed as ``cfg.smoothing`` says: the paper's 2-epsilon strip, a Gaussian, or not at all."""
     if cfg.smoothing == "strip":
         return shortest_path_in_strip(points, cfg.epsilon)
     if cfg.smoothing == "gaussian":

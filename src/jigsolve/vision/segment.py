@@ -37,6 +37,7 @@ class SegmentConfig:
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
 
+
 def to_lab(rgb: np.ndarray) -> np.ndarray:
     """CIELAB (L in 0-100) of an RGB uint8 image, float32."""
     f = rgb.astype(np.float32)
@@ -45,6 +46,7 @@ def to_lab(rgb: np.ndarray) -> np.ndarray:
 
 
 def margin_pixels(img: np.ndarray, fraction: float) -> np.ndarray:
+    """The pixels of the image's margins, ``fraction`` of its smaller side wide, as (n, channels)."""
     h, w = img.shape[:2]
     m = max(2, int(round(fraction * min(h, w))))
     return np.concatenate([img[:m].reshape(-1, img.shape[2]), img[-m:].reshape(-1, img.shape[2]),

@@ -18,6 +18,8 @@ from ..config import check_numbers
 
 @dataclass(frozen=True)
 class SideConfig:
+    """How sides are sampled (``samples`` points at equal arclength) and when one is flat."""
+
     samples: int = 64              # points per side, at equal arclength
     flat_deviation: float = 0.08   # a side whose farthest point is within this fraction of its chord is flat
 
@@ -25,6 +27,7 @@ class SideConfig:
         check_numbers(self, positive=("flat_deviation",))
         if not (isinstance(self.samples, int) and self.samples >= 8):
             raise ValueError(f"SideConfig.samples must be a whole number of at least 8, got {self.samples!r}")
+
 
 def split_sides(points: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
     """The four stretches of a closed boundary between consecutive breakpoints, ends included."""
@@ -59,10 +62,12 @@ def classify_side(side: np.ndarray, quad: np.ndarray, cfg: SideConfig = SideConf
 
 
 def side_arclength(side: np.ndarray) -> float:
+    """The length of an open polyline (n, 2), in its pixels."""
     return float(np.linalg.norm(np.diff(side, axis=0), axis=1).sum())
 
 
 def resample_side(side: np.ndarray, cfg: SideConfig = SideConfig()) -> np.ndarray:
+    """A side resampled at ``cfg.samples`` points of equal arclength."""
     return resample_open(side, cfg.samples)
 
 

@@ -140,6 +140,7 @@ def gaussian_smooth(points: np.ndarray, sigma: float, closed: bool = True) -> np
 
 
 def polyline_length(points: np.ndarray, closed: bool = True) -> float:
+    """The length of a polyline (n, 2), closed or open."""
     p = np.asarray(points, dtype=float)
     d = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
     return float(np.linalg.norm(d, axis=1).sum())
