@@ -33,8 +33,7 @@ class BeamConfig:
     kbest: int = 200      # partial solutions kept per stage (the paper's KBEST)
     per_side: int = 40    # at most this many candidate mates taken from each placed neighbour's side,
     per_side_min: int = 10  # at least this many,
-    per_side_ratio: float = 4.0  # and between the two all scoring within this factor of the side's best (tart-324:
-                                 # 2.5 left its lower-right corner scrambled, 4 and 6 mostly mend it)
+    per_side_ratio: float = 4.0  # and between the two all scoring within this factor of the side's best
     spare_skips: int = 2  # cells that may stay empty beyond the missing pieces
     empty_penalty: float = 4.0  # cost of an adjacency with an empty cell, in median best scores
     loop_weight: float = 1.5    # weight of the loop-closure error of each closed 2 x 2 block; 0: off

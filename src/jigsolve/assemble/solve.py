@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
+from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
@@ -17,25 +18,32 @@ from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
 
 @dataclass(frozen=True)
 class AssemblyConfig:
-    """Global assembly (II-C): ``rows``, ``cols`` and ``loop_closure`` are the user's; the nested configs and the
-    rest are tuned by measurement."""
+    """Global assembly (II-C).
+
+    A user sets ``rows``, ``cols`` (the grid, when pieces are missing) and ``loop_closure``; the nested configs
+    and the rest are tuned on the synthetic and real sets (docs/benchmarks.md, "Global assembly").
+
+    Attributes
+    ----------
+    repair : bool
+        Swap interior pieces after the beam while the total cost drops.
+    whole_grid_kbest, whole_grid_limit : int
+        Up to ``whole_grid_limit`` pieces, also fill frame and interior together with this KBEST and keep the
+        cheaper answer (0: never): similar shapes do not tell the frame alone, and a wrong frame often shows no
+        sign, while filled with the interior the loop closure pins it down.
+    loop_closure : {'auto', 'on', 'off'}
+        The 2 x 2 loop closure and the whole-grid try; 'auto': on when fewer than ``ambiguous_below`` of the
+        sides are their best candidate's best (where the scores separate the mates they only cost time).
+    """
 
     match: MatchConfig = field(default_factory=MatchConfig)
     frame: FrameConfig = field(default_factory=FrameConfig)
     beam: BeamConfig = field(default_factory=BeamConfig)
     rows: int | None = None
     cols: int | None = None
-    repair: bool = True   # swap interior pieces after the beam while the total cost drops
-    # Up to whole_grid_limit pieces, also fill the whole grid at once with this KBEST and keep the cheaper of
-    # the two answers; 0: never.  The frame alone is chosen on pair scores, which similar shapes do not
-    # separate (--similar 8 x 13: 74-82 % of frame links right), and a wrong frame often shows no sign
-    # (no impossible mating, no swap); filled together with the interior, the loop closure pins it down.
+    repair: bool = True
     whole_grid_kbest: int = 600
-    whole_grid_limit: int = 600   # pieces up to which that second try is made (it costs time)
-    # The loop closure (interior.loop_closure) and the whole-grid try: "on", "off", or "auto", on when the
-    # pair scores are ambiguous, fewer than ambiguous_below of the sides being their best candidate's best
-    # (synthetic default pieces 0.998 at 1000 pieces, horses-104 0.995; --similar 0.31-0.38, toystory-48
-    # 0.80, tart-324 0.53).  Where the pair scores separate the mates they cost time and change nothing.
+    whole_grid_limit: int = 600
     loop_closure: str = "auto"
     ambiguous_below: float = 0.95
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
@@ -43,6 +51,11 @@ class AssemblyConfig:
     def __post_init__(self) -> None:
         if self.loop_closure not in ("auto", "on", "off"):
             raise ValueError(f"loop_closure must be 'auto', 'on' or 'off', got {self.loop_closure!r}")
+        check_numbers(self, positive=("ambiguous_below",))
+        for name in ("rows", "cols"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"AssemblyConfig.{name} must be a whole number of at least 1, got {v!r}")
 
 
 def frame_cell_sequence(rows: int, cols: int) -> list[tuple[tuple[int, int], tuple[int, ...]]]:

@@ -34,31 +34,44 @@ SMOOTHINGS = ("strip", "gaussian", "none")
 
 @dataclass(frozen=True)
 class VisionConfig:
-    """All parameters of the vision stage, with defaults that work on the real scans in ../shared/data."""
+    """All parameters of the vision stage (Burdea & Wolfson, II-B 1-6).
+
+    A user sets ``back``, ``smoothing``, ``sides.samples``, ``scale_tolerance`` and ``max_pixels``; the rest
+    are tuned on the synthetic and real sets (docs/benchmarks.md, "Vision").
+
+    Attributes
+    ----------
+    smoothing : {'none', 'strip', 'gaussian'}
+        'strip' is the paper's shortest path in the 2-epsilon strip; none is measured best.
+    epsilon : float
+        The strip's half-width, px.
+    min_area_ratio, max_area_ratio : float
+        Blobs smaller or larger than these times the typical blob are rejected.
+    scale_tolerance : float
+        A photo whose median piece is more than this fraction off the median over all photos (holding at
+        least ``scale_min_pieces``) is brought to the common scale; 0: never.
+    max_pixels : int
+        Larger images are refused by name before they are decoded.
+    max_piece_ratio : float
+        A piece enclosing more than this times the median piece's area is two pieces touching or overlapping.
+    """
 
     segment: SegmentConfig = field(default_factory=SegmentConfig)
     corners: CornerConfig = field(default_factory=CornerConfig)
     sides: SideConfig = field(default_factory=SideConfig)
-    smoothing: str = "none"           # or "strip" (the paper's) or "gaussian": benchmarks/vision.py compares
-    epsilon: float = 0.7              # strip half-width, px
+    smoothing: str = "none"
+    epsilon: float = 0.7
     gaussian_sigma: float = 1.5       # for smoothing="gaussian", in samples
     max_boundary_samples: int = 2500  # boundary resampled at 1 px, or coarser for huge pieces
-    min_area_ratio: float = 0.4       # blobs this much smaller than the typical piece are rejected
-    max_area_ratio: float = 2.2       # and this much larger
+    min_area_ratio: float = 0.4
+    max_area_ratio: float = 2.2
     back: bool = False                # scans of piece backs (mirror images)
     colour_offsets_px: tuple[float, ...] = (4.0, 8.0)   # depths inside the boundary where the picture along
                                                           # each side is read (vision.colour), px
-    # Photos taken at different distances show the pieces at different sizes, which the rigid matching
-    # cannot pair: a photo whose median piece is more than this fraction off the median over all photos
-    # (and that holds at least scale_min_pieces) has its pieces' sides brought to the common scale.
-    # Measured spread of the photos' medians: pokemon-pink -14 % / +10 %; every other real set within
-    # 2 % (starwars-48-green, 6 pieces a photo, 4.3 %).  0: never.
-    scale_tolerance: float = 0.06
+    scale_tolerance: float = 0.06     # the real photo sets spread 2 %, pokemon-pink's 14 %
     scale_min_pieces: int = 5
-    max_pixels: int = DEFAULT_MAX_PIXELS   # larger images are refused by name before they are decoded
-    # A piece enclosing more than this times the median piece's area is two pieces touching or overlapping.
-    # Measured largest over the median on the real sets: 1.57 (atsmon-varon-572), elsewhere 1.08 to 1.47.
-    max_piece_ratio: float = 1.7
+    max_pixels: int = DEFAULT_MAX_PIXELS
+    max_piece_ratio: float = 1.7      # single real pieces reach 1.57 times the median
 
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
