@@ -326,7 +326,20 @@ def solution_from_dict(d: dict) -> Solution:
 
 
 def write_solution(sol: Solution, path: str | Path, with_outline: bool = True) -> None:
-    """Write ``sol`` as JSON to ``path``."""
+    """Write ``sol`` as ``jigsolve-solution/1`` JSON to ``path``, whole or not at all.
+
+    Parameters
+    ----------
+    sol : Solution
+    path : str or Path
+    with_outline : bool
+        Include each piece's outline.
+
+    Raises
+    ------
+    jigsolve.files.OutputError
+        Naming the path when it cannot be written.
+    """
     from .files import write_text_atomic
 
     write_text_atomic(path, json.dumps(solution_to_dict(sol, with_outline), separators=(",", ":")) + "\n")

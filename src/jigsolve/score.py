@@ -171,7 +171,20 @@ def match_pieces(solution: Solution, truth: Solution, solution_dir: Path | None 
 
 def score(solution: Solution, truth: Solution, allow_mirror: bool = False, solution_dir: Path | None = None,
           truth_dir: Path | None = None) -> Score:
-    """Score ``solution`` against ``truth``; see the module docstring for the measures."""
+    """Score ``solution`` against ``truth`` (see the module docstring for the measures).
+
+    Parameters
+    ----------
+    solution, truth : Solution
+    allow_mirror : bool
+        Also accept the grid mirrored (backs).
+    solution_dir, truth_dir : Path, optional
+        Folders the two documents' relative sources are resolved against.
+
+    Returns
+    -------
+    Score
+    """
     match = match_pieces(solution, truth, solution_dir, truth_dir)
     # Where each truth piece ended up: (solution puzzle, row, col).
     where: dict[int, tuple[int, int, int]] = {}

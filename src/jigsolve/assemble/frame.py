@@ -59,7 +59,20 @@ def frame_sides(flats: list[int]) -> tuple[int, int]:
 
 
 def frame_costs(frame: list[int], cost: PairCost) -> np.ndarray:
-    """M(i, j) = cost of frame piece i's out side mating frame piece j's in side; BIG on the diagonal."""
+    """The frame's cost matrix (Burdea & Wolfson, II-C).
+
+    Parameters
+    ----------
+    frame : list of int
+        Frame piece ids.
+    cost : PairCost
+
+    Returns
+    -------
+    ndarray (n, n)
+        M[i, j], the cost of frame piece i's side ahead (clockwise) mating frame piece j's side behind;
+        BIG on the diagonal.
+    """
     sides = {p: frame_sides(cost.flats(p)) for p in frame}
     n = len(frame)
     M = np.full((n, n), BIG)
@@ -224,7 +237,31 @@ def grid_from_counts(n_frame: int, n_total: int) -> tuple[int, int] | None:
 
 def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: FrameConfig = FrameConfig(),
                    rows: int | None = None, cols: int | None = None, n_total: int | None = None) -> Frame:
-    """Order the frame pieces; the result starts at a corner beginning a top row of ``cols`` pieces."""
+    """The frame as an asymmetric TSP cycle through the frame pieces (Burdea & Wolfson, II-C).
+
+    Parameters
+    ----------
+    frame : list of int
+        Frame (corner and edge) piece ids.
+    corners : set of int
+        The four corner pieces.
+    cost : PairCost
+    cfg : FrameConfig
+    rows, cols : int, optional
+        The grid, when known: the runs between the corners must then fit it.
+    n_total : int, optional
+        All pieces, frame and interior, for choosing a grid that fits them.
+
+    Returns
+    -------
+    Frame
+        The cycle, starting at a corner beginning a top row, its runs, grid, cost and whether it is exact.
+
+    Raises
+    ------
+    ValueError
+        Fewer than four corners or no frame round them.
+    """
     if len(frame) < 4 or len(corners) != 4:
         hint = "" if rows and cols else "; with pieces missing, give the grid (rows and cols)"
         raise ValueError(f"need 4 corner pieces and a frame round them, found {len(corners)} corners "

@@ -57,6 +57,21 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     piece's corners to its cell's current vertices; move each vertex to the mean
     of the corners mapped onto it.  Neighbours thus agree where they meet, and
     the picture follows the real, jittered cut instead of a square grid.
+
+    Parameters
+    ----------
+    cells : dict
+        (row, col) -> (piece, orientation).
+    pieces : dict
+        piece id -> Piece.
+    pitch : float
+        A grid cell's side in the assembled picture, px.
+    iterations : int
+
+    Returns
+    -------
+    dict
+        piece id -> 2 x 3 transform from its source pixels into the assembled picture.
     """
     corner_of = {}
     for (_r, _c), (pid, o) in cells.items():

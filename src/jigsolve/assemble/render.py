@@ -10,7 +10,26 @@ from ..model import Piece, Placement
 
 def render_assembled(pieces: dict[int, Piece], placements: list[Placement], images: dict[str, np.ndarray],
                      rows: int, cols: int, pitch: float, max_side: int = 3000) -> np.ndarray:
-    """The assembled puzzle drawn from every piece's scanned pixels (RGB), at most ``max_side`` px across."""
+    """The assembled puzzle drawn from every piece's scanned pixels.
+
+    Parameters
+    ----------
+    pieces : dict
+        piece id -> Piece (with its outline).
+    placements : list of Placement
+    images : dict
+        source path -> RGB scan.
+    rows, cols : int
+    pitch : float
+        A grid cell's side, px of the transforms.
+    max_side : int
+        The picture's longer side at most, px.
+
+    Returns
+    -------
+    ndarray (H, W, 3) uint8
+        RGB on white.
+    """
     # The canvas spans every placed outline (pieces need not be square, a wrong frame may stick out).
     pts = [p.outline @ pl.transform[:, :2].T + pl.transform[:, 2] for pl in placements
            if (p := pieces[pl.piece]).outline is not None]

@@ -195,7 +195,17 @@ def _lay_out_sheet(tmp: SynthSet, name: str, chunk: list, rng: np.random.Generat
 
 
 def make_synth(config: SynthConfig) -> SynthSet:
-    """Cut the puzzles, lay the pieces on sheets and build the ground truth (no rendering)."""
+    """Cut the puzzles, lay the pieces on sheets and build the ground truth (no rendering).
+
+    Parameters
+    ----------
+    config : SynthConfig
+
+    Returns
+    -------
+    SynthSet
+        The cuts, the sheets' layout and the truth; ``write`` renders and saves them.
+    """
     scan = config.scan
     px = scan.px
     cuts = [Cut(config.cut, np.random.default_rng([config.seed, k])) for k in range(config.puzzles)]

@@ -184,7 +184,24 @@ def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
 
 
 def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
-    """A piece with four classified sides from a blob's boundary; ValueError with the reason otherwise."""
+    """A piece from a blob: boundary, breakpoints, four sides classed and sampled (II-B 3-6).
+
+    Parameters
+    ----------
+    blob : Blob
+    pid : int
+        The piece's id.
+    cfg : VisionConfig
+
+    Returns
+    -------
+    Piece
+
+    Raises
+    ------
+    ValueError
+        With the reason the blob is no piece (no rectangle of corners, three straight sides...).
+    """
     raw = blob.boundary
     perimeter = polyline_length(raw)
     spacing = max(1.0, perimeter / cfg.max_boundary_samples)
@@ -445,8 +462,23 @@ SIDE_COLOURS = {"flat": (40, 120, 255), "tab": (255, 60, 60), "blank": (40, 220,
 
 
 def draw_overlay(rgb: np.ndarray, pieces: list[Piece], rejected: list[dict], max_side: int = 2000) -> np.ndarray:
-    """The scan with each piece's sides coloured by class (flat blue, tab red, blank green), its four
-    corners, its id, and each rejected blob's reason."""
+    """The scan with what vision found on it.
+
+    Parameters
+    ----------
+    rgb : ndarray (h, w, 3) uint8
+    pieces : list of Piece
+        Drawn with their sides by class (flat blue, tab red, blank green), corners and ids.
+    rejected : list of dict
+        Blobs that are no piece, with their reasons.
+    max_side : int
+        The image's longer side at most, px.
+
+    Returns
+    -------
+    ndarray uint8
+        RGB.
+    """
     scale = min(1.0, max_side / max(rgb.shape[:2]))
     img = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else rgb.copy()
     img = np.ascontiguousarray((img * 0.7).astype(np.uint8))

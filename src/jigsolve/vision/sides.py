@@ -30,7 +30,20 @@ class SideConfig:
 
 
 def split_sides(points: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
-    """The four stretches of a closed boundary between consecutive breakpoints, ends included."""
+    """The four stretches of a closed boundary between consecutive breakpoints, ends included.
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+        The closed boundary.
+    index : ndarray (4,)
+        The breakpoints' indices into ``points``, in boundary order.
+
+    Returns
+    -------
+    list of ndarray
+        Side k from breakpoint k to breakpoint k + 1.
+    """
     n = len(points)
     out = []
     for k in range(4):
