@@ -27,8 +27,7 @@ from ..config import check_numbers
 
 
 def _looser_corners() -> CornerConfig:
-    # The matching judges each choice, so the rectangle tests may be looser than vision's own:
-    # tart-324's piece 312 takes its right corners only with 20 candidate turns and angles up to 35 degrees off.
+    # The matching judges each choice, so the rectangle tests may be looser than vision's own (trapezoid cuts).
     return replace(CornerConfig(), max_candidates=20, max_angle_error=35.0, max_aspect=2.5)
 
 

@@ -328,8 +328,7 @@ def _keep_kbest(sx: _Search, expanded: list, cell, blocks, step: int) -> list[_S
         total = lower
         if placed is not None:
             # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
-            # leaving its cell empty the cheaper choice (toystory-48), yet a wrong piece must stay dear
-            # (a cap of one empty adjacency lost --similar seed 1).
+            # leaving its cell empty the cheaper choice, yet a wrong piece must stay dear.
             err, n_open = loop_closure(placed, sx.cost, cell, pid, o, blocks,
                                        cfg.loop_cap * sx.empty_cost / sx.unit, sx.loop_cache)
             total += cfg.loop_weight * (err * sx.unit + sx.empty_cost * n_open)

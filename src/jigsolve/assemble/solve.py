@@ -258,10 +258,8 @@ def grid_stage(st: AssemblyState) -> None:
                                "interior ones, so frame and interior are filled together")
     R, C = st.rows, st.cols
     st.gaps = bool(R and C and (len(st.corners) < 4 or len(st.frame_ids) < 2 * (R + C) - 4))
-    # With pieces missing from the frame "auto" leaves the loop closure off: many sides then have no mate,
-    # which lowers the mutual-best fraction without the shapes being alike, and measured, the loops lost
-    # present pieces there (6 x 8 with 15 missing, seed 2: 9 of 33 in place against 24 without; the real
-    # sets with pieces missing came out the same either way).
+    # With pieces missing the mutual-best fraction is low without the shapes being alike: "auto" leaves the
+    # loops off there, where they lost present pieces (docs/benchmarks.md).
     mutual = st.cost.mutual_fraction
     st.loops = cfg.loop_closure == "on" or (cfg.loop_closure == "auto" and mutual < cfg.ambiguous_below
                                             and not st.gaps)

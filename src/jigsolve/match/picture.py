@@ -31,8 +31,7 @@ class PictureConfig:
                                         # its median over the compatible pairs (nearly all of them wrong)
     trim: float = 0.1                   # fraction of the samples left out at each end of a side
     # auto: the cue is used when the matings the shapes are surest of (mutual best, best under
-    # confident_ratio x the second) differ in colour by less than informative_below x the median pair
-    # (tart-324: 16 against 47 delta E, 0.34; a plain card: about 1).
+    # confident_ratio x the second) differ in colour by less than informative_below x the median pair.
     informative_below: float = 0.6
     confident_ratio: float = 0.6
     min_confident: int = 8

@@ -25,10 +25,8 @@ class PrefilterConfig:
     max_length_difference: float = 0.12  # |L_a - L_b| / mean L
     max_depth_difference: float = 0.08   # |depth_a - depth_b| / mean L
     # A side that also bulges the other way across its chord, by at least this fraction of its depth, is
-    # matched both as a tab and as a blank: vision classes a side by its farthest point, and a blank whose
-    # shoulders stick out farther than its hollow goes in is then taken for a tab (tart-324: 13 of 1224
-    # sides reach 0.7, among them both sides of three true matings classed alike; the most on the other
-    # real sets is 0.42, on the generator's pieces 0.1, so nothing changes there).  0 or above 1: never.
+    # matched both as a tab and as a blank: a blank whose shoulders stick out farther than its hollow goes
+    # in is classed tab by its farthest point.  0 or above 1: never.
     either_kind_ratio: float = 0.7
 
     def __post_init__(self) -> None:
