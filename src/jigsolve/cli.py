@@ -714,7 +714,9 @@ def _add_robot(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The whole command line: one subcommand per stage of the job, and the main job (solve)."""
     p = _Parser(prog="jigsolve", description="Solve apictorial jigsaw puzzles from scans of the loose pieces "
-                "(after Burdea & Wolfson, 1989).")
+                "(after Burdea & Wolfson, 1989).",
+                epilog="Exit codes: 0 done, 1 a partial result, 2 bad arguments or unusable input, 3 an internal "
+                "error (its traceback is saved; --debug anywhere on the line prints it), 130 interrupted.")
     p.add_argument("--version", action="version", version=f"jigsolve {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for add in (_add_generate, _add_score, _add_inspect, _add_match, _add_solve, _add_demo, _add_robot):
