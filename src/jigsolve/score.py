@@ -140,6 +140,17 @@ def match_pieces(solution: Solution, truth: Solution, solution_dir: Path | None 
     Sources are compared as absolute paths (solution paths resolved against
     ``solution_dir``, truth paths against ``truth_dir``); a source that finds
     no such match falls back to its file name when that is unique in the truth.
+
+    Parameters
+    ----------
+    solution, truth : Solution
+    solution_dir, truth_dir : Path, optional
+        What relative sources are resolved against.
+
+    Returns
+    -------
+    dict
+        solution piece id -> truth piece id, one to one.
     """
     half = 0.5 * _piece_size(truth)
     by_key: dict[str, list] = {}

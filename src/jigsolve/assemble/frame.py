@@ -104,7 +104,20 @@ def _subtours(succ: np.ndarray) -> list[list[int]]:
 
 
 def solve_atsp_exact(M: np.ndarray, seconds: float = 20.0) -> list[int] | None:
-    """Optimal cycle by integer programming with lazily added subtour cuts; None when out of time."""
+    """Optimal cycle by integer programming with lazily added subtour cuts; None when out of time.
+
+    Parameters
+    ----------
+    M : ndarray (n, n)
+        Arc costs; the diagonal is ignored.
+    seconds : float
+        Time budget of SciPy's HiGHS.
+
+    Returns
+    -------
+    list of int or None
+        The cycle as a sequence of nodes from node 0, or None when the budget ran out.
+    """
     n = len(M)
     if n <= 2:
         return list(range(n))
@@ -153,7 +166,22 @@ def _from_succ(succ: np.ndarray) -> list[int]:
 
 
 def solve_atsp_heuristic(M: np.ndarray, starts: int = 20, seed: int = 0) -> list[int]:
-    """Nearest-neighbour tours from several starts, each improved by or-opt moves; the best."""
+    """Nearest-neighbour tours from several starts, each improved by or-opt moves; the best.
+
+    Parameters
+    ----------
+    M : ndarray (n, n)
+        Arc costs.
+    starts : int
+        Nearest-neighbour tours started from different nodes.
+    seed : int
+        The random choice of the start nodes.
+
+    Returns
+    -------
+    list of int
+        The cheapest cycle found.
+    """
     n = len(M)
     rng = np.random.default_rng(seed)
     best, best_cost = None, np.inf

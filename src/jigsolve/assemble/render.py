@@ -72,7 +72,22 @@ def render_assembled(pieces: dict[int, Piece], placements: list[Placement], imag
 
 
 def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_side: int = 2000) -> np.ndarray:
-    """A scan with each piece labelled by its target cell and turn, so a person can put it together."""
+    """A scan with each piece labelled by its target cell and turn, so a person can put it together.
+
+    Parameters
+    ----------
+    image : ndarray (h, w, 3) uint8
+        The scan.
+    labels : list of (Piece, str)
+        Each piece on it with its label (row, column and turn).
+    max_side : int
+        The image's longer side at most, px.
+
+    Returns
+    -------
+    ndarray uint8
+        RGB.
+    """
     scale = min(1.0, max_side / max(image.shape[:2]))
     img = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else image.copy()
     img = np.ascontiguousarray(img)

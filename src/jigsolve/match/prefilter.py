@@ -34,7 +34,17 @@ class PrefilterConfig:
 
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Arclength and depth (farthest distance from the chord), px, of sides (K, n, 2)."""
+    """Arclength and depth (farthest distance from the chord), px, of sides (K, n, 2).
+
+    Parameters
+    ----------
+    points : ndarray (K, n, 2)
+        K sides of n samples.
+
+    Returns
+    -------
+    (arclength, depth) : (ndarray (K,), ndarray (K,))
+    """
     arclength = np.linalg.norm(np.diff(points, axis=1), axis=2).sum(axis=1)
     a, b = points[:, 0], points[:, -1]
     chord = b - a
@@ -69,7 +79,21 @@ def either_kind(depth: np.ndarray, counter: np.ndarray, cfg: PrefilterConfig = P
 
 
 def compatible(table, tabs: np.ndarray, blanks: np.ndarray, cfg: PrefilterConfig = PrefilterConfig()) -> np.ndarray:
-    """(len(tabs), len(blanks)) bool: the pairs worth scoring."""
+    """(len(tabs), len(blanks)) bool: the pairs worth scoring.
+
+    Parameters
+    ----------
+    table : SideTable
+        Every tab and blank side's descriptors.
+    tabs, blanks : ndarray of int
+        Rows of ``table``.
+    cfg : PrefilterConfig
+
+    Returns
+    -------
+    ndarray (len(tabs), len(blanks)) of bool
+        Different pieces, lengths and depths within the pre-filters' fractions of the mean side.
+    """
     la, lb = table.arclength[tabs][:, None], table.arclength[blanks][None, :]
     mean = 0.5 * (la + lb)
     ok = np.abs(la - lb) <= cfg.max_length_difference * mean

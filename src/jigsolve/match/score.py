@@ -56,7 +56,15 @@ def check_side(points: np.ndarray, name: str, min_points: int = 4) -> np.ndarray
 def procrustes_2d(p: np.ndarray, q: np.ndarray) -> tuple[float, float, np.ndarray]:
     """Best rotation and translation taking points ``p`` onto ``q`` (same length).
 
-    Returns (residual sum of squares, rotation angle, translation).
+    Parameters
+    ----------
+    p, q : ndarray (n, 2)
+        Corresponding points.
+
+    Returns
+    -------
+    (rss, angle, translation) : (float, float, ndarray (2,))
+        Residual sum of squares, rotation in radians, translation.
     """
     pc, qc = p.mean(axis=0), q.mean(axis=0)
     a, b = p - pc, q - qc

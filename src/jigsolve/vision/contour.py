@@ -14,13 +14,36 @@ from skimage import measure
 
 
 def signed_area(points: np.ndarray) -> float:
-    """Shoelace area in image axes (y down): negative for counter-clockwise on screen."""
+    """Shoelace area in image axes (y down): negative for counter-clockwise on screen.
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+        A closed polygon, first point not repeated.
+
+    Returns
+    -------
+    float
+        Its signed area, in the points' units squared.
+    """
     x, y = points[:, 0], points[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
 def resample_closed(points: np.ndarray, spacing: float) -> np.ndarray:
-    """Resample a closed polyline at equal arclength, about ``spacing`` apart (first point kept)."""
+    """Resample a closed polyline at equal arclength, about ``spacing`` apart (first point kept).
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+        A closed polyline, first point not repeated.
+    spacing : float
+        The wanted distance between samples, in the points' units.
+
+    Returns
+    -------
+    ndarray (m, 2)
+    """
     p = np.vstack([points, points[:1]])
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
@@ -30,7 +53,19 @@ def resample_closed(points: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def resample_open(points: np.ndarray, n: int) -> np.ndarray:
-    """``n`` points at equal arclength along an open polyline, both ends included."""
+    """``n`` points at equal arclength along an open polyline, both ends included.
+
+    Parameters
+    ----------
+    points : ndarray (k, 2)
+        An open polyline.
+    n : int
+        Points wanted.
+
+    Returns
+    -------
+    ndarray (n, 2)
+    """
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     t = np.linspace(0.0, s[-1], n)

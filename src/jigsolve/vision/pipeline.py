@@ -120,8 +120,16 @@ class VisionResult:
 def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
     """Image paths from files and folders (folders: their images, sorted; other files skipped).
 
-    Returns the paths as the user gave them (joined with the folder) and one
-    error line per input that does not exist or cannot be listed.
+    Parameters
+    ----------
+    inputs : iterable of str
+        Image files and folders, as the user gave them.
+
+    Returns
+    -------
+    (paths, errors) : (list of str, list of str)
+        The paths as the user gave them (joined with the folder), and one error line per input that does not
+        exist or cannot be listed.
     """
     paths, errors = [], []
     for raw in inputs:
@@ -142,7 +150,22 @@ def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
 
 
 def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfig) -> tuple[list[Blob], int]:
-    """Blobs of one scan with their sub-pixel boundaries; also the number of dust specks removed."""
+    """Blobs of one scan with their sub-pixel boundaries; also the number of dust specks removed.
+
+    Parameters
+    ----------
+    rgb : ndarray (h, w, 3) uint8
+        The scan.
+    source : str
+        Its path, recorded in each blob.
+    image_index : int
+        Its place among the inputs.
+    cfg : VisionConfig
+
+    Returns
+    -------
+    (blobs, specks) : (list of Blob, int)
+    """
     seg = segment(rgb, cfg.segment)
     h, w = seg.labels.shape
     n = int(seg.labels.max())

@@ -58,6 +58,18 @@ def estimate_background(lab: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -
 
     Pieces touching a margin hardly move a median of thousands of pixels;
     a dark strip along one edge (a scanner lid) does not either.
+
+    Parameters
+    ----------
+    lab : ndarray (h, w, 3)
+        The scan in CIELAB.
+    cfg : SegmentConfig
+        ``margin_fraction`` sets the margins' width.
+
+    Returns
+    -------
+    ndarray (3,)
+        Lab.
     """
     return np.median(margin_pixels(lab, cfg.margin_fraction), axis=0)
 

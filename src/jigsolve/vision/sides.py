@@ -59,6 +59,18 @@ def classify_side(side: np.ndarray, quad: np.ndarray, cfg: SideConfig = SideConf
     A side is flat when no point strays more than ``cfg.flat_deviation`` of
     its chord from the chord; otherwise it is a tab when its farthest point
     lies outside the corner quadrilateral, a blank when inside.
+
+    Parameters
+    ----------
+    side : ndarray (n, 2)
+        The side's boundary points, from its first corner to its second.
+    quad : ndarray (4, 2)
+        The piece's four corners.
+    cfg : SideConfig
+
+    Returns
+    -------
+    {'flat', 'tab', 'blank'}
     """
     a, b = side[0], side[-1]
     chord = b - a
@@ -91,6 +103,15 @@ def front_view_sides(piece) -> list:
     (``piece.back``) the outline is mirrored (x -> -x in the piece frame),
     which reverses the turning sense, so the sides are taken in reverse order
     and each is reversed: front side j is the mirror of scanned side 3 - j.
+
+    Parameters
+    ----------
+    piece : Piece
+
+    Returns
+    -------
+    list of Side
+        Four, in the front's counter-clockwise order.
     """
     from ..model import Side
 

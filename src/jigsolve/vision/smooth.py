@@ -132,7 +132,20 @@ def shortest_path_in_strip(points: np.ndarray, epsilon: float, closed: bool = Tr
 
 
 def gaussian_smooth(points: np.ndarray, sigma: float, closed: bool = True) -> np.ndarray:
-    """Gaussian filter of the coordinates along the boundary; ``sigma`` in samples."""
+    """Gaussian filter of the coordinates along the boundary; ``sigma`` in samples.
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+    sigma : float
+        In samples; 0 leaves the points as they are.
+    closed : bool
+        Wrap round a closed boundary, else repeat the end points beyond the ends.
+
+    Returns
+    -------
+    ndarray (n, 2)
+    """
     p = np.asarray(points, dtype=float)
     if sigma <= 0:
         return p.copy()
