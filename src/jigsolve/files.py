@@ -33,6 +33,11 @@ class OutputError(Exception):
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
+    Parameters
+    ----------
+    path : str or Path
+    data : bytes
+
     Raises
     ------
     OutputError
@@ -57,12 +62,39 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` as UTF-8 (unencodable characters escaped) to ``path``, whole or not at all."""
+    """Write ``text`` as UTF-8 (unencodable characters escaped) to ``path``, whole or not at all.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+
+    Raises
+    ------
+    OutputError
+    """
     write_bytes_atomic(path, text.encode("utf-8", errors="backslashreplace"))
 
 
 def encode_image(rgb: np.ndarray, suffix: str, jpeg_quality: int = 92) -> bytes:
-    """An RGB (or grey) uint8 array encoded in the format named by ``suffix`` ('.png', '.jpg'...)."""
+    """An RGB (or grey) uint8 array encoded in the format named by ``suffix`` ('.png', '.jpg'...).
+
+    Parameters
+    ----------
+    rgb : ndarray (h, w, 3) or (h, w), uint8
+    suffix : str
+        '.png', '.jpg', '.jpeg', '.tif', '.tiff' or '.bmp'.
+    jpeg_quality : int
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    OutputError
+        An unknown suffix, or an image OpenCV cannot encode.
+    """
     import cv2
 
     ext = IMAGE_ENCODINGS.get(suffix.lower())
@@ -77,7 +109,18 @@ def encode_image(rgb: np.ndarray, suffix: str, jpeg_quality: int = 92) -> bytes:
 
 
 def write_image(path: str | Path, rgb: np.ndarray) -> None:
-    """Write an RGB uint8 image to ``path`` (format from the suffix), whole or not at all."""
+    """Write an RGB uint8 image to ``path`` (format from the suffix), whole or not at all.
+
+    Parameters
+    ----------
+    path : str or Path
+        Any name the file system allows; the suffix names the format.
+    rgb : ndarray (h, w, 3) uint8
+
+    Raises
+    ------
+    OutputError
+    """
     path = Path(path)
     write_bytes_atomic(path, encode_image(rgb, path.suffix))
 
@@ -123,6 +166,20 @@ def staged_folder(out: str | Path, is_ours: Callable[[Path], bool], keep: tuple[
     input read from there) stay untouched until the new ones are all
     written; on any error or interruption the staging folder is removed, and
     ``out`` too when this call created it and it is still empty.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder.
+    is_ours : callable
+        ``is_ours(path)``: True for an earlier output that the new ones replace.
+    keep : tuple of str
+        Names never removed.
+
+    Yields
+    ------
+    Path
+        The staging folder to write into.
 
     Raises
     ------

@@ -273,7 +273,19 @@ def piece_from_dict(d: dict) -> Piece:
 
 
 def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
-    """Serialise ``sol`` to the ``jigsolve-solution/1`` dictionary."""
+    """Serialise ``sol`` to the ``jigsolve-solution/1`` dictionary.
+
+    Parameters
+    ----------
+    sol : Solution
+    with_outline : bool
+        Include each piece's outline.
+
+    Returns
+    -------
+    dict
+        JSON-ready.
+    """
     return {
         "format": FORMAT,
         "puzzles": [
@@ -301,7 +313,22 @@ def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
 
 
 def solution_from_dict(d: dict) -> Solution:
-    """Build a :class:`Solution` from a ``jigsolve-solution/1`` dictionary."""
+    """Build a :class:`Solution` from a ``jigsolve-solution/1`` dictionary.
+
+    Parameters
+    ----------
+    d : dict
+        A decoded document (see :func:`jigsolve.schema.validate_solution` for its checks).
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    ValueError, KeyError, TypeError
+        When the document is not well formed.
+    """
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
         raise ValueError(f"not a {FORMAT} document (format: {got!r})")
@@ -350,6 +377,14 @@ MAX_JSON_BYTES = 2 ** 31   # 2 GiB: far above the largest solution jigsolve writ
 
 def read_solution(path: str | Path) -> Solution:
     """Read a solution or ground-truth JSON file, validated (:mod:`jigsolve.schema`).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Solution
 
     Raises
     ------

@@ -29,7 +29,21 @@ def grid_symmetries(allow_mirror: bool) -> list[Symmetry]:
 
 
 def map_cell(r: int, c: int, rows: int, cols: int, sym: Symmetry) -> tuple[int, int]:
-    """Where cell (r, c) of a rows x cols grid goes when the whole grid is turned/mirrored."""
+    """Where cell (r, c) of a rows x cols grid goes when the whole grid is turned/mirrored.
+
+    Parameters
+    ----------
+    r, c : int
+        The cell.
+    rows, cols : int
+        The grid.
+    sym : (int, bool)
+        Quarter turns clockwise, and a left-right mirror first.
+
+    Returns
+    -------
+    (row, col)
+    """
     turns, mirror = sym
     if mirror:
         c = cols - 1 - c
@@ -233,7 +247,16 @@ def score(solution: Solution, truth: Solution, allow_mirror: bool = False, solut
 
 
 def format_score(sc: Score) -> str:
-    """Human-readable report, one line per measure and one per puzzle when there are several."""
+    """Human-readable report, one line per measure and one per puzzle when there are several.
+
+    Parameters
+    ----------
+    sc : Score
+
+    Returns
+    -------
+    str
+    """
     lines = [
         f"neighbour accuracy {sc.neighbour_accuracy:.4f}",
         f"direct accuracy    {sc.direct_accuracy:.4f}",

@@ -421,6 +421,15 @@ def candidates_to_dict(cand: Candidates) -> dict:
     with R the rotation by ``rotation_deg`` (clockwise on screen) and t the
     ``translation`` in px; frames are relative to each piece's centroid, in
     the front view.
+
+    Parameters
+    ----------
+    cand : Candidates
+
+    Returns
+    -------
+    dict
+        ``jigsolve-candidates/1``: the sides, and each side's kept candidates with score, shift and motion.
     """
     t = cand.table
     return {

@@ -48,6 +48,14 @@ def is_generated(path: Path) -> bool:
 def check_folder(out: str | Path, force: bool, is_ours: Callable[[Path], bool]) -> None:
     """Check that ``out`` can take new outputs without losing anything unasked; touch nothing.
 
+    Parameters
+    ----------
+    out : str or Path
+    force : bool
+        Earlier outputs may be replaced.
+    is_ours : callable
+        ``is_ours(path)``: True for an earlier output of the same kind.
+
     Raises
     ------
     OutputError
@@ -149,6 +157,18 @@ def write_pictures(result, out: Path, images: dict) -> list[str]:
 def save_solve(result, out: str | Path, force: bool = False) -> list[str]:
     """Write every output of :func:`jigsolve.solve` into ``out``, replacing earlier ones only with ``force``.
 
+    Parameters
+    ----------
+    result : jigsolve.api.Result
+    out : str or Path
+    force : bool
+        Replace earlier results.
+
+    Returns
+    -------
+    list of str
+        The names written.
+
     Raises
     ------
     OutputError
@@ -160,7 +180,19 @@ def save_solve(result, out: str | Path, force: bool = False) -> list[str]:
 
 
 def save_inspect(vision, out: str | Path, force: bool = False) -> None:
-    """pieces.json and one overlay per scan of :func:`jigsolve.inspect`'s result into ``out``."""
+    """pieces.json and one overlay per scan of :func:`jigsolve.inspect`'s result into ``out``.
+
+    Parameters
+    ----------
+    vision : jigsolve.vision.VisionResult
+    out : str or Path
+    force : bool
+        Replace earlier results.
+
+    Raises
+    ------
+    OutputError
+    """
     from ..model import write_solution
 
     check_folder(out, force, is_inspect_output)

@@ -245,7 +245,19 @@ def make_synth(config: SynthConfig) -> SynthSet:
 
 
 def cut_svg(cuts: list[Cut], cell_mm: float) -> str:
-    """The cut lines of every puzzle as an SVG in millimetres (hairline red, as laser cutters expect)."""
+    """The cut lines of every puzzle as an SVG in millimetres (hairline red, as laser cutters expect).
+
+    Parameters
+    ----------
+    cuts : list of Cut
+    cell_mm : float
+        A grid cell's side, mm.
+
+    Returns
+    -------
+    str
+        The SVG document.
+    """
     C, R = cuts[0].cfg.cols, cuts[0].cfg.rows
     width = C * cell_mm + 2 * cell_mm
     height = len(cuts) * (R + 1) * cell_mm + cell_mm

@@ -57,7 +57,17 @@ class LoopResult:
 
 def solution_matings(cells: dict) -> list[tuple[tuple[int, int], tuple[int, int], int]]:
     """The solution's matings: ((piece, side), (piece, side), direction) for each right and lower neighbour,
-    in row-major order."""
+    in row-major order.
+
+    Parameters
+    ----------
+    cells : dict
+        (row, col) -> (piece, orientation).
+
+    Returns
+    -------
+    list of ((piece, side), (piece, side), direction)
+    """
     return list(adjacent_matings(dict(sorted(cells.items()))))
 
 
