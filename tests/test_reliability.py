@@ -422,3 +422,14 @@ def test_a_simulation_mujoco_had_to_reset_gives_no_verdict():
         mate(fixed, moving, (0.0, 0.0, float("nan")), cfg, seed=1)
     with pytest.raises(ValueError, match="finite"):
         rotation_sweep([float("nan")], 1, cfg)
+
+
+@pytest.mark.slow
+def test_a_dask_address_where_nothing_listens_is_one_line(capsys, solved, tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    code, _, err = _run(capsys, "match", solved / "out" / "solution.json", "--out", tmp_path / "m", "--quiet",
+                        "--dask", "tcp://127.0.0.1:9")
+    assert code == 2 and "no dask scheduler answered at 'tcp://127.0.0.1:9'" in _one_line(err)
+    assert time.perf_counter() - t0 < 30 and not (tmp_path / "m").exists()
