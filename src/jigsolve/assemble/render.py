@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 
 from ..model import Piece, Placement
+from ..vision.image import fit_within
 
 
 def render_assembled(pieces: dict[int, Piece], placements: list[Placement], images: dict[str, np.ndarray],
@@ -88,8 +89,7 @@ def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_si
     ndarray uint8
         RGB.
     """
-    scale = min(1.0, max_side / max(image.shape[:2]))
-    img = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else image.copy()
+    img, scale = fit_within(image, max_side)
     img = np.ascontiguousarray(img)
     font = max(0.45, 0.8 * scale * max(1.0, min(image.shape[:2]) / 1500))
     for p, text in labels:

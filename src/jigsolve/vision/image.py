@@ -128,6 +128,13 @@ def read_image(path: str, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     return decode_image(read_bytes(path), path, max_pixels)
 
 
+def fit_within(rgb: np.ndarray, max_side: int) -> tuple[np.ndarray, float]:
+    """A copy of ``rgb`` shrunk (area interpolation) so that its longer side is at most ``max_side`` px; the scale."""
+    scale = min(1.0, max_side / max(rgb.shape[:2]))
+    img = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else rgb.copy()
+    return img, scale
+
+
 def image_digest(rgb: np.ndarray) -> str:
     """A digest of the decoded pixels: the same scan given twice (under two names, or re-saved) has the same one."""
     h = hashlib.blake2b(digest_size=16)

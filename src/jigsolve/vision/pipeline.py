@@ -22,7 +22,7 @@ from ..parallel import process_pool
 from ..model import Piece, Side, Solution
 from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
-from .image import DEFAULT_MAX_PIXELS, image_digest, read_image
+from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
@@ -495,15 +495,13 @@ def draw_overlay(rgb: np.ndarray, pieces: list[Piece], rejected: list[dict], max
     rejected : list of dict
         Blobs that are no piece, with their reasons.
     max_side : int
-        The image's longer side at most, px.
+        Shrunk to this many px on its longer side at most.
 
     Returns
     -------
-    ndarray uint8
-        RGB.
+    ndarray (uint8, RGB)
     """
-    scale = min(1.0, max_side / max(rgb.shape[:2]))
-    img = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else rgb.copy()
+    img, scale = fit_within(rgb, max_side)
     img = np.ascontiguousarray((img * 0.7).astype(np.uint8))
     thick = max(1, int(round(2 * scale / 0.5)) // 2 + 1)
     font = max(0.4, 0.9 * scale)
