@@ -124,7 +124,19 @@ def decode_image(data: bytes, path: str, max_pixels: int = DEFAULT_MAX_PIXELS) -
 
 
 def read_image(path: str, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
-    """An RGB uint8 image; ValueError naming the file when it cannot be read or decoded."""
+    """An RGB uint8 image; ValueError naming the file when it cannot be read or decoded.
+
+    Parameters
+    ----------
+    path : str
+    max_pixels : int
+        Larger images are refused from their header, before they are decoded.
+
+    Returns
+    -------
+    ndarray (h, w, 3) uint8
+        RGB.
+    """
     return decode_image(read_bytes(path), path, max_pixels)
 
 

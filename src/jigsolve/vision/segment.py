@@ -39,7 +39,16 @@ class SegmentConfig:
 
 
 def to_lab(rgb: np.ndarray) -> np.ndarray:
-    """CIELAB (L in 0-100) of an RGB uint8 image, float32."""
+    """CIELAB (L in 0-100) of an RGB uint8 image, float32.
+
+    Parameters
+    ----------
+    rgb : ndarray (h, w, 3) uint8
+
+    Returns
+    -------
+    ndarray (h, w, 3) float32
+    """
     f = rgb.astype(np.float32)
     np.divide(f, 255.0, out=f)   # in place: one float image, not two (the same values as ``/ 255.0``)
     return cv2.cvtColor(f, cv2.COLOR_RGB2LAB, dst=f)
@@ -75,7 +84,19 @@ def estimate_background(lab: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -
 
 
 def is_scanner_lid(background: np.ndarray, min_lightness: float = 85.0, max_chroma: float = 8.0) -> bool:
-    """A white, neutral background (Lab), like a flatbed scanner's lid, under which pieces cast shadows."""
+    """A white, neutral background (Lab), like a flatbed scanner's lid, under which pieces cast shadows.
+
+    Parameters
+    ----------
+    background : ndarray (3,)
+        Lab.
+    min_lightness, max_chroma : float
+        Lighter than this, and less coloured (Lab a, b) than this.
+
+    Returns
+    -------
+    bool
+    """
     return bool(background[0] > min_lightness and np.hypot(background[1], background[2]) < max_chroma)
 
 
@@ -83,6 +104,19 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) 
     """Euclidean distance in Lab from each pixel to the background: (h, w) float32.
 
     ``background`` is one colour (3,) or a field (h, w, 3).
+
+    Parameters
+    ----------
+    lab : ndarray (h, w, 3)
+        The scan in CIELAB.
+    background : ndarray (3,) or (h, w, 3)
+        One background colour, or a field of them.
+    stripe : int
+        Rows computed at a time (the temporaries' size; the result does not depend on it).
+
+    Returns
+    -------
+    ndarray (h, w) float32
     """
     lab, b = np.asarray(lab, np.float32), np.asarray(background, np.float32)
     out = np.empty(lab.shape[:2], np.float32)
@@ -97,7 +131,23 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) 
 
 
 def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray) -> np.ndarray:
-    """A smooth background colour field: the median background colour on a coarse grid, interpolated."""
+    """A smooth background colour field: the median background colour on a coarse grid, interpolated.
+
+    Parameters
+    ----------
+    lab : ndarray (h, w, 3)
+        The scan in CIELAB.
+    is_background : ndarray (h, w) of bool
+        The pixels surely background.
+    cells : int
+        The coarse grid is cells x cells.
+    fallback : ndarray (3,)
+        The colour of a grid cell with too few background pixels.
+
+    Returns
+    -------
+    ndarray (h, w, 3) float32
+    """
     h, w = is_background.shape
     grid = np.empty((cells, cells, 3), np.float32)
     ys = np.linspace(0, h, cells + 1).astype(int)
@@ -115,6 +165,16 @@ def hysteresis_mask(image: np.ndarray, low: float, high: float) -> np.ndarray:
 
     The same as :func:`skimage.filters.apply_hysteresis_threshold`, with OpenCV's
     connected components: about 3 times faster on a scan (a test compares them).
+
+    Parameters
+    ----------
+    image : ndarray (h, w)
+    low, high : float
+        The two thresholds.
+
+    Returns
+    -------
+    ndarray (h, w) of bool
     """
     n, labels = cv2.connectedComponents((image > low).astype(np.uint8), connectivity=4)
     keep = np.bincount(labels[image > high], minlength=n) > 0
@@ -128,6 +188,17 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     Handwritten numbers and print make small holes; a blank whose narrow mouth
     a shadow has bridged makes a large one, which must stay open so that the
     boundary can follow the blank.
+
+    Parameters
+    ----------
+    mask : ndarray (h, w) of bool
+        The pieces.
+    max_fraction : float
+        Holes up to this fraction of the median blob's area are filled.
+
+    Returns
+    -------
+    ndarray (h, w) of bool
     """
     # The holes: background (4-connected, as scipy's binary_fill_holes) that does not reach the image's edge;
     # by OpenCV's connected components, about 4 times faster than the fill on a scan.  Each hole is one
@@ -156,6 +227,20 @@ def split_touching(labels: np.ndarray, max_radius: int, min_part: float) -> np.n
     A blob is split when eroding it by a disc of radius up to ``max_radius``
     px parts it into two or more pieces of at least ``min_part`` of its area;
     the parts then grow back by a watershed on the distance to the background.
+
+    Parameters
+    ----------
+    labels : ndarray (h, w) int32
+        0 background, 1.. the blobs.
+    max_radius : int
+        The largest erosion tried, px.
+    min_part : float
+        Each part at least this fraction of its blob's area.
+
+    Returns
+    -------
+    ndarray (h, w) int32
+        The blobs, split ones numbered anew.
     """
     out = np.zeros_like(labels)
     nxt = 1
