@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..config import check_numbers
 from ..match import Candidates
 from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 
@@ -40,15 +41,7 @@ class BeamConfig:
     loop_cap: float = 3.0       # a block's error counts at most this many empty adjacencies
 
     def __post_init__(self) -> None:
-        for name in ("kbest", "per_side", "per_side_min"):
-            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
-                raise ValueError(f"BeamConfig.{name} must be a whole number of at least 1, got {getattr(self, name)!r}")
-        if not self.spare_skips >= 0:
-            raise ValueError(f"BeamConfig.spare_skips must be 0 or more, got {self.spare_skips!r}")
-        for name in ("per_side_ratio", "empty_penalty", "loop_weight", "loop_cap"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"BeamConfig.{name} must be a finite number of at least 0, got {v!r}")
+        check_numbers(self, at_least_one=("kbest", "per_side", "per_side_min"))
 
 
 class _State:

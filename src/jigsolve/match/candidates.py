@@ -19,6 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..config import check_numbers
 from ..extras import require
 from ..model import Piece
 from .picture import (PictureConfig, colour_distance, pair_colour_distance, picture_informative,
@@ -38,10 +39,7 @@ class MatchConfig:
     picture: PictureConfig = field(default_factory=PictureConfig)
 
     def __post_init__(self) -> None:
-        for name, lo in (("slack", 0), ("top_k", 1), ("chunk", 1), ("dense_limit", 1)):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= lo):
-                raise ValueError(f"MatchConfig.{name} must be a whole number of at least {lo}, got {v!r}")
+        check_numbers(self, at_least_one=("top_k", "chunk", "dense_limit"), whole=("slack",))
 
 
 @dataclass(frozen=True, eq=False)

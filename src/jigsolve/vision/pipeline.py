@@ -76,8 +76,6 @@ class VisionConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
             raise ValueError(f"scale_tolerance must be 0 to 1, got {self.scale_tolerance}")
-        if not self.sides.samples >= 8:
-            raise ValueError(f"samples per side must be at least 8, got {self.sides.samples}")
         if not self.max_pixels >= 1:
             raise ValueError(f"max_pixels must be at least 1, got {self.max_pixels}")
         if self.smoothing not in SMOOTHINGS:
