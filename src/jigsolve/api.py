@@ -140,8 +140,8 @@ def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, wor
     sources, errors = _sources(inputs)
     if not sources:
         raise InputError("; ".join(errors) if errors else "no input images")
-    result = replace(extract_pieces(sources, cfg, progress=progress, workers=workers))
-    result.errors = errors + result.errors
+    found = extract_pieces(sources, cfg, progress=progress, workers=workers)
+    result = replace(found, errors=errors + found.errors)
     if not result.sources:
         raise InputError("no input image could be read: " + "; ".join(result.errors))
     return result

@@ -79,11 +79,7 @@ DEFAULT_MAX_MEGAPIXELS = 150.0
 
 def _workers(n: int | None) -> int:
     """Worker processes: all cores by default."""
-    if n is None:
-        return os.cpu_count() or 1
-    if n < 1:
-        raise UsageError(f"--workers must be at least 1, got {n}")
-    return n
+    return (os.cpu_count() or 1) if n is None else n   # the parser has checked n >= 1
 
 
 def prepare_folder(out: Path, force: bool, is_ours) -> None:
@@ -204,8 +200,6 @@ def vision_config_from_args(args: argparse.Namespace):
     from .vision import SideConfig, VisionConfig
 
     try:
-        if not args.scale_tolerance >= 0:
-            raise ValueError(f"--scale-tolerance must be 0 or more, got {args.scale_tolerance}")
         return VisionConfig(smoothing=args.smoothing, back=args.back, sides=replace(SideConfig(), samples=args.samples),
                             scale_tolerance=args.scale_tolerance, max_pixels=int(args.max_pixels * 1e6))
     except ValueError as e:
@@ -788,8 +782,9 @@ def run_command(argv: list[str]) -> int:
     except MemoryError:
         raise UsageError("out of memory: the input is too large for this machine (see --max-pixels)") from None
     except OSError as e:
-        if isinstance(e, BrokenPipeError) or e.errno in (errno.EPIPE, errno.ENOSPC, errno.EIO) and e.filename is None:
-            raise
+        on_stdout = e.errno in (errno.EPIPE, errno.ENOSPC, errno.EIO) and e.filename is None
+        if isinstance(e, BrokenPipeError) or on_stdout:
+            raise   # main() says it about the terminal
         what = f"{e.filename}: " if e.filename else ""
         raise UsageError(f"{what}{e.strerror or e}") from None
 
