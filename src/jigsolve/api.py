@@ -23,6 +23,8 @@ from typing import Any, Callable, Sequence
 
 from .model import Piece, Solution
 
+__all__ = ["InputError", "SolveConfig", "Result", "inspect", "match", "solve"]
+
 Progress = Callable[[str, int, int], None]   # (stage, done, total)
 
 MIN_PIECES = 4               # fewer found: nothing to assemble

@@ -13,6 +13,8 @@ import numpy as np
 from .model import Solution
 from .score import match_pieces
 
+__all__ = ["VisionAccuracy", "vision_accuracy"]
+
 
 @dataclass(frozen=True)
 class VisionAccuracy:
@@ -30,6 +32,15 @@ class VisionAccuracy:
         return float((self.corner_errors < 0.015).mean()) if len(self.corner_errors) else 0.0
 
     def as_dict(self) -> dict:
+        """The measures as plain numbers for a benchmark's JSON line.
+
+        Returns
+        -------
+        dict
+            Pieces found, the fraction of corners within 1.5 % of the side length,
+            the median, 99.5th percentile and largest corner error (percent of the
+            side length), and the pieces and sides whose classes are right.
+        """
         e = self.corner_errors
         return {
             "truth_pieces": self.truth_pieces,
@@ -50,6 +61,20 @@ def vision_accuracy(found: Solution, truth: Solution, found_dir: Path | None = N
     Pieces are matched by source and centroid (as in scoring); each found
     piece's corners are compared with the true ones under the cyclic shift
     that fits best, and its side classes under the same shift.
+
+    Parameters
+    ----------
+    found : Solution
+        The vision stage's pieces (``placements`` are not needed).
+    truth : Solution
+        The generator's ground truth.
+    found_dir, truth_dir : Path, optional
+        The folders the two were read from, so that relative ``source`` paths
+        compare equal.
+
+    Returns
+    -------
+    VisionAccuracy
     """
     match = match_pieces(found, truth, found_dir, truth_dir)
     tp = truth.piece_by_id()

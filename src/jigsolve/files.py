@@ -20,6 +20,9 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+__all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "encode_image", "write_image",
+           "safe_stem", "is_staging", "staged_folder"]
+
 STAGING_PREFIX = ".jigsolve-partial-"
 IMAGE_ENCODINGS = {".png": ".png", ".jpg": ".jpg", ".jpeg": ".jpg", ".tif": ".tiff", ".tiff": ".tiff",
                    ".bmp": ".bmp"}
@@ -124,7 +127,20 @@ def write_image(path: str | Path, rgb: np.ndarray) -> None:
 
 
 def safe_stem(name: str, limit: int = MAX_STEM_CHARS) -> str:
-    """A file-name stem made from an input's ``name``: word characters, dots and dashes, at most ``limit``."""
+    """A file-name stem made from an input's ``name``: word characters, dots and dashes.
+
+    Parameters
+    ----------
+    name : str
+        The input's file name or label (any characters).
+    limit : int
+        Longest stem kept, in characters.
+
+    Returns
+    -------
+    str
+        Never empty ("image" when nothing is left).
+    """
     stem = re.sub(r"[^\w.-]+", "_", Path(name).stem).strip("._") or "image"
     return stem[:limit]
 
@@ -151,7 +167,16 @@ def remove_stale_staging(folder: Path) -> None:
 
 
 def is_staging(path: Path) -> bool:
-    """True for a staging folder of an unfinished run (ours, never a user's file)."""
+    """True for a staging folder of an unfinished run (ours, never a user's file).
+
+    Parameters
+    ----------
+    path : Path
+
+    Returns
+    -------
+    bool
+    """
     return path.name.startswith(STAGING_PREFIX)
 
 

@@ -32,6 +32,10 @@ from typing import Any, Iterable
 
 import numpy as np
 
+__all__ = ["piece_kind_from_sides", "Side", "Piece", "Placement", "PuzzleSolution", "Solution",
+           "piece_to_dict", "piece_from_dict", "solution_to_dict", "solution_from_dict", "write_solution",
+           "read_solution"]
+
 FORMAT = "jigsolve-solution/1"
 
 SIDE_KINDS = ("flat", "tab", "blank")
@@ -53,6 +57,16 @@ def piece_kind_from_sides(side_kinds: Iterable[str]) -> str:
     Two flat sides make a corner piece, one an edge piece, none an interior
     piece (Burdea & Wolfson, II-B 6: frame pieces are marked by their straight
     sides).
+
+    Parameters
+    ----------
+    side_kinds : iterable of str
+        Each side's class: "flat", "tab" or "blank".
+
+    Returns
+    -------
+    str
+        "corner", "edge" or "interior".
     """
     flats = sum(1 for k in side_kinds if k == "flat")
     if flats >= 2:
@@ -217,6 +231,12 @@ class Solution:
             raise ValueError("piece ids must be unique")
 
     def piece_by_id(self) -> dict[int, Piece]:
+        """The pieces keyed by their ids.
+
+        Returns
+        -------
+        dict of int to Piece
+        """
         return {p.id: p for p in self.pieces}
 
 
@@ -227,7 +247,19 @@ def _round(a: Any, nd: int = 3) -> list:
 
 
 def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
-    """A piece as its ``jigsolve-solution/1`` dictionary (``with_outline``: with its outline)."""
+    """A piece as its ``jigsolve-solution/1`` dictionary.
+
+    Parameters
+    ----------
+    p : Piece
+    with_outline : bool
+        Write the outline too (it is most of the file's size).
+
+    Returns
+    -------
+    dict
+        Plain JSON types, coordinates rounded to a thousandth of a pixel.
+    """
     d: dict[str, Any] = {
         "id": p.id,
         "source": p.source,
@@ -251,8 +283,23 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
 
 
 def piece_from_dict(d: dict) -> Piece:
-    """A piece from its ``jigsolve-solution/1`` dictionary (validated by :mod:`jigsolve.schema` first when read
-    from a file)."""
+    """A piece from its ``jigsolve-solution/1`` dictionary.
+
+    Parameters
+    ----------
+    d : dict
+        As :func:`piece_to_dict` writes it; validated by :mod:`jigsolve.schema`
+        first when read from a file.
+
+    Returns
+    -------
+    Piece
+
+    Raises
+    ------
+    ValueError
+        When the stated ``kind`` disagrees with the sides.
+    """
     pts = d.get("side_points") or [None] * 4
     arcs = d.get("side_arclength") or [None] * 4
     cols = d.get("side_colours") or [None] * 4

@@ -19,6 +19,8 @@ from scipy.optimize import linear_sum_assignment
 
 from .model import Solution
 
+__all__ = ["PuzzleScore", "Score", "match_pieces", "score", "format_score", "map_cell"]
+
 # A grid symmetry: (turns of 90 degrees clockwise, mirror left-right first).
 Symmetry = tuple[int, bool]
 
@@ -97,17 +99,27 @@ class Score:
 
     @property
     def placed(self) -> int:
+        """Pieces placed, over all puzzles."""
         return sum(p.placed for p in self.puzzles)
 
     @property
     def unplaced(self) -> int:
+        """Pieces of the truth that the solution left out, over all puzzles."""
         return sum(p.pieces - p.placed for p in self.puzzles)
 
     @property
     def perfect(self) -> bool:
+        """True when every puzzle is perfect: every piece in its cell with its turn."""
         return all(p.perfect for p in self.puzzles)
 
     def as_dict(self) -> dict:
+        """The score as plain numbers for a benchmark's JSON line.
+
+        Returns
+        -------
+        dict
+            The accuracies, counts and one entry per puzzle.
+        """
         return {
             "neighbour_accuracy": round(self.neighbour_accuracy, 6),
             "direct_accuracy": round(self.direct_accuracy, 6),

@@ -113,7 +113,19 @@ class Candidates:
     picture: dict = field(default_factory=dict)   # whether the picture cue was used, and why (see match.picture)
 
     def for_side(self, i: int) -> list[tuple[int, float]]:
-        """(other side, score) candidates of side ``i``, best first."""
+        """The candidate matings of one side, best first.
+
+        Parameters
+        ----------
+        i : int
+            Index of the side in :attr:`table` (``4 * piece index + side``).
+
+        Returns
+        -------
+        list of (int, float)
+            (other side's index, score) pairs; the score is the least-squares
+            distance of II-B 7, in pixels (lower is better).
+        """
         start, other, score = self._by_side
         a, b = start[i], start[i + 1]
         return [(int(j), float(sc)) for j, sc in zip(other[a:b], score[a:b])]
@@ -219,6 +231,13 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
     progress : callable, optional
         ``progress(done, total)`` after each chunk.
 
+    Returns
+    -------
+    Candidates
+        The best ``cfg.keep`` matings of each side with their scores.
+
+    Notes
+    -----
     When the sides carry their colours (pieces from scans) and ``cfg.picture``
     allows it, the score adds the colour difference across each pair
     (:mod:`jigsolve.match.picture`) to the shape score, and the candidates

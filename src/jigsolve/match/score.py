@@ -37,6 +37,13 @@ class PairScore:
     translation: tuple[float, float]
 
     def matrix(self) -> np.ndarray:
+        """The rigid motion taking the first side onto the second.
+
+        Returns
+        -------
+        ndarray
+            (2, 3) affine matrix ``[[cos, -sin, tx], [sin, cos, ty]]``, pixels.
+        """
         c, s = np.cos(self.rotation), np.sin(self.rotation)
         return np.array([[c, -s, self.translation[0]], [s, c, self.translation[1]]])
 

@@ -15,6 +15,10 @@ from typing import Callable
 from ..files import OutputError, is_staging, safe_stem, staged_folder, write_image, write_text_atomic
 from .report import report_html
 
+__all__ = ["EarlierResults", "is_solve_output", "is_inspect_output", "is_match_output", "is_generated",
+           "check_folder", "output_name", "write_overlays", "write_solve", "write_pictures", "save_solve",
+           "save_inspect"]
+
 SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
 INSPECT_OUTPUTS = ("pieces.json",)
 MATCH_OUTPUTS = ("pieces.json", "candidates.json")
@@ -26,22 +30,62 @@ class EarlierResults(OutputError):
 
 
 def is_solve_output(path: Path) -> bool:
-    """True for a file ``solve`` writes (and so may replace)."""
+    """True for a file ``solve`` writes (and so may replace).
+
+    Parameters
+    ----------
+    path : Path
+        A file in an output folder.
+
+    Returns
+    -------
+    bool
+    """
     return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
 
 
 def is_inspect_output(path: Path) -> bool:
-    """True for a file ``inspect`` writes."""
+    """True for a file ``inspect`` writes.
+
+    Parameters
+    ----------
+    path : Path
+        A file in an output folder.
+
+    Returns
+    -------
+    bool
+    """
     return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
 
 
 def is_match_output(path: Path) -> bool:
-    """True for a file ``match`` writes."""
+    """True for a file ``match`` writes.
+
+    Parameters
+    ----------
+    path : Path
+        A file in an output folder.
+
+    Returns
+    -------
+    bool
+    """
     return path.name in MATCH_OUTPUTS
 
 
 def is_generated(path: Path) -> bool:
-    """True for a file ``generate`` writes."""
+    """True for a file ``generate`` writes.
+
+    Parameters
+    ----------
+    path : Path
+        A file in an output folder.
+
+    Returns
+    -------
+    bool
+    """
     return path.name in GENERATED or (path.name.startswith("scan_") and path.suffix == ".png")
 
 
@@ -85,15 +129,43 @@ def check_folder(out: str | Path, force: bool, is_ours: Callable[[Path], bool]) 
 
 
 def output_name(kind: str, index: int, source: str) -> str:
-    """The name of an output made from one input image: its kind, number and a safe short form of its name."""
+    """The name of an output made from one input image.
+
+    Parameters
+    ----------
+    kind : str
+        "overlay" or "assembly_map".
+    index : int
+        The input's place among the inputs, from 0.
+    source : str
+        The input's path; a safe short form of its name ends the output's name.
+
+    Returns
+    -------
+    str
+        For example ``overlay_001_scan.png``.
+    """
     return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.png"
 
 
 def write_overlays(vision, out: Path, images: dict | None = None, pieces: list | None = None) -> list[Path]:
-    """One overlay PNG per input image of a :class:`jigsolve.vision.VisionResult` into ``out``.
+    """One overlay PNG per input image of a vision result into ``out``.
 
-    ``images`` (source -> RGB) saves reading the scans again; ``pieces`` (default: the vision stage's)
-    are drawn instead, e.g. as the assembly left them (breakpoints mended).
+    Parameters
+    ----------
+    vision : jigsolve.vision.VisionResult
+    out : Path
+        An existing folder (the staging folder of :func:`save_solve`).
+    images : dict of str to ndarray, optional
+        Source -> RGB image, to save reading the scans again.
+    pieces : list of Piece, optional
+        Drawn instead of the vision stage's pieces, e.g. as the assembly left
+        them (breakpoints mended).
+
+    Returns
+    -------
+    list of Path
+        The overlays written, in the order of the inputs.
     """
     from ..vision import draw_overlay, read_image
 
@@ -110,7 +182,13 @@ def write_overlays(vision, out: Path, images: dict | None = None, pieces: list |
 
 
 def write_solve(result, out: Path) -> list[str]:
-    """solution.json, solution.png, the assembly maps, the overlays and report.html of a Result into ``out``.
+    """solution.json, solution.png, the assembly maps, the overlays and report.html of a Result.
+
+    Parameters
+    ----------
+    result : jigsolve.api.Result
+    out : Path
+        An existing folder (the staging folder of :func:`save_solve`).
 
     Returns
     -------
@@ -134,7 +212,22 @@ def write_solve(result, out: Path) -> list[str]:
 
 
 def write_pictures(result, out: Path, images: dict) -> list[str]:
-    """The assembled picture (solution.png) and one assembly map per scan: each piece's cell and turn."""
+    """The assembled picture (solution.png) and one assembly map per scan: each piece's cell and turn.
+
+    Parameters
+    ----------
+    result : jigsolve.api.Result
+        With at least one placed puzzle.
+    out : Path
+        An existing folder.
+    images : dict of str to ndarray
+        Source -> RGB image of every input.
+
+    Returns
+    -------
+    list of str
+        The names written.
+    """
     from ..assemble import draw_assembly_map, render_assembled
     from ..assemble.pose import grid_pitch
 

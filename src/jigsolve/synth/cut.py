@@ -159,9 +159,19 @@ class Cut:
     def side_curve(self, key: tuple[str, int, int], samples: int = 400) -> np.ndarray:
         """Points of one grid side in its natural direction, cell units.
 
-        ``key`` is ('h', i, j) for the horizontal side on grid row i from grid
-        column j to j + 1, or ('v', i, j) for the vertical side on grid column
-        j from grid row i to i + 1.
+        Parameters
+        ----------
+        key : (str, int, int)
+            ('h', i, j) for the horizontal side on grid row i from grid column j
+            to j + 1, or ('v', i, j) for the vertical side on grid column j from
+            grid row i to i + 1.
+        samples : int
+            Points along the side.
+
+        Returns
+        -------
+        ndarray
+            (samples, 2) points, x then y.
         """
         ck = (key, samples)
         if ck in self._edge_cache:
@@ -186,7 +196,18 @@ class Cut:
         return pts
 
     def piece_side_keys(self, r: int, c: int) -> list[tuple[tuple[str, int, int], bool]]:
-        """The four sides of cell (r, c) as (key, reversed), in piece order left, bottom, right, top."""
+        """The four sides of a cell in piece order left, bottom, right, top.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+
+        Returns
+        -------
+        list of (key, bool)
+            Each side's key (see :meth:`side_curve`) and whether the piece runs it backwards.
+        """
         return [
             (("v", r, c), False),        # left: TL -> BL
             (("h", r + 1, c), False),    # bottom: BL -> BR
@@ -195,12 +216,36 @@ class Cut:
         ]
 
     def piece_corners(self, r: int, c: int) -> np.ndarray:
-        """Corners of cell (r, c): top-left, bottom-left, bottom-right, top-right (cell units)."""
+        """Corners of a cell: top-left, bottom-left, bottom-right, top-right.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+
+        Returns
+        -------
+        ndarray
+            (4, 2) corners, cell units.
+        """
         g = self.grid
         return np.array([g[r, c], g[r + 1, c], g[r + 1, c + 1], g[r, c + 1]])
 
     def piece_sides(self, r: int, c: int, samples: int = 400) -> list[np.ndarray]:
-        """The four side curves of cell (r, c), each from corner k to corner k + 1."""
+        """The four side curves of a cell, each from corner k to corner k + 1.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+        samples : int
+            Points per side.
+
+        Returns
+        -------
+        list of ndarray
+            Four (samples, 2) arrays, cell units.
+        """
         out = []
         for key, rev in self.piece_side_keys(r, c):
             pts = self.side_curve(key, samples)
@@ -208,14 +253,51 @@ class Cut:
         return out
 
     def piece_outline(self, r: int, c: int, samples: int = 400) -> np.ndarray:
-        """Closed outline of cell (r, c), starting at its top-left corner (first point not repeated)."""
+        """Closed outline of a cell, starting at its top-left corner.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+        samples : int
+            Points per side.
+
+        Returns
+        -------
+        ndarray
+            (4 * (samples - 1), 2) points, cell units; the first is not repeated.
+        """
         return np.concatenate([s[:-1] for s in self.piece_sides(r, c, samples)])
 
     def piece_polygon(self, r: int, c: int, samples: int = 120) -> Polygon:
+        """The outline of a cell as a shapely polygon.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+        samples : int
+            Points per side.
+
+        Returns
+        -------
+        shapely.Polygon
+        """
         return Polygon(self.piece_outline(r, c, samples))
 
     def side_kinds(self, r: int, c: int) -> list[str]:
-        """Class of each side of cell (r, c): 'flat', 'tab' or 'blank'."""
+        """Class of each side of a cell.
+
+        Parameters
+        ----------
+        r, c : int
+            The cell's row and column.
+
+        Returns
+        -------
+        list of str
+            'flat', 'tab' or 'blank', in piece order.
+        """
         corners = self.piece_corners(r, c)
         body = Polygon(corners)
         kinds = []
@@ -235,7 +317,22 @@ class Cut:
         return [(r, c) for r in range(self.cfg.rows) for c in range(self.cfg.cols)]
 
     def svg_paths(self, scale: float, offset: tuple[float, float] = (0.0, 0.0), samples: int = 120) -> list[str]:
-        """Every cut line once, as SVG path data, scaled by ``scale`` (e.g. mm per cell)."""
+        """Every cut line once, as SVG path data.
+
+        Parameters
+        ----------
+        scale : float
+            Units per cell (e.g. mm per cell).
+        offset : (float, float)
+            Added to every point after scaling.
+        samples : int
+            Points per side.
+
+        Returns
+        -------
+        list of str
+            One path's ``d`` attribute per cut line and one for the border.
+        """
         R, C = self.cfg.rows, self.cfg.cols
         keys = ([("h", i, j) for i in range(1, R) for j in range(C)]
                 + [("v", i, j) for i in range(R) for j in range(1, C)])

@@ -86,11 +86,35 @@ class SynthSet:
         return max(200, int(4 * self.config.scan.px))
 
     def outline_px(self, puzzle: int, row: int, col: int) -> np.ndarray:
-        """Outline of a piece in its puzzle's assembled picture, pixels."""
+        """Outline of a piece in its puzzle's assembled picture, pixels.
+
+        Parameters
+        ----------
+        puzzle : int
+            Index of the puzzle (several when mixed).
+        row, col : int
+            The piece's cell.
+
+        Returns
+        -------
+        ndarray
+            (n, 2) points, x then y.
+        """
         return self.cuts[puzzle].piece_outline(row, col, self.samples_per_side) * self.config.scan.px
 
     def render_sheet(self, index: int) -> np.ndarray:
-        """The simulated scan of sheet ``index`` as an RGB uint8 array."""
+        """The simulated scan of one sheet.
+
+        Parameters
+        ----------
+        index : int
+            Index of the sheet in :attr:`sheets`.
+
+        Returns
+        -------
+        ndarray
+            RGB uint8 image.
+        """
         cfg = self.config.scan
         sheet = self.sheets[index]
         rng = np.random.default_rng([self.config.seed, _SHEET_STREAM, index])
@@ -114,7 +138,20 @@ class SynthSet:
         return degrade(img, cfg, rng)
 
     def write_sheets(self, out_dir: Path, indices: list[int]) -> list[Path]:
-        """Render the sheets ``indices`` and write them as PNG files into ``out_dir``."""
+        """Render sheets and write them as PNG files.
+
+        Parameters
+        ----------
+        out_dir : Path
+            An existing folder.
+        indices : list of int
+            The sheets to render.
+
+        Returns
+        -------
+        list of Path
+            The files written, in the order of ``indices``.
+        """
         paths = []
         for i in indices:
             path = out_dir / self.sheets[i].name
@@ -124,10 +161,22 @@ class SynthSet:
 
     def write(self, out_dir: str | Path, progress: Callable[[int, int], None] | None = None,
               workers: int = 1) -> list[Path]:
-        """Write the scans, ``ground_truth.json`` and ``cut.svg`` into ``out_dir``; return the scan paths.
+        """Write the scans, ``ground_truth.json`` and ``cut.svg`` into a folder.
 
-        ``workers`` > 1 renders sheets in that many processes; the images are
-        the same either way, since each sheet draws from its own stream.
+        Parameters
+        ----------
+        out_dir : str or Path
+            Created when missing.
+        progress : callable, optional
+            ``progress(done, total)`` after each sheet.
+        workers : int
+            Processes rendering sheets; the images are the same either way, since
+            each sheet draws from its own random stream.
+
+        Returns
+        -------
+        list of Path
+            The scans written.
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -275,7 +324,17 @@ def cut_svg(cuts: list[Cut], cell_mm: float) -> str:
 
 
 def describe(synth: SynthSet) -> dict:
-    """A short summary for the terminal and for tests."""
+    """A short summary for the terminal and for tests.
+
+    Parameters
+    ----------
+    synth : SynthSet
+
+    Returns
+    -------
+    dict
+        Pieces, puzzles, sheets and the count of each piece kind.
+    """
     kinds = [p.kind for p in synth.truth.pieces]
     return {
         "pieces": len(kinds),

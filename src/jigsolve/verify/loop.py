@@ -84,8 +84,19 @@ def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConf
     pieces : list of Piece
     verifier : Verifier
         Tries a :class:`Mating` and answers a :class:`Verdict`.
+    cfg : AssemblyConfig
+        The global assembly solved in every round.
+    loop : LoopConfig
+        How many rounds, and how verdicts change the score matrix.
+    workers : int
+        Threads for the all-pairs matching.
     progress : callable, optional
         ``progress(round, done, total)`` per verified mating.
+
+    Returns
+    -------
+    LoopResult
+        The last round's assembly, every round, and every verdict given.
     """
     cand = all_pairs(pieces, cfg.match, workers=workers)
     cost = PairCost(pieces, cand)

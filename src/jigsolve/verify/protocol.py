@@ -47,5 +47,16 @@ class Verifier(Protocol):
     """Anything that can judge a mating (the robot, an oracle, a person)."""
 
     def verify(self, mating: Mating) -> Verdict:
-        """Attempt the mating; decide from what the verifier senses, never from ground truth."""
+        """Attempt the mating; decide from what the verifier senses, never from ground truth.
+
+        Parameters
+        ----------
+        mating : Mating
+            The two sides and the poses the global solution gives them.
+
+        Returns
+        -------
+        Verdict
+            CORRECT, INCORRECT or UNDECIDABLE.
+        """
         ...

@@ -36,6 +36,18 @@ class OracleVerifier:
         return (np.linalg.inv(B) @ A)[:2]
 
     def verify(self, mating: Mating) -> Verdict:
+        """Judge the mating by the ground truth: both pieces neighbours there, turned and shifted alike.
+
+        Parameters
+        ----------
+        mating : Mating
+            The two sides and the poses the global solution gives them.
+
+        Returns
+        -------
+        Verdict
+            CORRECT, INCORRECT or UNDECIDABLE.
+        """
         self.calls += 1
         a, b = self.to_truth.get(mating.fixed), self.to_truth.get(mating.moving)
         if a is None or b is None or a not in self.cell or b not in self.cell:
