@@ -120,3 +120,11 @@ def test_several_puzzles_each_against_its_best_match():
     sc = score(half, truth)
     assert sc.placed == 6 and sc.unplaced == 6 and not sc.perfect
     assert sc.neighbour_accuracy == pytest.approx(0.5)
+
+
+def test_a_shifted_solution_keeps_its_adjacencies_but_is_not_perfect(truth):
+    # Every piece one column to the right in a grid one wider: each neighbour is right, hardly a cell.
+    moved = {pid: (r, c + 1) for pid, (r, c) in _cells(truth).items()}
+    sc = score(_with_cells(truth, moved, cols=6), truth)
+    assert sc.neighbour_accuracy == 1.0
+    assert sc.direct_accuracy <= 0.05 and not sc.perfect   # a turn of the wider grid may hit one cell
