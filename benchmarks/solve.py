@@ -1,7 +1,7 @@
 """Global assembly benchmark: synthetic puzzles solved perfectly, speed per stage, real scans.
 
     .venv/bin/python benchmarks/solve.py --part synthetic [--seeds104 20 --seeds1000 5]
-    .venv/bin/python benchmarks/solve.py --part real
+    .venv/bin/python benchmarks/solve.py --part real [--sets solved]   # every folder of ../shared/data
     .venv/bin/python benchmarks/solve.py --part missing    # synthetic sets with pieces missing, grid given
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
@@ -30,17 +30,40 @@ from jigsolve.vision import collect_inputs, extract_pieces
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 OUT = ROOT / "bench-out" / "solve"
-REAL = {  # folder: extra arguments of jigsolve solve
-    "toystory-48": [], "starwars-48": [], "starwars-48-green": [],
-    "bluesclues-24/puzzle1_1.jpg": [], "bluesclues-24/puzzle1_2.jpg": [],
-    "horses-numbered-104": ["--back"], "tart-324": ["--rows", "18", "--cols", "18"],
-    # pieces missing: the grid must be given (6 x 8 and 4 x 6, from the data README)
-    "toystory-back-48": ["--back", "--rows", "6", "--cols", "8"], "angrybirds-24": ["--rows", "4", "--cols", "6"],
-    # beyond the required sets: phone photos taken at different distances (piece sizes 0.86 to 1.10 of the median)
-    "pokemon-pink": [],
-    # beyond the required sets: 300 pieces, one edge piece's straight side not found (the grid comes from the runs)
-    "feather-300": [],
+# folder: (extra arguments of jigsolve solve, the puzzle's grid, pieces present); grids from each folder's README
+REAL = {
+    "toystory-48": ([], (6, 8), 48), "starwars-48": ([], (6, 8), 48), "starwars-48-green": ([], (6, 8), 48),
+    "bluesclues-24/puzzle1_1.jpg": ([], (4, 6), 24), "bluesclues-24/puzzle1_2.jpg": ([], (4, 6), 24),
+    "horses-numbered-104": (["--back"], (8, 13), 104), "tart-324": (["--rows", "18", "--cols", "18"], (18, 18), 324),
+    # pieces missing: the grid must be given
+    "toystory-back-48": (["--back", "--rows", "6", "--cols", "8"], (6, 8), 33),
+    "angrybirds-24": (["--rows", "4", "--cols", "6"], (4, 6), 16),
+    # phone photos taken at different distances (piece sizes 0.86 to 1.10 of the median); grid not stated
+    "pokemon-pink": ([], None, None),
+    # 300 pieces (40 x 7 + 20); 15 x 20 is the only grid of 300 with the photos' aspect
+    "feather-300": ([], (15, 20), 300), "owl-300": ([], (15, 20), 300),
+    "shining-500": ([], (20, 25), 500), "animals-513": ([], None, 513),
+    # both sides of each piece, front and back in one folder
+    "atsmon-varon-572": ([], None, 572),
+    "sartore-64-masks": (["--rows", "8", "--cols", "8"], (8, 8), 64),
+    # a 3 x 3 block and 10 loose backs: no frame (issue 20)
+    "blue-9-300dpi": ([], None, 9), "blue-9-600dpi": ([], None, 9), "blue-9-blackbg": ([], None, 9),
+    "angrybirds-back-crops": (["--back"], None, 10),
 }
+# the sets solved right before issue 19's work, whose verdicts and cells must not change
+SOLVED = ("toystory-48", "starwars-48", "starwars-48-green", "bluesclues-24/puzzle1_1.jpg",
+          "bluesclues-24/puzzle1_2.jpg", "horses-numbered-104", "tart-324", "toystory-back-48", "angrybirds-24",
+          "pokemon-pink", "feather-300")
+
+
+def expected_kinds(grid: tuple[int, int] | None) -> dict | None:
+    """Corner, edge and interior pieces of a whole puzzle of that grid."""
+    if grid is None:
+        return None
+    r, c = grid
+    if min(r, c) == 1:
+        return {"corner": 2 if max(r, c) > 1 else 1, "edge": max(r, c) - 2, "interior": 0}
+    return {"corner": 4, "edge": 2 * (r + c) - 8, "interior": (r - 2) * (c - 2)}
 
 
 def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False) -> dict:
@@ -86,7 +109,7 @@ def missing(seed: int, drop: int) -> dict:
     return {"seed": seed, "missing": drop, "present": len(keep), "in_right_cell": pz.correct_cells}
 
 
-def real(folder: str, extra: list[str]) -> dict:
+def real(folder: str, extra: list[str], grid: tuple[int, int] | None, present: int | None) -> dict:
     out = OUT / ("real_" + folder.replace("/", "_"))
     t = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "jigsolve.cli", "solve", str(DATA / folder), "--out", str(out),
@@ -95,7 +118,11 @@ def real(folder: str, extra: list[str]) -> dict:
     sol = json.loads((out / "solution.json").read_text()) if (out / "solution.json").exists() else {}
     pz = sol.get("puzzles", [{}])
     stats = sol.get("stats", {}).get("assembly", {})
-    return {"exit": proc.returncode, "seconds": round(secs, 2), "pieces": len(sol.get("pieces", [])),
+    pieces = sol.get("pieces", [])
+    found = {k: sum(p.get("kind") == k for p in pieces) for k in ("corner", "edge", "interior")}
+    return {"exit": proc.returncode, "seconds": round(secs, 2), "pieces": len(pieces), "present": present,
+            "found": found, "expected": expected_kinds(grid),
+            "puzzle_grid": f"{grid[0]}x{grid[1]}" if grid else None,
             "grid": f"{pz[0].get('rows')}x{pz[0].get('cols')}" if pz and pz[0] else None,
             "placed": len(pz[0].get("placements", [])) if pz and pz[0] else 0,
             "impossible_matings": stats.get("impossible_matings"), "timings": stats.get("timings"),
@@ -110,6 +137,8 @@ def main() -> None:
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
+    ap.add_argument("--sets", choices=["solved", "all"], default="all",
+                    help="real sets: those solved before issue 19 (quick), or every folder")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     report: dict = {"benchmark": "solve"}
@@ -141,10 +170,18 @@ def main() -> None:
                       "pieces in their cells", flush=True)
     if args.part in ("all", "real"):
         report["real"] = {}
-        for folder, extra in REAL.items():
-            r = real(folder, extra)
+        if not DATA.is_dir():
+            sys.exit(f"solve.py: the real scans are missing: {DATA} (see the brief's Data section)")
+        for folder, (extra, grid, present) in REAL.items():
+            if args.sets == "solved" and folder not in SOLVED:
+                continue
+            r = real(folder, extra, grid, present)
             report["real"][folder] = r
-            print(f"real {folder}: exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}, "
+            f, e = r["found"], r["expected"] or {}
+            print(f"real {folder}: found {r['pieces']} of {present or '?'} (corner/edge/interior "
+                  f"{f['corner']}/{f['edge']}/{f['interior']}, whole grid {r['puzzle_grid'] or '?'}: "
+                  f"{e.get('corner', '?')}/{e.get('edge', '?')}/{e.get('interior', '?')}); "
+                  f"exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}, "
                   f"{r['impossible_matings']} impossible matings, picture cue {r['picture_cue']} (mutual best "
                   f"{r['mutual_best_fraction']}), {r['seconds']} s", flush=True)
     print(json.dumps(report))

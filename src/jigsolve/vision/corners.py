@@ -37,6 +37,10 @@ class CornerConfig:
     max_aspect: float = 2.0        # longest over shortest pair of opposite sides
     weight_straight: float = 0.3   # bonus per side that runs straight between its corners (a frame side)
     straight_deviation: float = 0.04  # ... farthest from its chord as a fraction of the chord
+    round_arm: float = 0.3         # where no four sharp turns make a rectangle: turns over this longer arc,
+    round_max_angle: float = 135.0  # ... sharper than this, are candidates too (a puzzle's rounded corners),
+    round_fit_from: float = 0.25   # ... placed where the lines fitted from this arc distance ...
+    round_fit_to: float = 0.45     # ... to this one meet
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_candidates",), positive=("arm", "max_aspect"))
@@ -50,6 +54,7 @@ class Breakpoints:
     points: np.ndarray  # (4, 2) refined corner positions, pixels
     score: float
     worst_angle_error: float  # degrees, of the quadrilateral
+    rounding: tuple = (0.0, 0.0, 0.0, 0.0)  # px of boundary each corner's rounding takes from its two sides
 
 
 def interior_angles(points: np.ndarray, arm: int) -> tuple[np.ndarray, np.ndarray]:
@@ -110,16 +115,40 @@ def _intersect(c1, d1, c2, d2) -> np.ndarray | None:
     return c1 + s[0] * d1
 
 
-def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: CornerConfig) -> np.ndarray:
-    """Intersection of straight-line fits to the boundary just before and just after sample ``i``."""
+def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: CornerConfig,
+                  rounded: bool = False) -> np.ndarray:
+    """Intersection of straight-line fits to the boundary just before and just after sample ``i``.
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+        The closed boundary, px.
+    i : int
+        The corner candidate's sample.
+    size : float
+        The piece's size, sqrt(area), px.
+    spacing : float
+        The boundary's sample spacing, px.
+    cfg : CornerConfig
+    rounded : bool
+        The candidate is a rounded corner: the lines are fitted farther out,
+        beyond the rounding, and the corner may lie farther off the boundary.
+
+    Returns
+    -------
+    ndarray (2,)
+        The corner, px; the sample itself when the fits do not meet nearby.
+    """
     n = len(points)
-    a, b = int(round(cfg.fit_from * size / spacing)), int(round(cfg.fit_to * size / spacing))
+    lo, hi, shift = ((cfg.round_fit_from, cfg.round_fit_to, 0.6 * cfg.round_fit_from) if rounded
+                     else (cfg.fit_from, cfg.fit_to, cfg.max_refine_shift))
+    a, b = int(round(lo * size / spacing)), int(round(hi * size / spacing))
     if b - a < 3:
         return points[i]
     before = points[(i - np.arange(a, b)) % n]
     after = points[(i + np.arange(a, b)) % n]
     x = _intersect(*_fit_line(before), *_fit_line(after))
-    if x is None or np.linalg.norm(x - points[i]) > cfg.max_refine_shift * size:
+    if x is None or np.linalg.norm(x - points[i]) > shift * size:
         return points[i]
     return x
 
@@ -174,17 +203,57 @@ def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), t
     The rectangle score prefers right angles; on pieces cut as trapezoids
     (tart-324) a blank's shoulder can beat a true corner, and the right choice
     is then among the next ones, which the assembly stage tries on pieces
-    whose sides match nothing (:mod:`jigsolve.assemble.breakpoints`).
-    Raises ValueError, saying why, when not even one is acceptable.
+    whose sides match nothing (:mod:`jigsolve.assemble.breakpoints`).  Where
+    no four sharp turns make a rectangle, turns over a longer arc join the
+    candidates: the rounded outer corners of a puzzle (shining-500).
+
+    Parameters
+    ----------
+    points : ndarray (n, 2)
+        Closed boundary, counter-clockwise on screen, samples equally spaced.
+    cfg : CornerConfig
+    top : int
+        How many choices at most.
+
+    Returns
+    -------
+    list of Breakpoints
+
+    Raises
+    ------
+    ValueError
+        When not even one choice is acceptable; the message says why.
     """
     p = np.asarray(points, float)
     spacing = float(np.linalg.norm(np.diff(p, axis=0), axis=1).mean())
     size = float(np.sqrt(abs(signed_area(p))))
     arm = max(2, int(round(cfg.arm * size / spacing)))
     cand = corner_candidates(p, arm, cfg.max_turn_angle, cfg.max_candidates)
-    if len(cand) < 4:
-        raise ValueError(f"only {len(cand)} sharp convex turns, need 4 corners")
     ang, _ = interior_angles(p, arm)
+    try:
+        return _ranked(p, cand, ang, np.zeros(len(cand), bool), size, spacing, cfg, top)
+    except ValueError as sharp_error:
+        long_arm = max(arm + 1, int(round(cfg.round_arm * size / spacing)))
+        extra = corner_candidates(p, long_arm, cfg.round_max_angle, cfg.max_candidates)
+        near = np.abs((extra[:, None] - cand[None, :] + len(p) // 2) % len(p) - len(p) // 2) <= arm
+        extra = extra[~near.any(axis=1)] if len(cand) else extra
+        if not len(extra):
+            raise sharp_error
+        ang_long, _ = interior_angles(p, long_arm)
+        allc = np.concatenate([cand, extra])
+        order = np.argsort(allc)
+        rounded = np.r_[np.zeros(len(cand), bool), np.ones(len(extra), bool)][order]
+        ang = ang.copy()
+        ang[extra] = ang_long[extra]
+        try:
+            return _ranked(p, allc[order], ang, rounded, size, spacing, cfg, top)
+        except ValueError:
+            raise sharp_error from None
+
+
+def _quad_scores(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, size: float,
+                 cfg: CornerConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every four candidates (in boundary order): their combination, rectangle score, worst angle error."""
     combos = np.array(list(combinations(range(len(cand)), 4)))
     idx = cand[combos]                      # (m, 4), in boundary order
     angles, lengths, area = _quad_terms(p[idx])
@@ -200,7 +269,15 @@ def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), t
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
              - cfg.weight_sides * (2 - opp1 - opp2) + cfg.weight_straight * n_straight)
     score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
-    worst_all = np.degrees(np.abs(angles - np.pi / 2).max(axis=1))
+    return combos, score, np.degrees(np.abs(angles - np.pi / 2).max(axis=1))
+
+
+def _ranked(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, rounded: np.ndarray, size: float, spacing: float,
+            cfg: CornerConfig, top: int) -> list[Breakpoints]:
+    """The best acceptable choices of four of ``cand``, refined; ValueError saying why when there is none."""
+    if len(cand) < 4:
+        raise ValueError(f"only {len(cand)} sharp convex turns, need 4 corners")
+    combos, score, worst_all = _quad_scores(p, cand, ang, size, cfg)
     best = int(np.argmax(score))
     if not np.isfinite(score[best]):
         raise ValueError("no four corners with a plausible aspect ratio")
@@ -212,12 +289,14 @@ def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), t
             break
         if worst_all[k] > cfg.max_angle_error:
             continue
-        chosen = idx[k]
-        refined = np.array([refine_corner(p, i, size, spacing, cfg) for i in chosen])
+        chosen = cand[combos[k]]
+        refined = np.array([refine_corner(p, i, size, spacing, cfg, bool(r))
+                            for i, r in zip(chosen, rounded[combos[k]])])
         split = np.array([int(np.argmin(np.linalg.norm(p - x, axis=1))) for x in refined])
         if len(set(split.tolist())) < 4 or not np.all(np.diff(np.sort(split)) > 0):
             split = chosen
         # Keep boundary order after snapping.
         order = np.argsort(split)
-        out.append(Breakpoints(split[order], refined[order], float(score[k]), float(worst_all[k])))
+        rounding = tuple(float(cfg.round_fit_from * size) if r else 0.0 for r in rounded[combos[k]][order])
+        out.append(Breakpoints(split[order], refined[order], float(score[k]), float(worst_all[k]), rounding))
     return out

@@ -24,7 +24,7 @@ from .colour import boundary_colours, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
-from .segment import SegmentConfig, is_scanner_lid, segment
+from .segment import SegmentConfig, contrast, is_scanner_lid, segment
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
 from .smooth import gaussian_smooth, polyline_length, shortest_path_in_strip
 
@@ -54,6 +54,9 @@ class VisionConfig:
         Larger images are refused by name before they are decoded.
     max_piece_ratio : float
         A piece enclosing more than this times the median piece's area is two pieces touching or overlapping.
+    min_contrast : float
+        An image whose pieces stand from the board by less than this many times the board's own variation
+        (:func:`jigsolve.vision.segment.contrast`) is named in a warning with both numbers.
     """
 
     segment: SegmentConfig = field(default_factory=SegmentConfig)
@@ -72,6 +75,8 @@ class VisionConfig:
     scale_min_pieces: int = 5
     max_pixels: int = DEFAULT_MAX_PIXELS
     max_piece_ratio: float = 1.7      # single real pieces reach 1.57 times the median
+    min_contrast: float = 3.0         # pieces standing less than this many times the board's own variation
+    #                                   from it cannot be found: the image is named with both numbers
 
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
@@ -165,6 +170,28 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
     (blobs, specks) : (list of Blob, int)
     """
     seg = segment(rgb, cfg.segment)
+    return blobs_of(seg, rgb, source, image_index, cfg), seg.specks
+
+
+def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfig) -> list[Blob]:
+    """The blobs of a segmented scan with their sub-pixel boundaries and colours (:func:`image_blobs`).
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The scan's segmentation.
+    rgb : ndarray (h, w, 3) uint8
+        The scan.
+    source : str
+        Its path, recorded in each blob.
+    image_index : int
+        Its place among the inputs.
+    cfg : VisionConfig
+
+    Returns
+    -------
+    list of Blob
+    """
     h, w = seg.labels.shape
     n = int(seg.labels.max())
     objects = find_objects(seg.labels)
@@ -192,7 +219,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
         colours = None if touches else boundary_colours(rgb, boundary, cfg.colour_offsets_px)
         blobs.append(Blob(source, image_index, area, boundary, touches, colours))
-    return blobs, seg.specks
+    return blobs
 
 
 def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
@@ -252,7 +279,9 @@ def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroi
     ValueError with the reason when they make no piece of a rectangular puzzle.
     """
     sides_pts = split_sides(boundary, bp.index)
-    kinds = [classify_side(sp, bp.points, side_cfg) for sp in sides_pts]
+    # a rounded corner's arc is no part of the straight sides it joins: classed without it
+    kinds = [classify_side(_trimmed(sp, bp.rounding[k], bp.rounding[(k + 1) % 4]), bp.points, side_cfg)
+             for k, sp in enumerate(sides_pts)]
     if kinds.count("flat") > 2:
         raise ValueError(f"{kinds.count('flat')} straight sides: not a piece of a rectangular puzzle")
     if kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
@@ -261,6 +290,15 @@ def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroi
     colours = colour_of(samples) if colour_of is not None else [None] * len(samples)
     return tuple(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col)
                  for sp, pts, kind, col in zip(sides_pts, samples, kinds, colours))
+
+
+def _trimmed(side: np.ndarray, start: float, end: float) -> np.ndarray:
+    """The side less ``start`` px of arclength at its start and ``end`` px at its end (kept whole when short)."""
+    if not (start or end):
+        return side
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(side, axis=0), axis=1))]
+    keep = (s >= start) & (s <= s[-1] - end)
+    return side[keep] if keep.sum() >= 8 else side
 
 
 def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int = 8) -> list[Piece]:
@@ -363,14 +401,15 @@ def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5) -> t
     return [replace(p, id=k) for k, p in enumerate(keep)], out
 
 
-def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None, str | None]:
-    """Blobs of one input image, dust specks removed, the error line when it is unreadable, the pixels' digest."""
+def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None, str | None, tuple]:
+    """Blobs of one input image, dust specks removed, the error line when it is unreadable, the pixels' digest,
+    the contrast of its pieces against the board (:func:`jigsolve.vision.segment.contrast`)."""
     try:
         rgb = read_image(src, cfg.max_pixels)
     except ValueError as e:
-        return [], 0, str(e), None
-    blobs, specks = image_blobs(rgb, src, index, cfg)
-    return blobs, specks, None, image_digest(rgb)
+        return [], 0, str(e), None, (0.0, 0.0)
+    seg = segment(rgb, cfg.segment)
+    return blobs_of(seg, rgb, src, index, cfg), seg.specks, None, image_digest(rgb), contrast(seg)
 
 
 def segment_scans(sources: list[str], cfg: VisionConfig, progress=None, workers: int = 1) -> list:
@@ -448,10 +487,13 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     errors, warnings, blobs, read = [], [], [], []
     specks = 0
     seen: dict[str, str] = {}
-    for src, (found, sp, err, digest) in zip(sources, segment_scans(sources, cfg, progress, workers)):
+    for src, (found, sp, err, digest, (piece, board)) in zip(sources, segment_scans(sources, cfg, progress, workers)):
         if err is not None:
             errors.append(err)
             continue
+        if piece < cfg.min_contrast * board:
+            warnings.append(f"{src}: the pieces cannot be told from the background: they differ from it by "
+                            f"{piece:.1f} (colour distance, CIELAB), the background itself varies by {board:.1f}")
         if digest in seen:   # the same scan twice would give every piece a twin
             warnings.append(f"{src}: the same image as {seen[digest]}; left out")
             continue

@@ -33,6 +33,11 @@ class SegmentConfig:
     max_hole_fraction: float = 0.02    # holes up to this fraction of the image's typical blob are filled
     split_radius: int = 6              # touching pieces are split where an erosion up to this radius parts them
     split_min_part: float = 0.15       # ... into parts each at least this fraction of the blob
+    tint_floor: float = 6.0            # print paler than the threshold but this far from the background in
+    #                                    lightness-up or hue (white print on a pale board) is piece; 0: never
+    tint_noise: float = 1.5            # ... and this many times the board's own variation (99.9th percentile),
+    tint_erode: int = 2                # ... less this many px at its rim (the blur of the cut); used only where
+    #                                    white print is within the low threshold of the board's colour
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
@@ -100,10 +105,8 @@ def is_scanner_lid(background: np.ndarray, min_lightness: float = 85.0, max_chro
     return bool(background[0] > min_lightness and np.hypot(background[1], background[2]) < max_chroma)
 
 
-def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) -> np.ndarray:
+def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256, darker: bool = True) -> np.ndarray:
     """Euclidean distance in Lab from each pixel to the background: (h, w) float32.
-
-    ``background`` is one colour (3,) or a field (h, w, 3).
 
     Parameters
     ----------
@@ -113,6 +116,9 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) 
         One background colour, or a field of them.
     stripe : int
         Rows computed at a time (the temporaries' size; the result does not depend on it).
+    darker : bool
+        False: a pixel darker than the background counts only by its hue (a
+        shadow is the background's own colour, darker).
 
     Returns
     -------
@@ -125,6 +131,8 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256) 
         # OpenCV's kernels and one squaring in place: about twice NumPy's broadcast and einsum, the same values
         other: Any = b[y:y + stripe] if b.ndim == 3 else (*map(float, b), 0.0)
         d = cv2.subtract(part, other)
+        if not darker:
+            np.maximum(d[..., 0], 0, out=d[..., 0])
         np.multiply(d, d, out=d)
         out[y:y + stripe] = cv2.sqrt(cv2.transform(d, np.ones((1, 3), np.float32))).reshape(part.shape[:2])
     return out
@@ -180,6 +188,59 @@ def hysteresis_mask(image: np.ndarray, low: float, high: float) -> np.ndarray:
     keep = np.bincount(labels[image > high], minlength=n) > 0
     keep[0] = False
     return keep[labels]
+
+
+def white_hides(background: np.ndarray, low: float) -> bool:
+    """True when white print is within ``low`` of the board's colour: the threshold cannot see it.
+
+    Parameters
+    ----------
+    background : ndarray (3,)
+        The board's colour, CIELAB.
+    low : float
+        The hysteresis' low threshold on the colour distance.
+
+    Returns
+    -------
+    bool
+    """
+    return bool(np.linalg.norm(np.asarray(background, float) - (100.0, 0.0, 0.0)) < low)
+
+
+def tinted_mask(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, threshold: float,
+                cfg: SegmentConfig) -> np.ndarray:
+    """The pale parts of the pieces: print close to the board's colour that is not its shadow.
+
+    White print on a pale board lies below the hysteresis' low threshold and
+    cuts a piece apart.  Pixels brighter than the board, or of another hue,
+    by more than the board's own variation (a shadow is darker, of the same
+    hue) are piece when they join a sure piece pixel; the rim of that mask is
+    dropped, since there it is the blur of the cut.
+
+    Parameters
+    ----------
+    lab : ndarray (h, w, 3)
+        The scan in CIELAB.
+    field : ndarray (h, w, 3)
+        The board's colour field.
+    dist : ndarray (h, w)
+        The colour distance to ``field``.
+    threshold : float
+        The Otsu threshold on ``dist``: pixels above it are surely piece.
+    cfg : SegmentConfig
+
+    Returns
+    -------
+    ndarray (h, w) of bool
+    """
+    lift = colour_distance(lab, field, darker=False)
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.tint_erode + 1,) * 2)
+    # the board's own variation, away from the pieces and their blur
+    far = cv2.erode((dist < 0.25 * threshold).astype(np.uint8), k, iterations=4).astype(bool)
+    noise = float(np.percentile(lift[far], 99.9)) if far.any() else 0.0
+    mask = hysteresis_mask(lift, max(cfg.tint_floor, cfg.tint_noise * noise), threshold)
+    del lift
+    return cv2.erode(mask.astype(np.uint8), k).astype(bool)
 
 
 def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
@@ -284,6 +345,25 @@ class Segmentation:
     specks: int            # blobs removed as dust
 
 
+def contrast(seg: Segmentation) -> tuple[float, float]:
+    """How far the pieces stand from the board, and how much the board itself varies.
+
+    Parameters
+    ----------
+    seg : Segmentation
+
+    Returns
+    -------
+    (piece, board) : (float, float)
+        The median colour distance (CIELAB) of the pixels above the threshold
+        and the 99th percentile of those below half of it; a scan whose
+        ``piece`` is not several times ``board`` shows no pieces one can find.
+    """
+    d, t = seg.distance, seg.threshold
+    above, below = d[d > t], d[d < 0.5 * t]
+    return (float(np.median(above)) if above.size else 0.0, float(np.percentile(below, 99)) if below.size else 0.0)
+
+
 def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentation:
     """Separate the pieces of a scan from its background.
 
@@ -311,9 +391,11 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     field = background_field(lab, sure, cfg.background_cells, bg)
     del sure
     dist = colour_distance(lab, field)
-    del field
     t = float(threshold_otsu(dist))
     mask = hysteresis_mask(dist, cfg.low_fraction * t, t)
+    if cfg.tint_floor > 0 and white_hides(bg, cfg.low_fraction * t):
+        mask |= tinted_mask(lab, field, dist, t, cfg)
+    del field
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
     if cfg.open_radius > 0:
         k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.open_radius + 1,) * 2)

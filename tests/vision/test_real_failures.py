@@ -1,0 +1,82 @@
+"""Failure classes of real scans mended in issue 19, each on a crop of the scan that failed (fast)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jigsolve.files import write_image
+from jigsolve.vision import CornerConfig, SegmentConfig, VisionConfig, extract_pieces, read_image
+
+
+def _crop(path, x, y, rx, ry, out):
+    rgb = read_image(str(path))
+    write_image(out, rgb[y - ry:y + ry, x - rx:x + rx])
+    return str(out)
+
+
+def _centre_piece(res, rx, ry):
+    return min(res.solution.pieces, key=lambda p: np.hypot(p.centroid[0] - rx, p.centroid[1] - ry))
+
+
+@pytest.fixture(scope="module")
+def owl_scan(shared_data):
+    # owl-300 01.jpg: white print meets the pale mint board on many pieces; before, it cut them into parts
+    # (293 of 300 pieces found in the folder, no corner piece)
+    return str(shared_data / "owl-300" / "01.jpg")
+
+
+def _fragments(res):
+    return [r for r in res.solution.rejected if r["reason"].startswith("too small")]
+
+
+def test_white_print_on_a_pale_board_keeps_the_pieces_whole(owl_scan):
+    res = extract_pieces([owl_scan])
+    assert not _fragments(res)
+    assert len(res.solution.pieces) == 40   # counted on the scan: 8 rows of 5, none touching the border
+
+
+def test_without_the_white_print_cue_the_pieces_fall_apart(owl_scan):
+    res = extract_pieces([owl_scan], VisionConfig(segment=SegmentConfig(tint_floor=0.0)))
+    assert len(_fragments(res)) >= 10   # the parts beyond the white print, each rejected as too small
+
+
+@pytest.fixture
+def shining_crop(shared_data, tmp_path):
+    # shining-500 05.jpg: a corner piece of the puzzle, its outer corner rounded (radius about 0.3 of its size)
+    return _crop(shared_data / "shining-500" / "05.jpg", 1176, 2500, 200, 200, tmp_path / "shining.png")
+
+
+def test_a_rounded_corner_is_found(shining_crop):
+    res = extract_pieces([shining_crop])
+    piece = _centre_piece(res, 200, 200)
+    assert piece.kind == "corner"
+    assert [s.kind for s in piece.sides].count("flat") == 2
+    # the corner lies where the two straight sides' lines meet, off the rounded outline
+    xs, ys = piece.corners[:, 0], piece.corners[:, 1]
+    assert xs.min() == pytest.approx(piece.outline[:, 0].min(), abs=8)
+    assert ys.min() == pytest.approx(piece.outline[:, 1].min(), abs=8)
+
+
+def test_without_the_longer_arc_the_rounded_corner_is_rejected(shining_crop):
+    res = extract_pieces([shining_crop], VisionConfig(corners=CornerConfig(round_max_angle=0.0)))
+    reasons = [r["reason"] for r in res.solution.rejected]
+    assert any(r.startswith("corners do not form a rectangle") for r in reasons), reasons
+
+
+def test_a_scan_without_contrast_is_named_with_its_numbers(tmp_path):
+    rng = np.random.default_rng(0)
+    board = np.full((600, 800, 3), 120.0)
+    board[200:400, 300:500] += 3          # a "piece" three grey levels off the board
+    path = tmp_path / "faint.png"
+    write_image(path, np.clip(board + rng.normal(0, 2, board.shape), 0, 255).astype(np.uint8))
+    res = extract_pieces([str(path)])
+    (line,) = [w for w in res.warnings if "cannot be told from the background" in w]
+    assert line.startswith(str(path)) and "differ from it by" in line and "varies by" in line
+
+
+def test_real_scans_have_contrast(shared_data):
+    from jigsolve.vision.segment import contrast, segment
+
+    piece, board = contrast(segment(read_image(str(shared_data / "animals-513" / "01.jpg"))))
+    assert piece > VisionConfig().min_contrast * board   # the lowest ratio of the real sets, 4.2
