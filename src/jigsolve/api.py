@@ -102,11 +102,12 @@ class Result:
         return self.solution.pieces
 
 
-def _sources(inputs: Any) -> tuple[list[str], list[str]]:
-    from .vision import collect_inputs
+def _sources(inputs: Any) -> tuple[list[str], list[str], list[str]]:
+    """The input images, the errors and the images left out of folders (:func:`collect_inputs`)."""
+    from .vision.pipeline import collect_inputs, skipped_in_folders
 
-    one = isinstance(inputs, (str, os.PathLike))
-    return collect_inputs([os.fspath(inputs)] if one else [os.fspath(i) for i in inputs])
+    given = [os.fspath(inputs)] if isinstance(inputs, (str, os.PathLike)) else [os.fspath(i) for i in inputs]
+    return (*collect_inputs(given), skipped_in_folders(given))
 
 
 def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, workers: int = 1,
@@ -139,11 +140,11 @@ def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, wor
     from .vision import VisionConfig, extract_pieces
 
     cfg = replace(config or VisionConfig(), back=back) if back else (config or VisionConfig())
-    sources, errors = _sources(inputs)
+    sources, errors, skipped = _sources(inputs)
     if not sources:
-        raise InputError("; ".join(errors) if errors else "no input images")
+        raise InputError("; ".join(errors + skipped) if errors or skipped else "no input images")
     found = extract_pieces(sources, cfg, progress=progress, workers=workers)
-    result = replace(found, errors=errors + found.errors)
+    result = replace(found, errors=errors + found.errors, warnings=skipped + found.warnings)
     if not result.sources:
         raise InputError("no input image could be read: " + "; ".join(result.errors))
     return result

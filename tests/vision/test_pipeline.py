@@ -1,4 +1,6 @@
 
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
@@ -141,3 +143,17 @@ def test_parallel_segmentation_gives_the_same_pieces(synth_set):
     assert [p.source for p in a.pieces] == [p.source for p in b.pieces]
     for p, q in zip(a.pieces, b.pieces):
         np.testing.assert_array_equal(p.corners, q.corners)
+
+
+def test_photos_of_the_assembled_puzzle_or_the_box_are_left_out_of_a_folder_by_name(tmp_path):
+    from jigsolve.vision.pipeline import skipped_in_folders
+
+    for name in ("scan_1.png", "assembled.jpg", "box.jpg", "solver_output_solved.jpg", "boxer.png", "notes.txt"):
+        (tmp_path / name).write_bytes(b"")
+    found, errors = collect_inputs([str(tmp_path)])
+    assert [Path(f).name for f in found] == ["boxer.png", "scan_1.png"] and not errors
+    lines = skipped_in_folders([str(tmp_path)])
+    assert len(lines) == 3 and all("left out" in line for line in lines)
+    assert any("assembled puzzle" in line for line in lines)
+    # named on the command line, it is an input like any other
+    assert collect_inputs([str(tmp_path / "assembled.jpg")]) == ([str(tmp_path / "assembled.jpg")], [])

@@ -40,7 +40,8 @@ class CornerConfig:
     round_arm: float = 0.3         # where no four sharp turns make a rectangle: turns over this longer arc,
     round_max_angle: float = 135.0  # ... sharper than this, are candidates too (a puzzle's rounded corners),
     round_fit_from: float = 0.25   # ... placed where the lines fitted from this arc distance ...
-    round_fit_to: float = 0.45     # ... to this one meet
+    round_fit_to: float = 0.45     # ... to this one meet; such pieces are frame pieces with a puzzle's corner,
+    round_weight_straight: float = 0.6  # ... so their straight sides weigh more (they may be trapezoids)
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_candidates",), positive=("arm", "max_aspect"))
@@ -154,17 +155,19 @@ def refine_corner(points: np.ndarray, i: int, size: float, spacing: float, cfg: 
 
 
 def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float, min_chord: float = 0.0,
-                    max_arc: float = 0.45) -> np.ndarray:
+                    max_arc: float = 0.45, trim: np.ndarray | None = None) -> np.ndarray:
     """(k, k) bool: the boundary from candidate a to candidate b (in boundary order) stays within
     ``max_dev`` of its chord's length from the chord.  Only chords of at least ``min_chord`` px over at
-    most ``max_arc`` of the boundary are tested: no side of a piece is shorter or longer."""
+    most ``max_arc`` of the boundary are tested: no side of a piece is shorter or longer.  ``trim``: samples
+    left out next to each candidate (a rounded corner's arc)."""
     n, k = len(p), len(cand)
+    t = np.zeros(k, int) if trim is None else np.asarray(trim, int)
     out = np.zeros((k, k), bool)
     for a in range(k):
         for b in range(k):
-            i, j = cand[a], cand[b]
+            i, j = (cand[a] + t[a]) % n, (cand[b] - t[b]) % n
             span = (j - i) % n
-            if a == b or span > max_arc * n or span < 3:
+            if a == b or span > max_arc * n or span < 3 or (cand[b] - cand[a]) % n < t[a] + t[b]:
                 continue
             chord = p[j] - p[i]
             L = float(np.linalg.norm(chord))
@@ -251,7 +254,7 @@ def ranked_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig(), t
             raise sharp_error from None
 
 
-def _quad_scores(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, size: float,
+def _quad_scores(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, trim: np.ndarray, size: float,
                  cfg: CornerConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every four candidates (in boundary order): their combination, rectangle score, worst angle error."""
     combos = np.array(list(combinations(range(len(cand)), 4)))
@@ -264,10 +267,11 @@ def _quad_scores(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, size: float,
     aspect = (lengths[:, 0] + lengths[:, 2]) / np.maximum(lengths[:, 1] + lengths[:, 3], 1e-12)
     # A frame piece's straight side runs between two true corners: a corner moved onto the foot of a
     # neighbouring tab bends it (tart-324), so straight sides earn a bonus.
-    straight = _straight_pairs(p, cand, cfg.straight_deviation, min_chord=0.4 * size)
+    straight = _straight_pairs(p, cand, cfg.straight_deviation, min_chord=0.4 * size, trim=trim)
     n_straight = sum(straight[combos[:, k], combos[:, (k + 1) % 4]] for k in range(4))
+    w_straight = cfg.round_weight_straight if trim.any() else cfg.weight_straight
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
-             - cfg.weight_sides * (2 - opp1 - opp2) + cfg.weight_straight * n_straight)
+             - cfg.weight_sides * (2 - opp1 - opp2) + w_straight * n_straight)
     score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
     return combos, score, np.degrees(np.abs(angles - np.pi / 2).max(axis=1))
 
@@ -277,7 +281,8 @@ def _ranked(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, rounded: np.ndarra
     """The best acceptable choices of four of ``cand``, refined; ValueError saying why when there is none."""
     if len(cand) < 4:
         raise ValueError(f"only {len(cand)} sharp convex turns, need 4 corners")
-    combos, score, worst_all = _quad_scores(p, cand, ang, size, cfg)
+    trim = np.where(rounded, int(round(cfg.round_fit_from * size / spacing)), 0)
+    combos, score, worst_all = _quad_scores(p, cand, ang, trim, size, cfg)
     best = int(np.argmax(score))
     if not np.isfinite(score[best]):
         raise ValueError("no four corners with a plausible aspect ratio")

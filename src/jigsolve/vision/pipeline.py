@@ -120,8 +120,60 @@ class VisionResult:
     sources: list[str]                 # the images read, in order
 
 
+# Files in a folder of scans that show no loose pieces: a photo of the assembled puzzle, another solver's
+# output, the box (the naming of ../shared/data and of the repositories it comes from).
+NOT_LOOSE_PIECES = (("assembled", "a photo of the assembled puzzle"), ("solver_output", "another solver's output"),
+                    ("box", "a photo of the box"))
+
+
+def not_loose_pieces(path: str | Path) -> str | None:
+    """Why an image found in a folder is no scan of loose pieces, judged by its name; None when it may be one.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    str or None
+    """
+    stem = Path(path).stem.lower()
+    for prefix, what in NOT_LOOSE_PIECES:
+        if stem == prefix or stem.startswith(prefix + "_") or stem.startswith(prefix + "-"):
+            return what
+    return None
+
+
+def skipped_in_folders(inputs: Iterable[str]) -> list[str]:
+    """One line per image that :func:`collect_inputs` leaves out of a folder, with the reason.
+
+    Parameters
+    ----------
+    inputs : iterable of str
+        As given to :func:`collect_inputs`.
+
+    Returns
+    -------
+    list of str
+    """
+    lines = []
+    for raw in inputs:
+        p = Path(raw)
+        try:
+            names = sorted(q for q in p.iterdir() if q.is_file()) if p.is_dir() else []
+        except OSError:
+            continue
+        for q in names:
+            if q.suffix.lower() in IMAGE_SUFFIXES and (why := not_loose_pieces(q)):
+                lines.append(f"{q}: left out, its name says it is {why} (give it by name to use it)")
+    return lines
+
+
 def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
     """Image paths from files and folders (folders: their images, sorted; other files skipped).
+
+    A folder's images named as a photo of the assembled puzzle (``assembled.*``), another solver's output
+    (``solver_output_*``) or the box (``box.*``) are left out (:func:`skipped_in_folders` says which).
 
     Parameters
     ----------
@@ -139,7 +191,8 @@ def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
         p = Path(raw)
         try:
             if p.is_dir():
-                found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES)
+                found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES
+                               and not not_loose_pieces(q))
                 if not found:
                     errors.append(f"{raw}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})")
                 paths += [str(q) for q in found]
