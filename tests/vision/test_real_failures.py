@@ -80,3 +80,44 @@ def test_real_scans_have_contrast(shared_data):
 
     piece, board = contrast(segment(read_image(str(shared_data / "animals-513" / "01.jpg"))))
     assert piece > VisionConfig().min_contrast * board   # the lowest ratio of the real sets, 4.2
+
+
+def test_both_sides_of_the_same_pieces_are_solved_once(shared_data):
+    # atsmon-varon-572: each Nf.jpg scan's pieces turned over where they lie, scanned again as Nb.jpg
+    folder = shared_data / "atsmon-varon-572"
+    res = extract_pieces([str(folder / "10b.jpg"), str(folder / "10f.jpg")])
+    (pair,) = res.solution.stats["vision"]["two_sided"]
+    assert pair["front"].endswith("10f.jpg") and pair["back"].endswith("10b.jpg") and pair["pieces"] == 30
+    assert {p.source for p in res.solution.pieces} == {str(folder / "10f.jpg")} and len(res.solution.pieces) == 30
+    backs = [r for r in res.solution.rejected if r["reason"].startswith("the back of piece")]
+    assert len(backs) == 30 and all(r["source"].endswith("10b.jpg") for r in backs)
+    assert any("both sides of 30 pieces" in w for w in res.warnings)
+
+
+def test_scans_of_different_pieces_are_no_twins(shared_data):
+    # horses-numbered-104: 12 pieces a scan on the same grid layout; the layouts agree, the shapes do not
+    folder = shared_data / "horses-numbered-104"
+    res = extract_pieces([str(folder / "1.png"), str(folder / "2.png")], VisionConfig(back=False))
+    assert res.solution.stats["vision"]["two_sided"] == [] and len(res.solution.pieces) == 24
+
+
+def test_a_mirrored_piece_is_its_twin_and_no_other(small_synth, tmp_path):
+    from types import SimpleNamespace
+
+    from jigsolve.vision.twosided import mirrored_shape_costs, side_profiles
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces([str(p) for p in sorted(tmp_path.glob("scan_*.png"))]).solution.pieces)
+    rng = np.random.default_rng(1)
+
+    def turned_over(p):   # its back as a scan shows it: mirrored, turned, the sides in the other order
+        a = rng.uniform(0, 2 * np.pi)
+        R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        sides = [SimpleNamespace(points=(np.asarray(s.points)[::-1] * (-1, 1)) @ R.T) for s in reversed(p.sides)]
+        return SimpleNamespace(sides=sides[1:] + sides[:1])
+
+    fronts = np.array([side_profiles(p) for p in pieces])
+    backs = np.array([side_profiles(turned_over(p)) for p in pieces])
+    cost = mirrored_shape_costs(fronts, backs)
+    assert (cost.argmin(axis=1) == np.arange(len(pieces))).all()
+    assert np.diag(cost).max() < 1e-9

@@ -25,6 +25,7 @@ from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, contrast, is_scanner_lid, segment
+from .twosided import TwinConfig, set_aside_backs
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
 from .smooth import gaussian_smooth, polyline_length, shortest_path_in_strip
 
@@ -57,6 +58,8 @@ class VisionConfig:
     min_contrast : float
         An image whose pieces stand from the board by less than this many times the board's own variation
         (:func:`jigsolve.vision.segment.contrast`) is named in a warning with both numbers.
+    twins : TwinConfig
+        Scans of both sides of the same pieces (:mod:`jigsolve.vision.twosided`): the backs are set aside.
     """
 
     segment: SegmentConfig = field(default_factory=SegmentConfig)
@@ -77,6 +80,7 @@ class VisionConfig:
     max_piece_ratio: float = 1.7      # single real pieces reach 1.57 times the median
     min_contrast: float = 3.0         # pieces standing less than this many times the board's own variation
     #                                   from it cannot be found: the image is named with both numbers
+    twins: TwinConfig = field(default_factory=TwinConfig)
 
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
@@ -559,6 +563,12 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     pieces, rejected, typical = pieces_from_blobs(blobs, cfg, progress)
     pieces, merged = split_oversized(pieces, cfg.max_piece_ratio)
     rejected += merged
+    pieces, backs, twins = set_aside_backs(pieces, cfg.twins) if not cfg.back else (pieces, [], [])
+    rejected += backs
+    if twins:
+        warnings.append(f"the scans show both sides of {len(backs)} pieces ({len(twins)} pairs of scans, found by "
+                        "their mirrored outlines): the fronts are solved, the backs listed as rejected; pairs: "
+                        + ", ".join(f"{Path(f).name} / {Path(b).name}" for f, b, _ in twins))
     scales = photo_scales(pieces, cfg.scale_tolerance, cfg.scale_min_pieces)
     if scales:
         pieces = [rescaled(p, scales[p.source]) if p.source in scales else p for p in pieces]
@@ -567,7 +577,8 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     stats = {"vision": {"images": len(read), "blobs": len(blobs), "pieces": len(pieces), "rejected": len(rejected),
                         "dust_specks_removed": specks, "typical_piece_area_px": round(typical, 1),
                         "back": cfg.back, "smoothing": cfg.smoothing,
-                        "photo_scales": {src: round(f, 4) for src, f in scales.items()}}}
+                        "photo_scales": {src: round(f, 4) for src, f in scales.items()},
+                        "two_sided": [{"front": f, "back": b, "pieces": n} for f, b, n in twins]}}
     sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
     return VisionResult(sol, blobs, errors, warnings, read)
 

@@ -1,0 +1,283 @@
+"""Both sides of the same pieces in one input: front/back twins found by their mirrored outlines.
+
+A person who scans the fronts of a box of pieces, turns every piece over
+where it lies and scans again gives two scans of each piece: the back's
+outline is the front's mirrored, and the second scan's layout is the first's
+mirrored.  Solving all of them as pieces would give every piece a twin.  Twins
+are found scan by scan: two scans are twins when, after a mirrored similarity
+that maps one layout onto the other, most pieces land on a piece of the same
+mirrored shape.  The front of a pair is the scan whose pieces show more
+colour (a picture); the backs are left out of the solve and named.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..config import check_numbers
+from ..model import Piece
+
+
+@dataclass(frozen=True)
+class TwinConfig:
+    """When two scans show the two sides of the same pieces.
+
+    Attributes
+    ----------
+    mode : str
+        "auto": look for twins; "off": never.
+    shape_ratio : float
+        A twin's mirrored shape differs by less than this fraction of the median difference between
+        the two scans' pieces.
+    layout_tolerance : float
+        A twin lies within this fraction of a piece's size of where the layouts' similarity puts it.
+    min_fraction : float
+        Two scans are twins when at least this fraction of their pieces are twins.
+    count_tolerance : float
+        Only scans whose piece counts differ by at most this fraction are compared.
+    seeds : int
+        The layouts' similarity is tried through every two of this many surest shape twins.
+    gate : float
+        Scans whose best one-to-one shape twins differ by more than this fraction of the median
+        difference (measured: 0.05 to 0.064 for twin scans, from 0.08 for others) are no twins.
+    """
+
+    mode: str = "auto"
+    shape_ratio: float = 0.5
+    layout_tolerance: float = 0.35
+    min_fraction: float = 0.7
+    count_tolerance: float = 0.1
+    seeds: int = 12
+    gate: float = 0.12
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("auto", "off"):
+            raise ValueError(f"TwinConfig.mode must be 'auto' or 'off', got {self.mode!r}")
+        check_numbers(self, positive=("shape_ratio", "layout_tolerance", "min_fraction"))
+
+
+def side_profiles(piece: Piece) -> np.ndarray:
+    """Each side's deviation from its chord, outward positive, over the chord's length: (4, m).
+
+    Parameters
+    ----------
+    piece : Piece
+        With side sample points (relative to its centroid).
+
+    Returns
+    -------
+    ndarray (4, m)
+    """
+    out = []
+    for side in piece.sides:
+        pts = np.asarray(side.points, float)
+        a, b = pts[0], pts[-1]
+        L = max(float(np.linalg.norm(b - a)), 1e-9)
+        n = np.array([a[1] - b[1], b[0] - a[0]]) / L
+        if n @ (a + b) < 0:   # outward: away from the centroid, the points' origin
+            n = -n
+        out.append((pts - a) @ n / L)
+    return np.array(out)
+
+
+def mirrored_shape_costs(front: np.ndarray, back: np.ndarray) -> np.ndarray:
+    """Mean squared difference of every piece's profiles against every other's mirrored, best of 4 turns.
+
+    Mirroring runs the sides in the opposite order and each side backwards.
+
+    Parameters
+    ----------
+    front, back : ndarray (a, 4, m), (b, 4, m)
+        :func:`side_profiles` of two sets of pieces.
+
+    Returns
+    -------
+    ndarray (a, b)
+    """
+    A = front.reshape(len(front), -1)
+    rev = back[:, :, ::-1]
+    best = np.full((len(front), len(back)), np.inf)
+    for c in range(4):
+        Q = rev[:, [(c - k) % 4 for k in range(4)]].reshape(len(back), -1)
+        d = (A * A).sum(1)[:, None] + (Q * Q).sum(1)[None, :] - 2 * A @ Q.T
+        best = np.minimum(best, d / A.shape[1])
+    return best
+
+
+def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Least-squares similarity ``dst ~ s R src + t``: (s, R, t)."""
+    ms, md = src.mean(0), dst.mean(0)
+    u, sv, vt = np.linalg.svd((src - ms).T @ (dst - md))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    R = vt.T @ np.diag([1.0, d]) @ u.T
+    s = float((sv * [1.0, d]).sum() / max(((src - ms) ** 2).sum(), 1e-12))
+    return s, R, md - s * (R @ ms)
+
+
+def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig()) -> list[tuple[int, int]]:
+    """The pieces of scan ``b`` that are the other side of pieces of scan ``a``, as index pairs.
+
+    Parameters
+    ----------
+    a, b : list of Piece
+        The pieces of two scans.
+    cfg : TwinConfig
+
+    Returns
+    -------
+    list of (int, int)
+        (index in ``a``, index in ``b``); empty unless at least ``cfg.min_fraction`` of the pieces
+        pair up both by mirrored shape and by the scans' mirrored layout.
+    """
+    if min(len(a), len(b)) < 3 or abs(len(a) - len(b)) > cfg.count_tolerance * max(len(a), len(b)):
+        return []
+    cost = mirrored_shape_costs(np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
+    alike = cost < cfg.shape_ratio * float(np.median(cost))
+    r, c = linear_sum_assignment(cost)
+    if alike.any(axis=1).sum() < cfg.min_fraction * min(len(a), len(b)) or \
+            np.median(cost[r, c]) > cfg.gate * np.median(cost):
+        return []
+    cb = np.array([p.centroid for p in b])
+    size = float(np.median([np.sqrt(abs(_quad_area(p.corners))) for p in a + b]))
+    seeds = sorted(((cost[i, j], i, j) for i, j in zip(r, c) if alike[i, j]))[:cfg.seeds]
+    best: list = []
+    best_near = None
+    # Pieces turned over where they lie keep the layout; a sheet turned over mirrors it.
+    for flip in ((1.0, 1.0), (-1.0, 1.0)):
+        ca = np.array([p.centroid for p in a]) * flip
+        for (_, i1, j1), (_, i2, j2) in combinations(seeds, 2):
+            s, R, t = _similarity(ca[[i1, i2]], cb[[j1, j2]])
+            if not 0.5 < s < 2.0:   # scans of one box at other resolutions
+                continue
+            moved = ca @ (s * R).T + t
+            near = np.linalg.norm(moved[:, None] - cb[None], axis=2) < cfg.layout_tolerance * size * max(s, 1.0)
+            if near.sum() < len(best):
+                continue
+            rr, cc = linear_sum_assignment(np.where(near & alike, cost, 1e9))
+            pairs = [(int(i), int(j)) for i, j in zip(rr, cc) if near[i, j] and alike[i, j]]
+            if len(pairs) > len(best):
+                best, best_near = pairs, near
+    if len(best) < cfg.min_fraction * min(len(a), len(b)):
+        return []
+    # The layout decides the rest: each piece's twin is the one where the similarity puts it.
+    rr, cc = linear_sum_assignment(np.where(best_near, cost, 1e9))
+    return [(int(i), int(j)) for i, j in zip(rr, cc) if best_near[i, j]]
+
+
+def _quad_area(q: np.ndarray) -> float:
+    x, y = q[:, 0], q[:, 1]
+    return 0.5 * float(x @ np.roll(y, -1) - np.roll(x, -1) @ y)
+
+
+def colourfulness(pieces: list[Piece]) -> float:
+    """The median spread of the colours along the pieces' sides (Lab units): a picture's is large.
+
+    Parameters
+    ----------
+    pieces : list of Piece
+
+    Returns
+    -------
+    float
+        0 when the pieces carry no colours.
+    """
+    spreads = [float(np.asarray(s.colours, float).reshape(-1, 3).std(axis=0).mean())
+               for p in pieces for s in p.sides if s.colours is not None]
+    return float(np.median(spreads)) if spreads else 0.0
+
+
+def _shape_twins(a: list[Piece], b: list[Piece]) -> tuple[float, list[tuple[int, int]]]:
+    """The one-to-one pairing of two scans' pieces by mirrored shape alone, and its median over the median."""
+    cost = mirrored_shape_costs(np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
+    r, c = linear_sum_assignment(cost)
+    return float(np.median(cost[r, c]) / max(float(np.median(cost)), 1e-12)), list(zip(r.tolist(), c.tolist()))
+
+
+def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) -> dict[tuple[str, str], list]:
+    """The scans that show the other side of another scan's pieces, with the pairs of pieces.
+
+    Scans pair first by mirrored shape and layout (:func:`twin_pairs`); when most scans pair so,
+    the input holds both sides, and the scans left over pair by mirrored shape alone, each with
+    the one it fits best both ways (pieces moved when they were turned over).
+
+    Parameters
+    ----------
+    by_scan : dict of str to list of Piece
+        Each scan's pieces.
+    cfg : TwinConfig
+
+    Returns
+    -------
+    dict of (str, str) to list of (int, int)
+        (scan, twin scan) -> (index in the first, index in the second) per piece pair.
+    """
+    names = sorted(by_scan)
+    twins: dict = {}
+    for x, y in combinations(names, 2):
+        if x in _paired(twins) or y in _paired(twins):
+            continue
+        pairs = twin_pairs(by_scan[x], by_scan[y], cfg)
+        if pairs:
+            twins[(x, y)] = pairs
+    left = [n for n in names if n not in _paired(twins) and len(by_scan[n]) >= 3]
+    if 2 * len(twins) < 0.5 * len(names) or len(left) < 2:
+        return twins
+    fit = {(x, y): _shape_twins(by_scan[x], by_scan[y]) for x, y in combinations(left, 2)
+           if abs(len(by_scan[x]) - len(by_scan[y])) <= cfg.count_tolerance * max(len(by_scan[x]), len(by_scan[y]))}
+    for (x, y), (ratio, pairs) in sorted(fit.items(), key=lambda kv: kv[1][0]):
+        if ratio <= cfg.gate and x not in _paired(twins) and y not in _paired(twins):
+            twins[(x, y)] = pairs
+    return twins
+
+
+def _leftover_twins(a: list[Piece], b: list[Piece], pairs: list) -> list[tuple[int, int]]:
+    """In two twin scans, the pieces the layout left unpaired, paired by mirrored shape."""
+    ia = [i for i in range(len(a)) if i not in {i for i, _ in pairs}]
+    ib = [j for j in range(len(b)) if j not in {j for _, j in pairs}]
+    if not ia or not ib:
+        return []
+    _, rest = _shape_twins([a[i] for i in ia], [b[j] for j in ib])
+    return [(ia[i], ib[j]) for i, j in rest]
+
+
+def _paired(twins: dict) -> set:
+    return {n for pair in twins for n in pair}
+
+
+def set_aside_backs(pieces: list[Piece], cfg: TwinConfig = TwinConfig()) -> tuple[list[Piece], list[dict], list]:
+    """Keep one side of each piece scanned on both sides: the front (the scan with more colour).
+
+    Parameters
+    ----------
+    pieces : list of Piece
+    cfg : TwinConfig
+
+    Returns
+    -------
+    (kept, backs, scans) : (list of Piece, list of dict, list of (str, str, int))
+        The pieces to solve; a rejected entry per back left out, naming its front; and per pair of
+        twin scans (front scan, back scan, pieces paired).
+    """
+    if cfg.mode == "off":
+        return pieces, [], []
+    by_scan: dict[str, list[Piece]] = {}
+    for p in pieces:
+        by_scan.setdefault(p.source, []).append(p)
+    twins = scan_twins(by_scan, cfg)
+    dropped: dict[int, Piece] = {}
+    scans = []
+    for (x, y), pairs in twins.items():
+        pairs = pairs + _leftover_twins(by_scan[x], by_scan[y], pairs)
+        front, back, swap = (x, y, False) if colourfulness(by_scan[x]) >= colourfulness(by_scan[y]) else (y, x, True)
+        for i, j in pairs:
+            f, b = (by_scan[y][j], by_scan[x][i]) if swap else (by_scan[x][i], by_scan[y][j])
+            dropped[b.id] = f
+        scans.append((front, back, len(pairs)))
+    backs = [{"source": p.source, "centroid": [round(float(v), 2) for v in p.centroid],
+              "reason": f"the back of piece {dropped[p.id].id} (its front, in {dropped[p.id].source}, is solved)"}
+             for p in pieces if p.id in dropped]
+    return [p for p in pieces if p.id not in dropped], backs, scans
