@@ -157,3 +157,28 @@ def test_photos_of_the_assembled_puzzle_or_the_box_are_left_out_of_a_folder_by_n
     assert any("assembled puzzle" in line for line in lines)
     # named on the command line, it is an input like any other
     assert collect_inputs([str(tmp_path / "assembled.jpg")]) == ([str(tmp_path / "assembled.jpg")], [])
+
+
+def test_the_set_shows_wrong_corners_before_matching(small_synth, tmp_path):
+    from dataclasses import replace
+
+    from jigsolve.model import Side
+    from jigsolve.vision.pipeline import plausibility
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    stats, warnings = plausibility(pieces)
+    assert stats == {"tab_blank_surplus": 0, "corners_suspect": []} and not warnings
+    # one piece's corners pulled halfway to its centre, and five blanks read as tabs
+    p = pieces[7]
+    shrunk = replace(p, corners=0.5 * (p.corners + np.array(p.centroid)))
+    blanks = [(i, k) for i, q in enumerate(pieces) for k, s in enumerate(q.sides) if s.kind == "blank"][:5]
+    wrong = list(pieces)
+    wrong[7] = shrunk
+    for i, k in blanks:
+        sides = list(wrong[i].sides)
+        sides[k] = Side("tab", points=sides[k].points, arclength=sides[k].arclength)
+        wrong[i] = replace(wrong[i], sides=tuple(sides))
+    stats, warnings = plausibility(wrong)
+    assert stats["corners_suspect"] == [p.id] and stats["tab_blank_surplus"] == 10
+    assert len(warnings) == 2 and "10 more tabs than blanks" in warnings[0] and str(p.id) in warnings[1]

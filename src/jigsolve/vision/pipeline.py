@@ -431,6 +431,48 @@ def photo_scales(pieces: list[Piece], tolerance: float, min_pieces: int = 5) -> 
     return out
 
 
+def plausibility(pieces: list[Piece], min_body: float = 0.7, max_surplus: float = 0.05) -> tuple[dict, list[str]]:
+    """Checks of the pieces against the whole set that show wrong corners before matching.
+
+    A whole puzzle has as many tabs as blanks; a piece's four corners enclose most of its area
+    (measured: 0.75 and more on the solved real sets, under 0.7 where corners fell on tab tips and
+    blank mouths).
+
+    Parameters
+    ----------
+    pieces : list of Piece
+    min_body : float
+        Corners enclosing less than this fraction of their piece's area are suspect.
+    max_surplus : float
+        More tabs than blanks (or the reverse) by this fraction of all of them is reported.
+
+    Returns
+    -------
+    (stats, warnings) : (dict, list of str)
+        ``tab_blank_surplus`` (tabs less blanks) and ``corners_suspect`` (piece ids); one line each
+        when over the limits.
+    """
+    kinds = [s.kind for p in pieces for s in p.sides]
+    surplus = kinds.count("tab") - kinds.count("blank")
+    suspect = [p.id for p in pieces if p.outline is not None
+               and _area(p.corners) < min_body * _area(p.outline)]
+    warnings = []
+    if abs(surplus) > max(4, max_surplus * (kinds.count("tab") + kinds.count("blank"))):
+        more = "tabs than blanks" if surplus > 0 else "blanks than tabs"
+        warnings.append(f"the sides found hold {abs(surplus)} more {more} (a whole puzzle has as many of each): "
+                        "some corners or sides are probably wrong")
+    if suspect:
+        has = "piece has" if len(suspect) == 1 else "pieces have"
+        warnings.append(f"{len(suspect)} {has} corners enclosing under {min_body:.0%} of their area, probably "
+                        "wrong (on tab tips or blank mouths): " + ", ".join(map(str, suspect[:20]))
+                        + (" ..." if len(suspect) > 20 else ""))
+    return {"tab_blank_surplus": surplus, "corners_suspect": suspect}, warnings
+
+
+def _area(points: np.ndarray) -> float:
+    return abs(signed_area(np.asarray(points, float)))
+
+
 def rescaled(piece: Piece, scale: float) -> Piece:
     """The piece with its sides (points, arclengths) in a common scale ``scale`` times its source pixels."""
     sides = tuple(replace(s, points=None if s.points is None else s.points * (scale / piece.scale),
@@ -574,11 +616,13 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
         pieces = [rescaled(p, scales[p.source]) if p.source in scales else p for p in pieces]
         warnings.append("photos at another scale than the rest, their pieces brought to the common one: "
                         + ", ".join(f"{Path(src).name} x{f:.3f}" for src, f in scales.items()))
+    checks, notes = plausibility(pieces)
+    warnings += notes
     stats = {"vision": {"images": len(read), "blobs": len(blobs), "pieces": len(pieces), "rejected": len(rejected),
                         "dust_specks_removed": specks, "typical_piece_area_px": round(typical, 1),
                         "back": cfg.back, "smoothing": cfg.smoothing,
                         "photo_scales": {src: round(f, 4) for src, f in scales.items()},
-                        "two_sided": [{"front": f, "back": b, "pieces": n} for f, b, n in twins]}}
+                        "two_sided": [{"front": f, "back": b, "pieces": n} for f, b, n in twins], **checks}}
     sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
     return VisionResult(sol, blobs, errors, warnings, read)
 

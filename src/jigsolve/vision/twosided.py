@@ -108,17 +108,8 @@ def mirrored_shape_costs(front: np.ndarray, back: np.ndarray) -> np.ndarray:
     return best
 
 
-def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Least-squares similarity ``dst ~ s R src + t``: (s, R, t)."""
-    ms, md = src.mean(0), dst.mean(0)
-    u, sv, vt = np.linalg.svd((src - ms).T @ (dst - md))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    R = vt.T @ np.diag([1.0, d]) @ u.T
-    s = float((sv * [1.0, d]).sum() / max(((src - ms) ** 2).sum(), 1e-12))
-    return s, R, md - s * (R @ ms)
-
-
-def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig()) -> list[tuple[int, int]]:
+def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig(),
+               profiles: tuple[np.ndarray, np.ndarray] | None = None) -> list[tuple[int, int]]:
     """The pieces of scan ``b`` that are the other side of pieces of scan ``a``, as index pairs.
 
     Parameters
@@ -126,6 +117,8 @@ def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig()) -
     a, b : list of Piece
         The pieces of two scans.
     cfg : TwinConfig
+    profiles : (ndarray, ndarray), optional
+        Their :func:`side_profiles`, when already computed.
 
     Returns
     -------
@@ -135,37 +128,52 @@ def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig()) -
     """
     if min(len(a), len(b)) < 3 or abs(len(a) - len(b)) > cfg.count_tolerance * max(len(a), len(b)):
         return []
-    cost = mirrored_shape_costs(np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
+    pa, pb = profiles or (np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
+    cost = mirrored_shape_costs(pa, pb)
     alike = cost < cfg.shape_ratio * float(np.median(cost))
     r, c = linear_sum_assignment(cost)
     if alike.any(axis=1).sum() < cfg.min_fraction * min(len(a), len(b)) or \
             np.median(cost[r, c]) > cfg.gate * np.median(cost):
         return []
-    cb = np.array([p.centroid for p in b])
     size = float(np.median([np.sqrt(abs(_quad_area(p.corners))) for p in a + b]))
     seeds = sorted(((cost[i, j], i, j) for i, j in zip(r, c) if alike[i, j]))[:cfg.seeds]
-    best: list = []
-    best_near = None
-    # Pieces turned over where they lie keep the layout; a sheet turned over mirrors it.
-    for flip in ((1.0, 1.0), (-1.0, 1.0)):
-        ca = np.array([p.centroid for p in a]) * flip
-        for (_, i1, j1), (_, i2, j2) in combinations(seeds, 2):
-            s, R, t = _similarity(ca[[i1, i2]], cb[[j1, j2]])
-            if not 0.5 < s < 2.0:   # scans of one box at other resolutions
-                continue
-            moved = ca @ (s * R).T + t
-            near = np.linalg.norm(moved[:, None] - cb[None], axis=2) < cfg.layout_tolerance * size * max(s, 1.0)
-            if near.sum() < len(best):
-                continue
-            rr, cc = linear_sum_assignment(np.where(near & alike, cost, 1e9))
-            pairs = [(int(i), int(j)) for i, j in zip(rr, cc) if near[i, j] and alike[i, j]]
-            if len(pairs) > len(best):
-                best, best_near = pairs, near
-    if len(best) < cfg.min_fraction * min(len(a), len(b)):
+    near = _best_layout(np.array([p.centroid for p in a]), np.array([p.centroid for p in b]), seeds, alike,
+                        cfg.layout_tolerance * size)
+    if near is None:
+        return []
+    rr, cc = linear_sum_assignment(np.where(near & alike, cost, 1e9))
+    if sum(near[i, j] and alike[i, j] for i, j in zip(rr, cc)) < cfg.min_fraction * min(len(a), len(b)):
         return []
     # The layout decides the rest: each piece's twin is the one where the similarity puts it.
-    rr, cc = linear_sum_assignment(np.where(best_near, cost, 1e9))
-    return [(int(i), int(j)) for i, j in zip(rr, cc) if best_near[i, j]]
+    rr, cc = linear_sum_assignment(np.where(near, cost, 1e9))
+    return [(int(i), int(j)) for i, j in zip(rr, cc) if near[i, j]]
+
+
+def _best_layout(ca: np.ndarray, cb: np.ndarray, seeds: list, alike: np.ndarray, tolerance: float):
+    """Of the similarities through every two seed twins (the layout kept or mirrored), the one that brings
+    the most pieces of ``ca`` near a piece of ``cb`` of the same shape: its (a, b) "near" matrix, or None."""
+    if len(seeds) < 2:
+        return None
+    i, j = np.array([(s[1], s[2]) for s in seeds]).T
+    k1, k2 = np.array(list(combinations(range(len(seeds)), 2))).T
+    w = cb[:, 0] + 1j * cb[:, 1]
+    best, best_count = None, -1
+    # Pieces turned over where they lie keep the layout; a sheet turned over mirrors it.
+    for flip in (1.0, -1.0):
+        z = flip * ca[:, 0] + 1j * ca[:, 1]
+        dz = z[i[k2]] - z[i[k1]]
+        ok = np.abs(dz) > 1e-9
+        m = np.where(ok, (w[j[k2]] - w[j[k1]]) / np.where(ok, dz, 1), 0)   # scale and turn, as one complex
+        ok &= (np.abs(m) > 0.5) & (np.abs(m) < 2.0)          # scans of one box at other resolutions
+        t = w[j[k1]] - m * z[i[k1]]
+        moved = m[:, None] * z[None, :] + t[:, None]             # (hypotheses, a)
+        near = np.abs(moved[:, :, None] - w[None, None, :]) < tolerance * np.maximum(np.abs(m), 1.0)[:, None, None]
+        count = (near & alike[None]).any(axis=2).sum(axis=1)
+        count[~ok] = -1
+        h = int(np.argmax(count))
+        if count[h] > best_count:
+            best, best_count = near[h], int(count[h])
+    return best
 
 
 def _quad_area(q: np.ndarray) -> float:
@@ -216,11 +224,12 @@ def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) 
         (scan, twin scan) -> (index in the first, index in the second) per piece pair.
     """
     names = sorted(by_scan)
+    prof = {n: np.array([side_profiles(p) for p in by_scan[n]]) for n in names if by_scan[n]}
     twins: dict = {}
     for x, y in combinations(names, 2):
-        if x in _paired(twins) or y in _paired(twins):
+        if x in _paired(twins) or y in _paired(twins) or x not in prof or y not in prof:
             continue
-        pairs = twin_pairs(by_scan[x], by_scan[y], cfg)
+        pairs = twin_pairs(by_scan[x], by_scan[y], cfg, (prof[x], prof[y]))
         if pairs:
             twins[(x, y)] = pairs
     left = [n for n in names if n not in _paired(twins) and len(by_scan[n]) >= 3]
