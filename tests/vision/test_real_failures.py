@@ -121,3 +121,13 @@ def test_a_mirrored_piece_is_its_twin_and_no_other(small_synth, tmp_path):
     cost = mirrored_shape_costs(fronts, backs)
     assert (cost.argmin(axis=1) == np.arange(len(pieces))).all()
     assert np.diag(cost).max() < 1e-9
+
+
+def test_a_rounded_corner_on_a_trapezoid_piece_keeps_both_straight_sides(shared_data, tmp_path):
+    # shining-500 08.jpg: its rounded corner joins two straight sides, and its lower side slants 20 degrees,
+    # so a tab's foot made a squarer quadrilateral than the true corner
+    crop = _crop(shared_data / "shining-500" / "08.jpg", 1238, 2106, 200, 200, tmp_path / "trapezoid.png")
+    piece = _centre_piece(extract_pieces([crop]), 200, 200)
+    assert piece.kind == "corner"
+    # the lower right corner is the end of the straight right side, not the tab's foot below it
+    assert max(piece.corners[:, 0]) > piece.outline[:, 0].max() - 3
