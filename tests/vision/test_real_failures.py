@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -131,3 +133,32 @@ def test_a_rounded_corner_on_a_trapezoid_piece_keeps_both_straight_sides(shared_
     assert piece.kind == "corner"
     # the lower right corner is the end of the straight right side, not the tab's foot below it
     assert max(piece.corners[:, 0]) > piece.outline[:, 0].max() - 3
+
+
+def test_synthetic_fronts_and_backs_pair_piece_by_piece(tmp_path):
+    # the same cut, seed and layout rendered as fronts (a picture) and as backs: ground truth for the pairs
+    from jigsolve.model import read_solution
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import collect_inputs
+
+    for side, back, picture in (("front", False, "coffee"), ("back", True, "plain")):
+        scan = ScanConfig(px=150, per_sheet=12, back=back, picture=picture, background="darkgrey")
+        make_synth(SynthConfig(cut=CutConfig(6, 8), scan=scan, seed=3)).write(tmp_path / side)
+    res = extract_pieces(collect_inputs([str(tmp_path / "front"), str(tmp_path / "back")])[0])
+    assert len(res.solution.stats["vision"]["two_sided"]) == 4 and len(res.solution.pieces) == 48
+    assert all("/front/" in p.source for p in res.solution.pieces)
+
+    def cell_of(truth_dir, source, centroid):
+        truth = read_solution(truth_dir / "ground_truth.json")
+        where = {pl.piece: (pl.row, pl.col) for pl in truth.puzzles[0].placements}
+        mine = [p for p in truth.pieces if Path(p.source).name == Path(source).name]
+        best = min(mine, key=lambda p: np.hypot(*(np.array(p.centroid) - centroid)))
+        return where[best.id]
+
+    by_id = {p.id: p for p in res.solution.pieces}
+    backs = [r for r in res.solution.rejected if r["reason"].startswith("the back of piece")]
+    assert len(backs) == 48
+    for r in backs:
+        front = by_id[int(r["reason"].split()[4])]
+        assert cell_of(tmp_path / "back", r["source"], r["centroid"]) == \
+            cell_of(tmp_path / "front", front.source, front.centroid)
