@@ -162,15 +162,18 @@ def skipped_in_folders(inputs: Iterable[str]) -> list[str]:
     """
     lines = []
     for raw in inputs:
-        p = Path(raw)
         try:
-            names = sorted(q for q in p.iterdir() if q.is_file()) if p.is_dir() else []
+            images = _folder_images(Path(raw)) if Path(raw).is_dir() else []
         except OSError:
             continue
-        for q in names:
-            if q.suffix.lower() in IMAGE_SUFFIXES and (why := not_loose_pieces(q)):
-                lines.append(f"{q}: left out, its name says it is {why} (give it by name to use it)")
+        lines += [f"{q}: left out, its name says it is {why} (give it by name to use it)"
+                  for q in images if (why := not_loose_pieces(q))]
     return lines
+
+
+def _folder_images(folder: Path) -> list[Path]:
+    """The image files of a folder by suffix, sorted (loose pieces or not)."""
+    return sorted(q for q in folder.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES)
 
 
 def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
@@ -195,8 +198,7 @@ def collect_inputs(inputs: Iterable[str]) -> tuple[list[str], list[str]]:
         p = Path(raw)
         try:
             if p.is_dir():
-                found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES
-                               and not not_loose_pieces(q))
+                found = [q for q in _folder_images(p) if not not_loose_pieces(q)]
                 if not found:
                     errors.append(f"{raw}: folder holds no images ({', '.join(IMAGE_SUFFIXES)})")
                 paths += [str(q) for q in found]

@@ -20,6 +20,7 @@ from scipy.optimize import linear_sum_assignment
 
 from ..config import check_numbers
 from ..model import Piece
+from .contour import signed_area
 
 
 @dataclass(frozen=True)
@@ -128,14 +129,12 @@ def twin_pairs(a: list[Piece], b: list[Piece], cfg: TwinConfig = TwinConfig(),
     """
     if min(len(a), len(b)) < 3 or abs(len(a) - len(b)) > cfg.count_tolerance * max(len(a), len(b)):
         return []
-    pa, pb = profiles or (np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
-    cost = mirrored_shape_costs(pa, pb)
+    cost, r, c = _one_to_one(*(profiles or (_profiles(a), _profiles(b))))
     alike = cost < cfg.shape_ratio * float(np.median(cost))
-    r, c = linear_sum_assignment(cost)
     if alike.any(axis=1).sum() < cfg.min_fraction * min(len(a), len(b)) or \
             np.median(cost[r, c]) > cfg.gate * np.median(cost):
         return []
-    size = float(np.median([np.sqrt(abs(_quad_area(p.corners))) for p in a + b]))
+    size = float(np.median([np.sqrt(abs(signed_area(np.asarray(p.corners, float)))) for p in a + b]))
     seeds = sorted(((cost[i, j], i, j) for i, j in zip(r, c) if alike[i, j]))[:cfg.seeds]
     near = _best_layout(np.array([p.centroid for p in a]), np.array([p.centroid for p in b]), seeds, alike,
                         cfg.layout_tolerance * size)
@@ -176,11 +175,6 @@ def _best_layout(ca: np.ndarray, cb: np.ndarray, seeds: list, alike: np.ndarray,
     return best
 
 
-def _quad_area(q: np.ndarray) -> float:
-    x, y = q[:, 0], q[:, 1]
-    return 0.5 * float(x @ np.roll(y, -1) - np.roll(x, -1) @ y)
-
-
 def colourfulness(pieces: list[Piece]) -> float:
     """The median spread of the colours along the pieces' sides (Lab units): a picture's is large.
 
@@ -198,10 +192,20 @@ def colourfulness(pieces: list[Piece]) -> float:
     return float(np.median(spreads)) if spreads else 0.0
 
 
+def _profiles(pieces: list[Piece]) -> np.ndarray:
+    return np.array([side_profiles(p) for p in pieces])
+
+
+def _one_to_one(pa: np.ndarray, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mirrored shape costs of two sets of profiles and their cheapest one-to-one pairing (rows, cols)."""
+    cost = mirrored_shape_costs(pa, pb)
+    r, c = linear_sum_assignment(cost)
+    return cost, r, c
+
+
 def _shape_twins(a: list[Piece], b: list[Piece]) -> tuple[float, list[tuple[int, int]]]:
     """The one-to-one pairing of two scans' pieces by mirrored shape alone, and its median over the median."""
-    cost = mirrored_shape_costs(np.array([side_profiles(p) for p in a]), np.array([side_profiles(p) for p in b]))
-    r, c = linear_sum_assignment(cost)
+    cost, r, c = _one_to_one(_profiles(a), _profiles(b))
     return float(np.median(cost[r, c]) / max(float(np.median(cost)), 1e-12)), list(zip(r.tolist(), c.tolist()))
 
 
@@ -224,7 +228,7 @@ def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) 
         (scan, twin scan) -> (index in the first, index in the second) per piece pair.
     """
     names = sorted(by_scan)
-    prof = {n: np.array([side_profiles(p) for p in by_scan[n]]) for n in names if by_scan[n]}
+    prof = {n: _profiles(by_scan[n]) for n in names if by_scan[n]}
     twins: dict = {}
     for x, y in combinations(names, 2):
         if x in _paired(twins) or y in _paired(twins) or x not in prof or y not in prof:
@@ -245,8 +249,9 @@ def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) 
 
 def _leftover_twins(a: list[Piece], b: list[Piece], pairs: list) -> list[tuple[int, int]]:
     """In two twin scans, the pieces the layout left unpaired, paired by mirrored shape."""
-    ia = [i for i in range(len(a)) if i not in {i for i, _ in pairs}]
-    ib = [j for j in range(len(b)) if j not in {j for _, j in pairs}]
+    done_a, done_b = {i for i, _ in pairs}, {j for _, j in pairs}
+    ia = [i for i in range(len(a)) if i not in done_a]
+    ib = [j for j in range(len(b)) if j not in done_b]
     if not ia or not ib:
         return []
     _, rest = _shape_twins([a[i] for i in ia], [b[j] for j in ib])
