@@ -19,7 +19,8 @@ from scipy.optimize import linear_sum_assignment
 
 from .model import Solution
 
-__all__ = ["PuzzleScore", "Score", "match_pieces", "score", "format_score", "map_cell"]
+__all__ = ["PuzzleScore", "Score", "match_pieces", "score", "format_score", "map_cell", "FragmentScore",
+           "score_fragments"]
 
 # A grid symmetry: (turns of 90 degrees clockwise, mirror left-right first).
 Symmetry = tuple[int, bool]
@@ -256,6 +257,86 @@ def score(solution: Solution, truth: Solution, allow_mirror: bool = False, solut
                 best = PuzzleScore(t, s, len(pairs), best_adj, len(cell_of), best_cells, placed)
         results.append(best)
     return Score(tuple(results), matched=len(match), extra=len(solution.pieces) - len(match))
+
+
+@dataclass(frozen=True)
+class FragmentScore:
+    """Clusters (frame-free assembly) against the truth, adjacency by adjacency.
+
+    Attributes
+    ----------
+    true_adjacencies : int
+        Right/below adjacencies of the truth between two pieces that are both in the solution.
+    found : int
+        Of those, the ones the solution places side by side as in the truth (in one of its puzzles, under
+        that puzzle's best turn of the grid).
+    made : int
+        Adjacencies in the solution's puzzles.
+    wrong : int
+        Of those, the ones the truth does not have.
+    """
+
+    true_adjacencies: int
+    found: int
+    made: int
+    wrong: int
+
+    @property
+    def found_fraction(self) -> float:
+        return self.found / self.true_adjacencies if self.true_adjacencies else 1.0
+
+    @property
+    def wrong_fraction(self) -> float:
+        return self.wrong / self.made if self.made else 0.0
+
+
+def _adjacent_pairs(cells: dict) -> list[tuple[int, int, tuple[int, int]]]:
+    """(a, b, step) for each piece a and the piece b right of (step (0, 1)) or below it, from cell -> piece."""
+    return [(a, cells[(r + dr, c + dc)], (dr, dc)) for (r, c), a in cells.items() for dr, dc in ((0, 1), (1, 0))
+            if (r + dr, c + dc) in cells]
+
+
+def score_fragments(solution: Solution, truth: Solution, allow_mirror: bool = False,
+                    solution_dir: Path | None = None, truth_dir: Path | None = None) -> FragmentScore:
+    """Score clusters of a solution adjacency by adjacency: how many true ones it found, how many it made wrong.
+
+    Parameters
+    ----------
+    solution, truth : Solution
+    allow_mirror : bool
+        Also accept each puzzle's grid mirrored (backs).
+    solution_dir, truth_dir : Path, optional
+        What relative sources are resolved against.
+
+    Returns
+    -------
+    FragmentScore
+    """
+    match = match_pieces(solution, truth, solution_dir, truth_dir)
+    present = set(match.values())
+    truth_at = {}   # truth piece -> (truth puzzle, row, col, rows, cols)
+    true_pairs = 0
+    for t, tp in enumerate(truth.puzzles):
+        for pl in tp.placements:
+            truth_at[pl.piece] = (t, pl.row, pl.col, tp.rows, tp.cols)
+        cells = {(pl.row, pl.col): pl.piece for pl in tp.placements}
+        true_pairs += sum(a in present and b in present for a, b, _ in _adjacent_pairs(cells))
+    found = made = 0
+    for pz in solution.puzzles:
+        pairs = _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements})
+        made += len(pairs)
+        best = 0
+        for sym in grid_symmetries(allow_mirror):
+            good = 0
+            for a, b, step in pairs:
+                ta, tb = truth_at.get(match.get(a, -1)), truth_at.get(match.get(b, -1))
+                if ta is None or tb is None or ta[0] != tb[0]:
+                    continue
+                ga, gb = map_cell(*ta[1:3], *ta[3:], sym), map_cell(*tb[1:3], *tb[3:], sym)
+                good += (gb[0] - ga[0], gb[1] - ga[1]) == step
+            best = max(best, good)
+        found += best
+    return FragmentScore(true_pairs, found, made, made - found)
 
 
 def format_score(sc: Score) -> str:

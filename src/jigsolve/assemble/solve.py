@@ -5,10 +5,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
+from .clusters import ClusterConfig, cluster_cells, grow_clusters
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
 from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost, repair_by_swaps,
                        total_cost)
@@ -34,6 +37,11 @@ class AssemblyConfig:
     loop_closure : {'auto', 'on', 'off'}
         The 2 x 2 loop closure and the whole-grid try; 'auto': on when fewer than ``ambiguous_below`` of the
         sides are their best candidate's best (where the scores separate the mates they only cost time).
+    frame_free : {'auto', 'on', 'off'}
+        Assemble without a frame, as clusters grown from the surest matings (:mod:`.clusters`): 'auto' when
+        no frame can be built (fragments, part of a box), 'on' always, 'off' never.
+    clusters : ClusterConfig
+        When the frame-free assembly joins two clusters.
     """
 
     match: MatchConfig = field(default_factory=MatchConfig)
@@ -47,10 +55,13 @@ class AssemblyConfig:
     loop_closure: str = "auto"
     ambiguous_below: float = 0.95
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
+    frame_free: str = "auto"
+    clusters: ClusterConfig = field(default_factory=ClusterConfig)
 
     def __post_init__(self) -> None:
-        if self.loop_closure not in ("auto", "on", "off"):
-            raise ValueError(f"loop_closure must be 'auto', 'on' or 'off', got {self.loop_closure!r}")
+        for name in ("loop_closure", "frame_free"):
+            if getattr(self, name) not in ("auto", "on", "off"):
+                raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, positive=("ambiguous_below",))
         for name in ("rows", "cols"):
             v = getattr(self, name)
@@ -274,6 +285,8 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
     try:
         st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first)
     except ValueError as e:
+        if cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
+            return frame_free_stage(st, f"no frame ({e})")
         st.messages.append(f"no frame: {e}")
         sol = Solution((), tuple(st.pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in st.pieces),
                        tuple(st.rejected), {**(st.stats or {}), "assembly": {"timings": st.timings}})
@@ -402,6 +415,53 @@ def finish_stage(st: AssemblyState) -> Assembly:
     return Assembly(sol, frame, complete, st.messages, st.timings, cells)
 
 
+def _upright(cluster, by_id: dict, pitch: float) -> dict:
+    """The cluster's cells in the quarter turn that leaves its pieces closest to the turn they lie in on their
+    scans (a fragment laid out as assembled comes out as laid out; a cut with no frame has no up)."""
+    def tilt(turn: int) -> float:
+        cells = cluster_cells(cluster, turn)
+        poses = fit_poses(cells, by_id, pitch, iterations=1)
+        return float(sum(1.0 - np.cos(np.arctan2(T[1, 0], T[0, 0])) for T in poses.values()))
+    return cluster_cells(cluster, min(range(4), key=tilt))
+
+
+def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
+    """Clusters grown from the surest matings (:func:`.clusters.grow_clusters`), each a puzzle of its own with
+    its grid from (0, 0); pieces that no mating joined are unplaced.  ``why``: the message's reason."""
+    t0 = time.perf_counter()
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
+    st.timings["clusters"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    pitch = grid_pitch(st.pieces)
+    by_id = {p.id: p for p in st.pieces}
+    puzzles, grids, impossible = [], [], 0
+    for cl in (c for c in grown if len(c.where) > 1):
+        cells = _upright(cl, by_id, pitch)
+        transforms = fit_poses(cells, by_id, pitch)
+        R, C = 1 + max(r for r, _ in cells), 1 + max(c for _, c in cells)
+        puzzles.append(PuzzleSolution(R, C, tuple(Placement(pid, r, c, transforms[pid])
+                                                  for (r, c), (pid, o) in sorted(cells.items()))))
+        grids.append(cells)
+        impossible += count_big(cells, st.cost)
+    st.timings["pose"] = time.perf_counter() - t0
+    alone = [c for c in grown if len(c.where) == 1]
+    st.unplaced += [{"piece": next(iter(c.where)), "reason": "frame-free assembly: no sure mating with any "
+                     "other piece"} for c in alone]
+    sizes = [len(pz.placements) for pz in puzzles]
+    st.messages.append(f"{why}: assembled without it, {len(puzzles)} clusters of {sizes} pieces"
+                       + (f", {len(alone)} pieces in none" if alone else ""))
+    empty = sum(pz.rows * pz.cols - len(pz.placements) for pz in puzzles)
+    complete = len(puzzles) == 1 and not st.unplaced and not empty and not impossible
+    info = {"rows": puzzles[0].rows if puzzles else 0, "cols": puzzles[0].cols if puzzles else 0,
+            "pitch_px": round(pitch, 2), "frame_free": {"clusters": sizes, "empty_cells": empty, "why": why},
+            "impossible_matings": impossible, "mutual_best_fraction": round(st.cost.mutual_fraction, 4),
+            "picture": st.cand.picture, "breakpoints_repaired": st.repaired, "pairs_total": st.cand.pairs_total,
+            "pairs_scored": st.cand.pairs_scored, "timings": {k: round(v, 3) for k, v in st.timings.items()}}
+    sol = Solution(tuple(puzzles), tuple(st.pieces), tuple(st.unplaced), tuple(st.rejected),
+                   {**(st.stats or {}), "assembly": info})
+    return Assembly(sol, None, complete, st.messages, st.timings, grids[0] if grids else None)
+
+
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
              rejected: tuple = (), stats: dict | None = None,
              matching: tuple[Candidates, PairCost] | None = None) -> Assembly:
@@ -430,6 +490,8 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     t0 = time.perf_counter()
     match_stage(st, workers, matching)
     st.timings["match"] = time.perf_counter() - t0
+    if cfg.frame_free == "on":
+        return frame_free_stage(st, "asked to assemble without the frame")
     t0 = time.perf_counter()
     grid_stage(st)
     failed = frame_stage(st)

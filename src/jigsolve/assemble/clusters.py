@@ -1,0 +1,254 @@
+"""Assembly without a frame: clusters grown from the surest matings.
+
+The paper's global assembly (Burdea & Wolfson, II-C) starts from the frame; a fragment, part of a box or a
+broken object has none.  Here every piece starts as a cluster of its own, placed in a grid of its own.
+Matings are taken surest first: a mutual best pair, by its margin over the second best of either side,
+joins two clusters when their placements then agree -- no two pieces in one cell, every adjacency the join
+makes a plausible mating, flat (frame) sides only on one border line per direction with nothing beyond it.
+Then matings that are no mutual best join clusters only where they close a loop: two or more adjacencies
+made at once, every one plausible (a 2 x 2 block closes).  The clusters are grown small into large, so a
+piece is moved O(log n) times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..config import check_numbers
+from ..match import Candidates
+from .sides import OPPOSITE, STEP, PairCost, facing
+
+__all__ = ["ClusterConfig", "Cluster", "grow_clusters", "cluster_cells"]
+
+
+@dataclass(frozen=True)
+class ClusterConfig:
+    """Frame-free assembly: when two clusters may be joined.
+
+    Attributes
+    ----------
+    max_ratio : float
+        A mating joins two clusters on its own when its cost is below ``max_ratio`` times the cheapest other
+        candidate of either of its sides (1: a mutual best pair; lower asks for a margin).
+    plausible : float
+        Every adjacency a join makes costs at most this many median best scores (a typical true mating's
+        cost, ``PairCost.median_best``).
+    loop_min : int
+        A mating that is no mutual best (or lacks the margin) joins two clusters only when the join makes at
+        least this many adjacencies at once: a loop closes.
+    """
+
+    max_ratio: float = 1.0
+    plausible: float = 3.0
+    loop_min: int = 2
+
+    def __post_init__(self) -> None:
+        check_numbers(self, positive=("max_ratio", "plausible"), at_least_one=("loop_min",))
+
+
+def _ext(direction: int, r: int, c: int) -> int:
+    """How far cell (r, c) lies towards ``direction``: -col for left, row for bottom, col, -row for top."""
+    return (-c, r, c, -r)[direction]
+
+
+def _rotate(r: int, c: int, k: int) -> tuple[int, int]:
+    """Cell (r, c) turned ``k`` quarter turns, as the pieces' orientations advance by ``k``."""
+    for _ in range(k % 4):
+        r, c = c, -r
+    return r, c
+
+
+@dataclass(eq=False)
+class Cluster:
+    """Pieces placed in one grid of their own.
+
+    Attributes
+    ----------
+    where : dict
+        piece -> (row, col, orientation); orientation o: side (o + d) % 4 faces direction d.
+    cells : dict
+        (row, col) -> piece.
+    border : list of 4 tuples
+        Per direction d: (the line of the flat sides facing d or None, the furthest extent towards d of
+        every piece, the furthest of the pieces whose side facing d is not flat).
+    """
+
+    where: dict = field(default_factory=dict)
+    cells: dict = field(default_factory=dict)
+    border: list = field(default_factory=list)
+
+
+def _border(placed: list[tuple[int, int, int, int]], flats: dict) -> list | None:
+    """The border summary of pieces (piece, row, col, orientation); None when two lines face one way."""
+    out = []
+    for d in range(4):
+        line, far, open_far = None, -10**9, -10**9
+        for pid, r, c, o in placed:
+            e = _ext(d, r, c)
+            far = max(far, e)
+            if facing(o, d) in flats[pid]:
+                if line is not None and line != e:
+                    return None
+                line = e
+            else:
+                open_far = max(open_far, e)
+        out.append((line, far, open_far))
+    return out
+
+
+def _join_borders(a: list, b: list) -> list | None:
+    """Two clusters' border summaries together; None when flat sides would face a piece or disagree."""
+    out = []
+    for (la, fa, oa), (lb, fb, ob) in zip(a, b):
+        if la is not None and lb is not None and la != lb:
+            return None
+        line, far, open_far = (la if la is not None else lb), max(fa, fb), max(oa, ob)
+        if line is not None and (far > line or open_far >= line):
+            return None
+        out.append((line, far, open_far))
+    return out
+
+
+def _try_join(A: Cluster, B: Cluster, a: tuple[int, int], b: tuple[int, int], cost: PairCost, bound: float,
+              flats: dict):
+    """Place B beside A so that side ``a`` (in A) mates side ``b`` (in B).
+
+    Returns (B's pieces in A's grid, adjacencies made, joined border) or None when the placements
+    disagree: a cell taken twice, an adjacency costing over ``bound``, a flat side facing a piece.
+    """
+    (p, s), (q, t) = a, b
+    rp, cp, op = A.where[p]
+    d = (s - op) % 4
+    dr, dc = STEP[d]
+    oq = (t - OPPOSITE[d]) % 4
+    k = (oq - B.where[q][2]) % 4
+    qr, qc = _rotate(B.where[q][0], B.where[q][1], k)
+    sr, sc = rp + dr - qr, cp + dc - qc
+    placed = []
+    for pid, (r, c, o) in B.where.items():
+        r2, c2 = _rotate(r, c, k)
+        cell = (r2 + sr, c2 + sc)
+        if cell in A.cells:
+            return None
+        placed.append((pid, cell[0], cell[1], (o + k) % 4))
+    made = 0
+    for pid, r, c, o in placed:
+        for d2, (er, ec) in STEP.items():
+            n = A.cells.get((r + er, c + ec))
+            if n is None:
+                continue
+            if cost((pid, facing(o, d2)), (n, facing(A.where[n][2], OPPOSITE[d2]))) > bound:
+                return None
+            made += 1
+    mine = _border(placed, flats)
+    border = None if mine is None else _join_borders(A.border, mine)
+    return None if border is None else (placed, made, border)
+
+
+def _edges(cost: PairCost, cand: Candidates, bound: float) -> list[tuple[float, float, tuple, tuple]]:
+    """Every candidate mating under ``bound``: (cost over the cheapest other candidate of either side,
+    cost, side a, side b), surest first."""
+    t = cand.table
+    pairs = {}
+    for i, j in zip(cand.tab.tolist(), cand.blank.tolist()):
+        a, b = (int(t.piece[i]), int(t.side[i])), (int(t.piece[j]), int(t.side[j]))
+        if a[0] != b[0]:
+            pairs[(a, b) if a <= b else (b, a)] = None
+    costs = {key: cost(*key) for key in pairs}
+    by_side: dict = {}
+    for (a, b), c in costs.items():
+        by_side.setdefault(a, []).append(c)
+        by_side.setdefault(b, []).append(c)
+    for v in by_side.values():
+        v.sort()
+    out = []
+    for (a, b), c in costs.items():
+        if c > bound:
+            continue
+        others = [(v[1] if len(v) > 1 else bound) if v[0] == c else v[0] for v in (by_side[a], by_side[b])]
+        out.append((c / max(min(others), 1e-12), c, a, b))
+    # Two pieces that are each other's best on two pairs of sides: which of the two is right is no surer
+    # than the other (blue-9-blackbg), so neither joins on its own.
+    mutual: dict = {}
+    for r, _, a, b in out:
+        if r < 1.0:
+            mutual[(a[0], b[0])] = mutual.get((a[0], b[0]), 0) + 1
+    out = [(max(r, 1.0) if mutual.get((a[0], b[0]), 0) > 1 else r, c, a, b) for r, c, a, b in out]
+    out.sort(key=lambda e: (e[0], e[1], e[2], e[3]))
+    return out
+
+
+def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: ClusterConfig = ClusterConfig()
+                  ) -> list[Cluster]:
+    """Clusters of placed pieces grown from the surest matings, without a frame.
+
+    Parameters
+    ----------
+    pieces : list of int
+        The piece ids.
+    cost : PairCost
+        Mating costs (with the verification loop's feedback, when there is one).
+    cand : Candidates
+        The candidate matings of every side (II-B 7).
+    cfg : ClusterConfig
+
+    Returns
+    -------
+    list of Cluster
+        Largest first; a piece no mating joined is a cluster of one.
+    """
+    flats = {p: cost.flats(p) for p in pieces}
+    owner = {}
+    for p in pieces:
+        owner[p] = Cluster({p: (0, 0, 0)}, {(0, 0): p}, _border([(p, 0, 0, 0)], flats))  # one piece: never None
+    bound = cfg.plausible * cost.median_best
+    edges = [e for e in _edges(cost, cand, bound) if e[2][0] in owner and e[3][0] in owner]
+    tree = [e for e in edges if e[0] < cfg.max_ratio]
+    for _, _, a, b in tree:
+        _join(owner, a, b, cost, bound, flats, 1)
+    rest = sorted((e for e in edges if e[0] >= cfg.max_ratio), key=lambda e: e[1])
+    joined = True
+    while joined:
+        joined = any([_join(owner, a, b, cost, bound, flats, cfg.loop_min) for _, _, a, b in rest])
+    found = {id(c): c for c in owner.values()}
+    return sorted(found.values(), key=lambda c: (-len(c.where), min(c.where)))
+
+
+def _join(owner: dict, a: tuple, b: tuple, cost: PairCost, bound: float, flats: dict, need: int) -> bool:
+    """Join the clusters of sides a and b, the smaller into the larger, when :func:`_try_join` agrees and
+    the join makes at least ``need`` adjacencies."""
+    A, B = owner[a[0]], owner[b[0]]
+    if A is B:
+        return False
+    if len(B.where) > len(A.where):
+        A, B, a, b = B, A, b, a
+    got = _try_join(A, B, a, b, cost, bound, flats)
+    if got is None or got[1] < need:
+        return False
+    placed, _, border = got
+    for pid, r, c, o in placed:
+        A.where[pid] = (r, c, o)
+        A.cells[(r, c)] = pid
+        owner[pid] = A
+    A.border = border
+    return True
+
+
+def cluster_cells(cluster: Cluster, turn: int = 0) -> dict[tuple[int, int], tuple[int, int]]:
+    """A cluster's cells turned ``turn`` quarter turns (every orientation advanced by it), rows and columns
+    counted from 0.
+
+    Parameters
+    ----------
+    cluster : Cluster
+    turn : int
+
+    Returns
+    -------
+    dict
+        (row, col) -> (piece, orientation).
+    """
+    turned = {pid: (*_rotate(r, c, turn), (o + turn) % 4) for pid, (r, c, o) in cluster.where.items()}
+    r0 = min(r for r, _, _ in turned.values())
+    c0 = min(c for _, c, _ in turned.values())
+    return {(r - r0, c - c0): (pid, o) for pid, (r, c, o) in sorted(turned.items())}
