@@ -149,7 +149,7 @@ def _edges(cost: PairCost, cand: Candidates, bound: float) -> list[tuple[float, 
     """Every candidate mating under ``bound``: (cost over the cheapest other candidate of either side,
     cost, side a, side b), surest first."""
     t = cand.table
-    pairs = {}
+    pairs: dict[tuple, None] = {}
     for i, j in zip(cand.tab.tolist(), cand.blank.tolist()):
         a, b = (int(t.piece[i]), int(t.side[i])), (int(t.piece[j]), int(t.side[j]))
         if a[0] != b[0]:
