@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from jigsolve.assemble import AssemblyConfig, assemble
-from jigsolve.score import match_pieces, score, score_fragments
+from jigsolve.model import Solution, solution_from_dict
+from jigsolve.score import match_pieces, score, score_by_cells, score_fragments
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
 
@@ -30,11 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 OUT = ROOT / "bench-out" / "fragments"
 FREE = AssemblyConfig(frame_free="on")
-# angrybirds-back-crops: the number written on each back, as read from the scans, by (file, centroid x, y) px
-ANGRYBIRDS_NUMBERS = {("test1.png", 300, 290): 1, ("test1.png", 810, 340): 2, ("test1.png", 250, 960): 7,
-                      ("test1.png", 800, 1000): 8, ("test3.png", 270, 320): 1, ("test3.png", 830, 320): 2,
-                      ("test3.png", 1440, 330): 4, ("test3.png", 1440, 1010): 5, ("test3.png", 290, 990): 7,
-                      ("test3.png", 820, 1010): 8}
+# angrybirds-back-crops: the number written on each back, as read from the scans
+NUMBERS = ROOT / "tests" / "data" / "angrybirds_back_numbers.json"
 
 
 def pieces_of(rows: int, cols: int, seed: int):
@@ -49,7 +47,6 @@ def pieces_of(rows: int, cols: int, seed: int):
 
 def truth_cells(pieces, truth, folder: Path) -> dict[int, tuple[int, int]]:
     """Vision piece id -> its true (row, col)."""
-    from jigsolve.model import Solution
     match = match_pieces(Solution((), tuple(pieces)), truth, folder, folder)
     cell = {pl.piece: (pl.row, pl.col) for pl in truth.puzzles[0].placements}
     return {p: cell[t] for p, t in match.items()}
@@ -166,44 +163,29 @@ def blue9(folder: str) -> dict:
             "grids": [f"{p['rows']}x{p['cols']}" for p in pzs], "as_on_the_scan": as_scan, "stderr": r["stderr"]}
 
 
+def numbers_of(sol: Solution, table: dict) -> dict[int, int]:
+    """Each piece's handwritten number: the nearest entry of ``table`` on the same scan."""
+    out = {}
+    for p in sol.pieces:
+        name = Path(p.source).name
+        near = min(table["pieces"], key=lambda e: (e["file"] != name, np.hypot(*np.subtract(e["centroid"],
+                                                                                           p.centroid))))
+        out[p.id] = near["number"]
+    return out
+
+
 def angrybirds() -> dict:
-    """Clusters against the numbers on the backs (4 x 6, numbered row by row as seen on the back)."""
+    """Clusters against the numbers on the backs (tests/data/angrybirds_back_numbers.json)."""
     r = solve_cli("angrybirds-back-crops", "--back")
-    sol = r["solution"]
-    number = {}
-    for p in sol.get("pieces", []):
-        name = Path(p["source"]).name
-        key = min(ANGRYBIRDS_NUMBERS, key=lambda k: (k[0] != name, np.hypot(k[1] - p["centroid"][0],
-                                                                             k[2] - p["centroid"][1])))
-        number[p["id"]] = ANGRYBIRDS_NUMBERS[key]
-    at = {n: ((n - 1) // 6, (n - 1) % 6) for n in range(1, 25)}
-    made = right = 0
-    found = set()
-    for pz in sol.get("puzzles", []):
-        cells = {(q["row"], q["col"]): number[q["piece"]] for q in pz["placements"]}
-        pairs = [(a, cells[(i + di, j + dj)], (di, dj)) for (i, j), a in cells.items()
-                 for di, dj in ((0, 1), (1, 0)) if (i + di, j + dj) in cells]
-        made += len(pairs)
-        best: set = set()
-        for turn in range(4):
-            for mirror in (False, True):
-                ok = set()
-                for a, b, step in pairs:
-                    d = (at[b][0] - at[a][0], (at[b][1] - at[a][1]) * (-1 if mirror else 1))
-                    for _ in range(turn):
-                        d = (d[1], -d[0])
-                    if d == step:
-                        ok.add(tuple(sorted((a, b))))
-                best = max(best, ok, key=len)
-        right += len(best)
-        found |= best
-    present = set(number.values())
-    truth = {tuple(sorted((a, b))) for a in present for b in present
-             if a < b and abs(at[a][0] - at[b][0]) + abs(at[a][1] - at[b][1]) == 1}
-    return {"exit": r["exit"], "clusters": [[number[q["piece"]] for q in pz["placements"]]
-                                            for pz in sol.get("puzzles", [])],
-            "numbers_present": sorted(present), "true_adjacencies": sorted(truth), "found": sorted(found),
-            "made": made, "wrong": made - right, "stderr": r["stderr"]}
+    table = json.loads(NUMBERS.read_text())
+    sol = solution_from_dict(r["solution"])
+    number = numbers_of(sol, table)
+    cols = table["grid"][1]
+    fs = score_by_cells(sol, {p: (0, (n - 1) // cols, (n - 1) % cols) for p, n in number.items()},
+                        allow_mirror=True)
+    return {"exit": r["exit"], "clusters": [[number[q.piece] for q in pz.placements] for pz in sol.puzzles],
+            "numbers_present": sorted(set(number.values())), "true_adjacencies": fs.true_adjacencies,
+            "found": fs.found, "made": fs.made, "wrong": fs.wrong, "stderr": r["stderr"]}
 
 
 def main() -> None:

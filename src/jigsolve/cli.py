@@ -344,7 +344,8 @@ def solve_config_from_args(args: argparse.Namespace):
 
     try:
         assembly = AssemblyConfig(beam=replace(BeamConfig(), kbest=args.kbest), loop_closure=args.loop_closure,
-                                  match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=args.picture)))
+                                  match=replace(MatchConfig(), picture=replace(PictureConfig(), mode=args.picture)),
+                                  frame_free="on" if args.no_frame else "auto")
     except ValueError as e:
         raise UsageError(f"jigsolve solve: {e}") from None
     return SolveConfig(vision=vision_config_from_args(args), assembly=assembly)
@@ -376,7 +377,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
     for line in result.errors:
         print(f"error: {line}", file=sys.stderr)
     sol = result.solution
-    if sol.puzzles:
+    if len(sol.puzzles) > 1:
+        sizes = [len(pz.placements) for pz in sol.puzzles]
+        print(f"placed {sum(sizes)} of {len(sol.pieces)} pieces in {len(sizes)} separate clusters of "
+              f"{', '.join(map(str, sizes))} pieces (numbered on solution.png); timings {result.timings}")
+    elif sol.puzzles:
         pz = sol.puzzles[0]
         print(f"placed {len(pz.placements)} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
               f"({'complete' if result.complete else 'partial'}); timings {result.timings}")
@@ -648,6 +653,10 @@ def _add_solve(sub) -> None:
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
                    help="check every 2 x 2 block of pieces for a consistent pose and also fill the whole grid at "
                    "once (for similar shapes); auto: when the side scores are ambiguous (default: %(default)s)")
+    v.add_argument("--no-frame", action="store_true",
+                   help="assemble without the frame: clusters grown from the surest matings, each its own "
+                   "puzzle in solution.json (fragments, part of a box, a broken object); without this flag it "
+                   "is done when no frame can be built and no grid is given")
     _add_picture_option(v)
     v.set_defaults(func=cmd_solve)
 

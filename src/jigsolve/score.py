@@ -20,7 +20,7 @@ from scipy.optimize import linear_sum_assignment
 from .model import Solution
 
 __all__ = ["PuzzleScore", "Score", "match_pieces", "score", "format_score", "map_cell", "FragmentScore",
-           "score_fragments"]
+           "score_fragments", "score_by_cells"]
 
 # A grid symmetry: (turns of 90 degrees clockwise, mirror left-right first).
 Symmetry = tuple[int, bool]
@@ -296,6 +296,51 @@ def _adjacent_pairs(cells: dict) -> list[tuple[int, int, tuple[int, int]]]:
             if (r + dr, c + dc) in cells]
 
 
+def _turned(step: tuple[int, int], sym: Symmetry) -> tuple[int, int]:
+    """A step between two cells when the whole grid is turned/mirrored as in :func:`map_cell`."""
+    turns, mirror = sym
+    dr, dc = step[0], -step[1] if mirror else step[1]
+    for _ in range(turns % 4):
+        dr, dc = dc, -dr
+    return dr, dc
+
+
+def score_by_cells(solution: Solution, true_cell: dict[int, tuple[int, int, int]],
+                   allow_mirror: bool = False) -> FragmentScore:
+    """Score clusters adjacency by adjacency against each piece's true cell.
+
+    Parameters
+    ----------
+    solution : Solution
+    true_cell : dict
+        Solution piece id -> (truth puzzle, row, col).  Two pieces may share a cell (one piece scanned twice);
+        a true adjacency counts once however many copies show it.
+    allow_mirror : bool
+        Also accept each puzzle's grid mirrored (backs).
+
+    Returns
+    -------
+    FragmentScore
+    """
+    present = set(true_cell.values())
+    truth = {(x, y) for x in present for y in present
+             if x[0] == y[0] and (y[1] - x[1], y[2] - x[2]) in ((0, 1), (1, 0))}
+    found: set = set()
+    made = right = 0
+    for pz in solution.puzzles:
+        pairs = [(true_cell.get(a), true_cell.get(b), step)
+                 for a, b, step in _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements})]
+        made += len(pairs)
+        best: list = []
+        for sym in grid_symmetries(allow_mirror):
+            good = [tuple(sorted((x, y))) for x, y, step in pairs if x and y and x[0] == y[0]
+                    and _turned((y[1] - x[1], y[2] - x[2]), sym) == step]
+            best = max(best, good, key=len)
+        right += len(best)
+        found |= set(best)
+    return FragmentScore(len(truth), len(found & truth), made, made - right)
+
+
 def score_fragments(solution: Solution, truth: Solution, allow_mirror: bool = False,
                     solution_dir: Path | None = None, truth_dir: Path | None = None) -> FragmentScore:
     """Score clusters of a solution adjacency by adjacency: how many true ones it found, how many it made wrong.
@@ -311,32 +356,11 @@ def score_fragments(solution: Solution, truth: Solution, allow_mirror: bool = Fa
     Returns
     -------
     FragmentScore
+        See :func:`score_by_cells`; solution pieces are matched to the truth's by :func:`match_pieces`.
     """
     match = match_pieces(solution, truth, solution_dir, truth_dir)
-    present = set(match.values())
-    truth_at = {}   # truth piece -> (truth puzzle, row, col, rows, cols)
-    true_pairs = 0
-    for t, tp in enumerate(truth.puzzles):
-        for pl in tp.placements:
-            truth_at[pl.piece] = (t, pl.row, pl.col, tp.rows, tp.cols)
-        cells = {(pl.row, pl.col): pl.piece for pl in tp.placements}
-        true_pairs += sum(a in present and b in present for a, b, _ in _adjacent_pairs(cells))
-    found = made = 0
-    for pz in solution.puzzles:
-        pairs = _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements})
-        made += len(pairs)
-        best = 0
-        for sym in grid_symmetries(allow_mirror):
-            good = 0
-            for a, b, step in pairs:
-                ta, tb = truth_at.get(match.get(a, -1)), truth_at.get(match.get(b, -1))
-                if ta is None or tb is None or ta[0] != tb[0]:
-                    continue
-                ga, gb = map_cell(*ta[1:3], *ta[3:], sym), map_cell(*tb[1:3], *tb[3:], sym)
-                good += (gb[0] - ga[0], gb[1] - ga[1]) == step
-            best = max(best, good)
-        found += best
-    return FragmentScore(true_pairs, found, made, made - found)
+    at = {pl.piece: (t, pl.row, pl.col) for t, tp in enumerate(truth.puzzles) for pl in tp.placements}
+    return score_by_cells(solution, {s: at[t] for s, t in match.items() if t in at}, allow_mirror)
 
 
 def format_score(sc: Score) -> str:

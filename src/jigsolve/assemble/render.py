@@ -102,3 +102,48 @@ def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_si
             cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, font, (0, 0, 0), 4, cv2.LINE_AA)
             cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, font, (255, 255, 0), 2, cv2.LINE_AA)
     return img
+
+
+def render_clusters(pieces: dict[int, Piece], puzzles: list, images: dict[str, np.ndarray], pitch: float,
+                    max_side: int = 3000, gap: int = 40) -> np.ndarray:
+    """Several assembled puzzles (clusters of a frame-free assembly) on one sheet, at one scale, each numbered.
+
+    Parameters
+    ----------
+    pieces : dict
+        piece id -> Piece.
+    puzzles : list of PuzzleSolution
+        Largest first; a sheet of one puzzle is :func:`render_assembled`'s picture.
+    images : dict
+        source path -> RGB scan.
+    pitch : float
+        A grid cell's side, px of the transforms.
+    max_side : int
+        The largest puzzle's longer side at most, px; the sheet is at most this wide (or the widest puzzle).
+    gap : int
+        White space between puzzles, px.
+
+    Returns
+    -------
+    ndarray (H, W, 3) uint8
+        RGB on white; puzzle k (from 1) labelled k at its top-left.
+    """
+    if len(puzzles) == 1:
+        pz = puzzles[0]
+        return render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pitch, max_side)
+    big = max(max(pz.rows, pz.cols) for pz in puzzles)
+    pics = [render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pitch,
+                             max(120, int(max_side * max(pz.rows, pz.cols) / big))) for pz in puzzles]
+    width = max(max(p.shape[1] for p in pics), min(max_side, sum(p.shape[1] + gap for p in pics))) + 2 * gap
+    spots, x, y, shelf = [], gap, gap, 0
+    for p in pics:
+        if x + p.shape[1] + gap > width and x > gap:
+            x, y, shelf = gap, y + shelf + gap, 0
+        spots.append((x, y))
+        x, shelf = x + p.shape[1] + gap, max(shelf, p.shape[0])
+    sheet = np.full((y + shelf + gap, width, 3), 255, np.uint8)
+    for k, (p, (u, v)) in enumerate(zip(pics, spots)):
+        sheet[v: v + p.shape[0], u: u + p.shape[1]] = p
+        cv2.putText(sheet, str(k + 1), (u, max(v - 8, 20)), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (200, 0, 200), 2,
+                    cv2.LINE_AA)
+    return sheet

@@ -228,19 +228,23 @@ def write_pictures(result, out: Path, images: dict) -> list[str]:
     list of str
         The names written.
     """
-    from ..assemble import draw_assembly_map, render_assembled
+    from ..assemble import draw_assembly_map, render_clusters
     from ..assemble.pose import grid_pitch
 
     pieces = list(result.solution.pieces)
     by_id = {p.id: p for p in pieces}
-    pz = result.solution.puzzles[0]
-    write_image(out / "solution.png",
-                render_assembled(by_id, list(pz.placements), images, pz.rows, pz.cols, grid_pitch(pieces)))
+    puzzles = list(result.solution.puzzles)
+    write_image(out / "solution.png", render_clusters(by_id, puzzles, images, grid_pitch(pieces)))
     names = ["solution.png"]
-    where = {pl.piece: pl for pl in pz.placements}
+    # Several puzzles (clusters without a frame): each label says which, numbered as on solution.png.
+    where = {pl.piece: (k, pl) for k, pz in enumerate(puzzles) for pl in pz.placements}
     for i, src in enumerate(result.sources):
-        labels = [(p, f"r{where[p.id].row} c{where[p.id].col}\nturn {round(where[p.id].rotation_deg) % 360}")
-                  for p in pieces if p.source == src and p.id in where]
+        labels = []
+        for p in pieces:
+            if p.source == src and p.id in where:
+                k, pl = where[p.id]
+                head = f"{k + 1}: " if len(puzzles) > 1 else ""
+                labels.append((p, f"{head}r{pl.row} c{pl.col}\nturn {round(pl.rotation_deg) % 360}"))
         name = output_name("assembly_map", i, src)
         write_image(out / name, draw_assembly_map(images[src], labels))
         names.append(name)
