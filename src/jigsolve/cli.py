@@ -364,6 +364,22 @@ def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, qu
     return result
 
 
+def _placed_line(result) -> str:
+    """What was placed where: one grid, several clusters without a frame, or a grid and clusters of leftovers."""
+    sol = result.solution
+    sizes = [len(pz.placements) for pz in sol.puzzles]
+    clusters = f"{len(sizes)} separate clusters of {', '.join(map(str, sizes))} pieces (numbered on solution.png)"
+    if "frame_free" in sol.stats.get("assembly", {}) and len(sizes) > 1:
+        return f"placed {sum(sizes)} of {len(sol.pieces)} pieces without a frame in {clusters}"
+    pz = sol.puzzles[0]
+    line = (f"placed {sizes[0]} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
+            f"({'complete' if result.complete else 'partial'})")
+    if len(sizes) > 1:
+        line += (f", and {sum(sizes[1:])} of the pieces it left over in {len(sizes) - 1} clusters of "
+                 f"{', '.join(map(str, sizes[1:]))} pieces (2 on, on solution.png)")
+    return line
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     """``jigsolve solve``: the main job."""
     from .outputs import is_solve_output
@@ -377,14 +393,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     for line in result.errors:
         print(f"error: {line}", file=sys.stderr)
     sol = result.solution
-    if len(sol.puzzles) > 1:
-        sizes = [len(pz.placements) for pz in sol.puzzles]
-        print(f"placed {sum(sizes)} of {len(sol.pieces)} pieces in {len(sizes)} separate clusters of "
-              f"{', '.join(map(str, sizes))} pieces (numbered on solution.png); timings {result.timings}")
-    elif sol.puzzles:
-        pz = sol.puzzles[0]
-        print(f"placed {len(pz.placements)} of {len(sol.pieces)} pieces in a {pz.rows} x {pz.cols} grid "
-              f"({'complete' if result.complete else 'partial'}); timings {result.timings}")
+    if sol.puzzles:
+        print(f"{_placed_line(result)}; timings {result.timings}")
     pic = sol.stats.get("assembly", {}).get("picture", {})
     if pic.get("used"):
         print(f"the picture cue was used: the surest matings differ in colour {pic['confident_colour_ratio']:.2f} "

@@ -7,7 +7,7 @@ from jigsolve.assemble.pose import fit_rigid
 from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation
 from jigsolve.assemble.interior import BeamConfig
 from jigsolve.match import MatchConfig
-from jigsolve.score import score
+from jigsolve.score import score, score_fragments
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
 
@@ -222,8 +222,13 @@ def test_extra_pieces_from_another_puzzle_and_a_piece_scanned_twice(tmp_path):
         assert not asm.complete
         sc = score(asm.solution, a.truth, truth_dir=tmp_path / "a")
         assert sc.puzzles[0].correct_cells == 30, sc.as_dict()      # the puzzle's own pieces all in place
+        # strangers are left over, or in clusters of their own after the grid (1000 and 1001 mate in b)
         left = {u["piece"] for u in asm.solution.unplaced}
+        left |= {pl.piece for pz in asm.solution.puzzles[1:] for pl in pz.placements}
         assert left == strangers or (strangers == {2000} and len(left) == 1), asm.solution.unplaced
+        if strangers != {2000}:
+            theirs = replace(asm.solution, puzzles=asm.solution.puzzles[1:])
+            assert score_fragments(theirs, b.truth, truth_dir=tmp_path / "b").wrong == 0
         assert all(u["reason"] for u in asm.solution.unplaced)
 
 

@@ -29,7 +29,9 @@ class ClusterConfig:
     ----------
     max_ratio : float
         A mating joins two clusters on its own when its cost is below ``max_ratio`` times the cheapest other
-        candidate of either of its sides (1: a mutual best pair; lower asks for a margin).
+        candidate of either of its sides (1: a mutual best pair; lower asks for a margin)
+    sure : float
+        and at most ``sure`` median best scores.
     plausible : float
         Every adjacency a join makes costs at most this many median best scores (a typical true mating's
         cost, ``PairCost.median_best``).
@@ -39,11 +41,12 @@ class ClusterConfig:
     """
 
     max_ratio: float = 1.0
+    sure: float = 3.0
     plausible: float = 3.0
     loop_min: int = 2
 
     def __post_init__(self) -> None:
-        check_numbers(self, positive=("max_ratio", "plausible"), at_least_one=("loop_min",))
+        check_numbers(self, positive=("max_ratio", "sure", "plausible"), at_least_one=("loop_min",))
 
 
 def _ext(direction: int, r: int, c: int) -> int:
@@ -203,10 +206,11 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
         owner[p] = Cluster({p: (0, 0, 0)}, {(0, 0): p}, _border([(p, 0, 0, 0)], flats))  # one piece: never None
     bound = cfg.plausible * cost.median_best
     edges = [e for e in _edges(cost, cand, bound) if e[2][0] in owner and e[3][0] in owner]
-    tree = [e for e in edges if e[0] < cfg.max_ratio]
+    sure = cfg.sure * cost.median_best
+    tree = [e for e in edges if e[0] < cfg.max_ratio and e[1] <= sure]
     for _, _, a, b in tree:
         _join(owner, a, b, cost, bound, flats, 1)
-    rest = sorted((e for e in edges if e[0] >= cfg.max_ratio), key=lambda e: e[1])
+    rest = sorted((e for e in edges if not (e[0] < cfg.max_ratio and e[1] <= sure)), key=lambda e: e[1])
     joined = True
     while joined:
         joined = any([_join(owner, a, b, cost, bound, flats, cfg.loop_min) for _, _, a, b in rest])

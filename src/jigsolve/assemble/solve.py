@@ -286,7 +286,7 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
         st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first)
     except ValueError as e:
         if cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
-            return frame_free_stage(st, f"no frame ({e})")
+            return frame_free_stage(st, f"no frame ({str(e).split(';')[0]})")
         st.messages.append(f"no frame: {e}")
         sol = Solution((), tuple(st.pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in st.pieces),
                        tuple(st.rejected), {**(st.stats or {}), "assembly": {"timings": st.timings}})
@@ -425,15 +425,8 @@ def _upright(cluster, by_id: dict, pitch: float) -> dict:
     return cluster_cells(cluster, min(range(4), key=tilt))
 
 
-def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
-    """Clusters grown from the surest matings (:func:`.clusters.grow_clusters`), each a puzzle of its own with
-    its grid from (0, 0); pieces that no mating joined are unplaced.  ``why``: the message's reason."""
-    t0 = time.perf_counter()
-    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
-    st.timings["clusters"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    pitch = grid_pitch(st.pieces)
-    by_id = {p.id: p for p in st.pieces}
+def _cluster_puzzles(grown: list, by_id: dict, pitch: float, cost: PairCost) -> tuple[list, list, int]:
+    """Clusters of two pieces or more as puzzles of their own: (puzzles, their cells, impossible matings)."""
     puzzles, grids, impossible = [], [], 0
     for cl in (c for c in grown if len(c.where) > 1):
         cells = _upright(cl, by_id, pitch)
@@ -442,14 +435,27 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
         puzzles.append(PuzzleSolution(R, C, tuple(Placement(pid, r, c, transforms[pid])
                                                   for (r, c), (pid, o) in sorted(cells.items()))))
         grids.append(cells)
-        impossible += count_big(cells, st.cost)
+        impossible += count_big(cells, cost)
+    return puzzles, grids, impossible
+
+
+def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
+    """Clusters grown from the surest matings (:func:`.clusters.grow_clusters`), each a puzzle of its own with
+    its grid from (0, 0); pieces that no mating joined are unplaced.  ``why``: the message's reason."""
+    t0 = time.perf_counter()
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
+    st.timings["clusters"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    pitch = grid_pitch(st.pieces)
+    puzzles, grids, impossible = _cluster_puzzles(grown, {p.id: p for p in st.pieces}, pitch, st.cost)
     st.timings["pose"] = time.perf_counter() - t0
     alone = [c for c in grown if len(c.where) == 1]
     st.unplaced += [{"piece": next(iter(c.where)), "reason": "frame-free assembly: no sure mating with any "
                      "other piece"} for c in alone]
     sizes = [len(pz.placements) for pz in puzzles]
-    st.messages.append(f"{why}: assembled without it, {len(puzzles)} clusters of {sizes} pieces"
-                       + (f", {len(alone)} pieces in none" if alone else ""))
+    none = f", {len(alone)} pieces in none" if alone else ""
+    st.messages.append(f"{why}: assembled without it, as {len(puzzles)} cluster{'s' * (len(puzzles) != 1)} of "
+                       f"{', '.join(map(str, sizes)) or 0} pieces{none}")
     empty = sum(pz.rows * pz.cols - len(pz.placements) for pz in puzzles)
     complete = len(puzzles) == 1 and not st.unplaced and not empty and not impossible
     info = {"rows": puzzles[0].rows if puzzles else 0, "cols": puzzles[0].cols if puzzles else 0,
@@ -460,6 +466,28 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
     sol = Solution(tuple(puzzles), tuple(st.pieces), tuple(st.unplaced), tuple(st.rejected),
                    {**(st.stats or {}), "assembly": info})
     return Assembly(sol, None, complete, st.messages, st.timings, grids[0] if grids else None)
+
+
+def leftover_stage(st: AssemblyState, asm: Assembly) -> Assembly:
+    """Pieces the grid left over, assembled without a frame into clusters that follow the grid as puzzles of
+    their own (pieces of another puzzle, or of this one that the frame could not take)."""
+    left = [u["piece"] for u in asm.solution.unplaced]
+    if st.cfg.frame_free != "auto" or len(left) < 2:
+        return asm
+    grown = grow_clusters(left, st.cost, st.cand, st.cfg.clusters)
+    puzzles, _, impossible = _cluster_puzzles(grown, {p.id: p for p in st.pieces}, grid_pitch(st.pieces), st.cost)
+    if not puzzles:
+        return asm
+    placed = {pl.piece for pz in puzzles for pl in pz.placements}
+    sizes = [len(pz.placements) for pz in puzzles]
+    info = {**asm.solution.stats["assembly"], "leftover_clusters": sizes, "leftover_impossible": impossible}
+    sol = replace(asm.solution, puzzles=asm.solution.puzzles + tuple(puzzles),
+                  unplaced=tuple(u for u in asm.solution.unplaced if u["piece"] not in placed),
+                  stats={**asm.solution.stats, "assembly": info})
+    msg = (f"{len(placed)} of the {len(left)} pieces left over by the grid assembled without a frame into "
+           f"{len(puzzles)} clusters of {', '.join(map(str, sizes))} pieces, puzzles 2 to {len(puzzles) + 1} in "
+           "solution.json")
+    return replace(asm, solution=sol, messages=[*asm.messages, msg])
 
 
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
@@ -503,4 +531,4 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     whole_grid_stage(st, progress)
     st.timings["interior"] = time.perf_counter() - t0
     elimination_stage(st)
-    return finish_stage(st)
+    return leftover_stage(st, finish_stage(st))
