@@ -174,7 +174,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def cmd_score(args: argparse.Namespace) -> int:
     """``jigsolve score``: a solution against a ground truth."""
     from .model import read_solution
-    from .score import format_score, score
+    from .score import format_score, score, score_fragments
 
     try:
         sol = read_solution(args.solution)
@@ -184,10 +184,14 @@ def cmd_score(args: argparse.Namespace) -> int:
     if not truth.puzzles:
         raise UsageError(f"jigsolve score: {args.truth} holds no puzzle to score against")
     sc = score(sol, truth, allow_mirror=args.allow_mirror, solution_dir=None, truth_dir=Path(args.truth).parent)
+    # Clusters (no frame): each pair of neighbours judged on its own, whatever cluster it is in.
+    fs = score_fragments(sol, truth, args.allow_mirror, None, Path(args.truth).parent)
+    adj = {"true_adjacencies": fs.true_adjacencies, "found": fs.found, "made": fs.made, "wrong": fs.wrong}
     if args.json:
-        print(json.dumps(sc.as_dict()))
+        print(json.dumps({**sc.as_dict(), "adjacencies": adj}))
     else:
         print(format_score(sc))
+        print(f"adjacencies: {fs.found} of {fs.true_adjacencies} true ones found, {fs.wrong} of {fs.made} made wrong")
     return 0
 
 

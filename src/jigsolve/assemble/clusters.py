@@ -31,7 +31,8 @@ class ClusterConfig:
         A mating joins two clusters on its own when its cost is below ``max_ratio`` times the cheapest other
         candidate of either of its sides (1: a mutual best pair; lower asks for a margin)
     sure : float
-        and at most ``sure`` median best scores.
+        and at most ``sure`` median best scores (a true mating costs up to about 1.1 on synthetic and real
+        sets; a piece whose true mate is missing often finds a mutual best one dearer than that).
     plausible : float
         Every adjacency a join makes costs at most this many median best scores (a typical true mating's
         cost, ``PairCost.median_best``).
@@ -41,7 +42,7 @@ class ClusterConfig:
     """
 
     max_ratio: float = 1.0
-    sure: float = 3.0
+    sure: float = 1.5
     plausible: float = 3.0
     loop_min: int = 2
 
@@ -207,15 +208,20 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
     bound = cfg.plausible * cost.median_best
     edges = [e for e in _edges(cost, cand, bound) if e[2][0] in owner and e[3][0] in owner]
     sure = cfg.sure * cost.median_best
-    tree = [e for e in edges if e[0] < cfg.max_ratio and e[1] <= sure]
-    for _, _, a, b in tree:
+    # The sure mutual best pairs join on their own; every other mating (the dearer mutual best pairs too:
+    # pieces whose true mate is missing find a wrong one that is often mutual best) only where it closes a loop.
+    for _, _, a, b in (e for e in edges if e[0] < cfg.max_ratio and e[1] <= sure):
         _join(owner, a, b, cost, bound, flats, 1)
     rest = sorted((e for e in edges if not (e[0] < cfg.max_ratio and e[1] <= sure)), key=lambda e: e[1])
-    joined = True
-    while joined:
-        joined = any([_join(owner, a, b, cost, bound, flats, cfg.loop_min) for _, _, a, b in rest])
+    _close_loops(owner, rest, cost, bound, flats, cfg.loop_min)
     found = {id(c): c for c in owner.values()}
     return sorted(found.values(), key=lambda c: (-len(c.where), min(c.where)))
+
+
+def _close_loops(owner: dict, edges: list, cost: PairCost, bound: float, flats: dict, need: int) -> None:
+    """Join clusters by matings that close a loop (``need`` adjacencies at once), cheapest first, until none."""
+    while any([_join(owner, a, b, cost, bound, flats, need) for _, _, a, b in edges]):
+        pass
 
 
 def _join(owner: dict, a: tuple, b: tuple, cost: PairCost, bound: float, flats: dict, need: int) -> bool:
