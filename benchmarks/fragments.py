@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/fragments.py --part synthetic [--seeds 10]  # 25 x 40 fragments, half an 8 x 13
     .venv/bin/python benchmarks/fragments.py --part complete [--seeds 20]   # 8 x 13 both ways, and the 1000s
     .venv/bin/python benchmarks/fragments.py --part real                    # blue-9 (x3), angrybirds-back-crops
+    .venv/bin/python benchmarks/fragments.py --part same                    # real sets solved whole, --no-frame
 
 Synthetic fragments are connected random regions (9, 30, 100 pieces) of a 25 x 40 puzzle's interior and random
 halves of an 8 x 13; each is assembled with the frame-free assembler alone and scored adjacency by adjacency
@@ -31,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 OUT = ROOT / "bench-out" / "fragments"
 FREE = AssemblyConfig(frame_free="on")
+VISION_SECONDS: dict[str, float] = {}   # folder -> the vision stage's time on it
 # angrybirds-back-crops: the number written on each back, as read from the scans
 NUMBERS = ROOT / "tests" / "data" / "angrybirds_back_numbers.json"
 
@@ -41,7 +43,9 @@ def pieces_of(rows: int, cols: int, seed: int):
     shutil.rmtree(out, ignore_errors=True)
     synth = make_synth(SynthConfig(cut=CutConfig(rows, cols), scan=ScanConfig(px=250.0, per_sheet=30), seed=seed))
     synth.write(out, workers=2)
+    t0 = time.perf_counter()
     res = extract_pieces(collect_inputs([str(out)])[0], workers=2)
+    VISION_SECONDS[out.name] = round(time.perf_counter() - t0, 2)
     return list(res.solution.pieces), synth.truth, out
 
 
@@ -127,7 +131,7 @@ def part_complete(seeds: int, seeds1000: int) -> dict:
         runs = []
         for seed in range(base, base + n):
             pieces, truth, folder = pieces_of(rows, cols, seed)
-            r = both_ways(pieces, truth, folder)
+            r = {**both_ways(pieces, truth, folder), "vision_seconds": VISION_SECONDS[folder.name]}
             runs.append(r)
             print(f"{name} seed {seed}: {r}", flush=True)
         report[name] = {"runs": len(runs), "frame_perfect": sum(r["frame"]["perfect"] for r in runs),
@@ -138,8 +142,8 @@ def part_complete(seeds: int, seeds1000: int) -> dict:
     return report
 
 
-def solve_cli(folder: str, *extra: str) -> dict:
-    out = OUT / ("real_" + folder)
+def solve_cli(folder: str, *extra: str, tag: str = "") -> dict:
+    out = OUT / ("real_" + folder.replace("/", "_") + tag)
     proc = subprocess.run([sys.executable, "-m", "jigsolve.cli", "solve", str(DATA / folder), "--out", str(out),
                            "--force", "--quiet", *extra], capture_output=True, text=True)
     sol = json.loads((out / "solution.json").read_text()) if (out / "solution.json").exists() else {}
@@ -188,9 +192,25 @@ def angrybirds() -> dict:
             "found": fs.found, "made": fs.made, "wrong": fs.wrong, "stderr": r["stderr"]}
 
 
+# the real sets solved whole by the frame path, with the arguments they are solved with
+SOLVED_WHOLE = {"toystory-48": [], "starwars-48": [], "starwars-48-green": [], "bluesclues-24/puzzle1_1.jpg": [],
+                "bluesclues-24/puzzle1_2.jpg": [], "horses-numbered-104": ["--back"],
+                "tart-324": ["--rows", "18", "--cols", "18"]}
+
+
+def same_as_frame(folder: str, extra: list[str]) -> dict:
+    """The set solved by the frame path and with --no-frame: the frame path's adjacencies the clusters keep."""
+    framed, free = solve_cli(folder, *extra, tag="_frame"), solve_cli(folder, *extra, "--no-frame", tag="_free")
+    fs = score_fragments(solution_from_dict(free["solution"]), solution_from_dict(framed["solution"]),
+                         allow_mirror="--back" in extra)
+    return {"frame_exit": framed["exit"], "free_exit": free["exit"],
+            "clusters": [len(p["placements"]) for p in free["solution"].get("puzzles", [])],
+            "frame_adjacencies": fs.true_adjacencies, "kept": fs.found, "made": fs.made, "differ": fs.wrong}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="frame-free assembly benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "complete", "real"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "complete", "real", "same"], default="all")
     ap.add_argument("--seeds", type=int, default=10, help="seeds of the fragment sets (synthetic) or 8 x 13s")
     ap.add_argument("--seeds1000", type=int, default=2, help="1000-piece puzzles solved both ways (complete)")
     args = ap.parse_args()
@@ -207,6 +227,13 @@ def main() -> None:
         report["real"]["angrybirds-back-crops"] = angrybirds()
         for k, v in report["real"].items():
             print(k, v, flush=True)
+    if args.part in ("all", "same"):
+        if not DATA.is_dir():
+            sys.exit(f"fragments.py: the real scans are missing: {DATA} (see the brief's Data section)")
+        report["same"] = {}
+        for folder, extra in SOLVED_WHOLE.items():
+            report["same"][folder] = same_as_frame(folder, extra)
+            print(folder, report["same"][folder], flush=True)
     print(json.dumps(report))
 
 

@@ -45,8 +45,8 @@ REAL = {
     "shining-500": ([], (20, 25), 500), "animals-513": ([], None, 513),
     # both sides of each piece, front and back in one folder
     "atsmon-varon-572": ([], None, 572),
-    "sartore-64-masks": (["--rows", "8", "--cols", "8"], (8, 8), 64),
-    # a 3 x 3 block and 10 loose backs: no frame (issue 20)
+    # an 8 x 8 block from a larger puzzle's corner, a 3 x 3 block and 10 loose backs: no frame (issue 20)
+    "sartore-64-masks": ([], None, 64),
     "blue-9-300dpi": ([], None, 9), "blue-9-600dpi": ([], None, 9), "blue-9-blackbg": ([], None, 9),
     "angrybirds-back-crops": (["--back"], None, 10),
 }
@@ -125,6 +125,7 @@ def real(folder: str, extra: list[str], grid: tuple[int, int] | None, present: i
             "puzzle_grid": f"{grid[0]}x{grid[1]}" if grid else None,
             "grid": f"{pz[0].get('rows')}x{pz[0].get('cols')}" if pz and pz[0] else None,
             "placed": len(pz[0].get("placements", [])) if pz and pz[0] else 0,
+            "clusters": [len(p.get("placements", [])) for p in pz[1:]] if pz else [],
             "impossible_matings": stats.get("impossible_matings"), "timings": stats.get("timings"),
             "picture_cue": stats.get("picture", {}).get("used"),
             "mutual_best_fraction": stats.get("mutual_best_fraction"),
@@ -181,7 +182,8 @@ def main() -> None:
             print(f"real {folder}: found {r['pieces']} of {present or '?'} (corner/edge/interior "
                   f"{f['corner']}/{f['edge']}/{f['interior']}, whole grid {r['puzzle_grid'] or '?'}: "
                   f"{e.get('corner', '?')}/{e.get('edge', '?')}/{e.get('interior', '?')}); "
-                  f"exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}, "
+                  f"exit {r['exit']}, {r['placed']} placed of {r['pieces']} in {r['grid']}"
+                  + (f" and {r['clusters']} in further clusters" if r["clusters"] else "") + ", "
                   f"{r['impossible_matings']} impossible matings, picture cue {r['picture_cue']} (mutual best "
                   f"{r['mutual_best_fraction']}), {r['seconds']} s", flush=True)
     print(json.dumps(report))
