@@ -128,6 +128,8 @@ def both_ways(pieces, truth, folder) -> dict:
 def part_complete(seeds: int, seeds1000: int) -> dict:
     report: dict = {}
     for name, rows, cols, n, base in (("104", 8, 13, seeds, 0), ("1000", 25, 40, seeds1000, 0)):
+        if n == 0:
+            continue
         runs = []
         for seed in range(base, base + n):
             pieces, truth, folder = pieces_of(rows, cols, seed)

@@ -164,6 +164,29 @@ def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
 
 
 @pytest.mark.slow
+def test_solve_without_a_frame(capsys, tmp_path):
+    scans = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(scans), "--rows", "3", "--cols", "4", "--px", "130",
+                "--per-sheet", "6", "--quiet")[0] == 0
+    out = tmp_path / "free"
+    code, text, err = _run(capsys, "solve", str(scans), "--out", str(out), "--no-frame", "--quiet")
+    assert code == 0 and ("in a 3 x 4 grid (complete)" in text or "in a 4 x 3 grid (complete)" in text), text
+    assert "assembled without a frame (as asked)" in err
+    code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"))
+    assert "perfect: yes" in text and "adjacencies: 17 of 17 true ones found, 0 of 17 made wrong" in text
+    # the first scan alone: no frame can be built, so its pieces come out as clusters
+    (scans / "scan_002.png").unlink()
+    out = tmp_path / "part"
+    code, text, err = _run(capsys, "solve", str(scans), "--out", str(out), "--quiet")
+    sol = json.loads((out / "solution.json").read_text())
+    assert code == 1 and "assembled without a frame (need 4 corner pieces" in err
+    assert sol["stats"]["assembly"]["frame_free"]["clusters"] == [len(p["placements"]) for p in sol["puzzles"]]
+    assert "assembled without a frame" in (out / "report.html").read_text()
+    assert (out / "solution.png").exists() and (out / "assembly_map_001_scan_001.png").exists()
+    code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"), "--json")
+    assert json.loads(text)["adjacencies"]["wrong"] == 0
+
+
 def test_robot_sweep_json(capsys):
     code, out, err = _run(capsys, "robot", "sweep", "--angles", "0,4", "--trials", "2", "--json")
     assert code == 0

@@ -117,7 +117,7 @@ def test_blue_9_is_one_3x3_cluster_as_laid_out_on_the_scan(shared_data):
     by_y = sorted(pz.placements, key=lambda q: centre[q.piece].centroid[1])
     assert [q.col for q in by_x] == [0, 0, 0, 1, 1, 1, 2, 2, 2]
     assert [q.row for q in by_y] == [0, 0, 0, 1, 1, 1, 2, 2, 2]
-    assert any("assembled without it" in m for m in asm.messages)
+    assert any(m.startswith("assembled without a frame (need 4 corner pieces") for m in asm.messages)
 
 
 def test_angrybirds_backs_agree_with_their_handwritten_numbers(shared_data):

@@ -5,8 +5,8 @@ broken object has none.  Here every piece starts as a cluster of its own, placed
 Matings are taken surest first: a mutual best pair, by its margin over the second best of either side,
 joins two clusters when their placements then agree -- no two pieces in one cell, every adjacency the join
 makes a plausible mating, flat (frame) sides only on one border line per direction with nothing beyond it.
-Then matings that are no mutual best join clusters only where they close a loop: two or more adjacencies
-made at once, every one plausible (a 2 x 2 block closes).  The clusters are grown small into large, so a
+Then every other mating joins clusters only where it closes a loop: two or more adjacencies made at once,
+every one plausible (a 2 x 2 block closes), but for one in four along a long seam.  The clusters are grown small into large, so a
 piece is moved O(log n) times.
 """
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from ..config import check_numbers
 from ..match import Candidates
-from .sides import OPPOSITE, STEP, PairCost, facing
+from .sides import BIG, OPPOSITE, STEP, PairCost, facing
 
 __all__ = ["ClusterConfig", "Cluster", "grow_clusters", "cluster_cells"]
 
@@ -35,7 +35,7 @@ class ClusterConfig:
         sets; a piece whose true mate is missing often finds a mutual best one dearer than that).
     plausible : float
         Every adjacency a join makes costs at most this many median best scores (a typical true mating's
-        cost, ``PairCost.median_best``).
+        cost, ``PairCost.median_best``), but for one in four of a join that makes four or more.
     loop_min : int
         A mating that is no mutual best (or lacks the margin) joins two clusters only when the join makes at
         least this many adjacencies at once: a loop closes.
@@ -117,8 +117,9 @@ def _try_join(A: Cluster, B: Cluster, a: tuple[int, int], b: tuple[int, int], co
               flats: dict):
     """Place B beside A so that side ``a`` (in A) mates side ``b`` (in B).
 
-    Returns (B's pieces in A's grid, adjacencies made, joined border) or None when the placements
-    disagree: a cell taken twice, an adjacency costing over ``bound``, a flat side facing a piece.
+    Returns (B's pieces in A's grid, adjacencies made, how many of them cost over ``bound``, joined border)
+    or None when the placements disagree: a cell taken twice, a mating that cannot be, a flat side facing a
+    piece.
     """
     (p, s), (q, t) = a, b
     rp, cp, op = A.where[p]
@@ -135,18 +136,20 @@ def _try_join(A: Cluster, B: Cluster, a: tuple[int, int], b: tuple[int, int], co
         if cell in A.cells:
             return None
         placed.append((pid, cell[0], cell[1], (o + k) % 4))
-    made = 0
+    made = dear = 0
     for pid, r, c, o in placed:
         for d2, (er, ec) in STEP.items():
             n = A.cells.get((r + er, c + ec))
             if n is None:
                 continue
-            if cost((pid, facing(o, d2)), (n, facing(A.where[n][2], OPPOSITE[d2]))) > bound:
+            mating = cost((pid, facing(o, d2)), (n, facing(A.where[n][2], OPPOSITE[d2])))
+            if mating >= BIG:
                 return None
             made += 1
+            dear += mating > bound
     mine = _border(placed, flats)
     border = None if mine is None else _join_borders(A.border, mine)
-    return None if border is None else (placed, made, border)
+    return None if border is None else (placed, made, dear, border)
 
 
 def _edges(cost: PairCost, cand: Candidates, bound: float) -> list[tuple[float, float, tuple, tuple]]:
@@ -233,9 +236,11 @@ def _join(owner: dict, a: tuple, b: tuple, cost: PairCost, bound: float, flats: 
     if len(B.where) > len(A.where):
         A, B, a, b = B, A, b, a
     got = _try_join(A, B, a, b, cost, bound, flats)
-    if got is None or got[1] < need:
+    # A long seam may hold one poor mating (horses-numbered-104: one of 15 at 3.8 medians): one in four made
+    # may cost over the bound, none of a join that makes fewer than four.
+    if got is None or got[1] - got[2] < need or 4 * got[2] > got[1]:
         return False
-    placed, _, border = got
+    placed, _, _, border = got
     for pid, r, c, o in placed:
         A.where[pid] = (r, c, o)
         A.cells[(r, c)] = pid

@@ -286,7 +286,7 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
         st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first)
     except ValueError as e:
         if cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
-            return frame_free_stage(st, f"no frame ({str(e).split(';')[0]})")
+            return frame_free_stage(st, str(e).split(';')[0])
         st.messages.append(f"no frame: {e}")
         sol = Solution((), tuple(st.pieces), tuple({"piece": p.id, "reason": f"no frame: {e}"} for p in st.pieces),
                        tuple(st.rejected), {**(st.stats or {}), "assembly": {"timings": st.timings}})
@@ -454,7 +454,7 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
                      "other piece"} for c in alone]
     sizes = [len(pz.placements) for pz in puzzles]
     none = f", {len(alone)} pieces in none" if alone else ""
-    st.messages.append(f"{why}: assembled without it, as {len(puzzles)} cluster{'s' * (len(puzzles) != 1)} of "
+    st.messages.append(f"assembled without a frame ({why}): {len(puzzles)} cluster{'s' * (len(puzzles) != 1)} of "
                        f"{', '.join(map(str, sizes)) or 0} pieces{none}")
     empty = sum(pz.rows * pz.cols - len(pz.placements) for pz in puzzles)
     complete = len(puzzles) == 1 and not st.unplaced and not empty and not impossible
@@ -519,7 +519,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     match_stage(st, workers, matching)
     st.timings["match"] = time.perf_counter() - t0
     if cfg.frame_free == "on":
-        return frame_free_stage(st, "asked to assemble without the frame")
+        return frame_free_stage(st, "as asked")
     t0 = time.perf_counter()
     grid_stage(st)
     failed = frame_stage(st)
