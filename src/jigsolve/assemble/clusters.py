@@ -2,12 +2,12 @@
 
 The paper's global assembly (Burdea & Wolfson, II-C) starts from the frame; a fragment, part of a box or a
 broken object has none.  Here every piece starts as a cluster of its own, placed in a grid of its own.
-Matings are taken surest first: a mutual best pair, by its margin over the second best of either side,
-joins two clusters when their placements then agree -- no two pieces in one cell, every adjacency the join
+Matings are taken surest first: a mutual best pair, by its margin over the second best of either side
+and costing little, joins two clusters when their placements then agree -- no two pieces in one cell, every adjacency the join
 makes a plausible mating, flat (frame) sides only on one border line per direction with nothing beyond it.
 Then every other mating joins clusters only where it closes a loop: two or more adjacencies made at once,
-every one plausible (a 2 x 2 block closes), but for one in four along a long seam.  The clusters are grown small into large, so a
-piece is moved O(log n) times.
+every one plausible (a 2 x 2 block closes), but for one in four along a long seam.  The clusters are grown
+small into large, so a piece is moved O(log n) times.
 """
 
 from __future__ import annotations
