@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/solve.py --part synthetic [--seeds104 20 --seeds1000 5]
     .venv/bin/python benchmarks/solve.py --part real [--sets solved]   # every folder of ../shared/data
     .venv/bin/python benchmarks/solve.py --part missing    # synthetic sets with pieces missing, grid given
+    .venv/bin/python benchmarks/solve.py --part strips     # 1 x N and 2 x N, N = 2..10, 3 seeds each
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
 """
@@ -109,6 +110,21 @@ def missing(seed: int, drop: int) -> dict:
     return {"seed": seed, "missing": drop, "present": len(keep), "in_right_cell": pz.correct_cells}
 
 
+def strip(rows: int, cols: int, seed: int) -> dict:
+    """A 1 x N or 2 x N puzzle from its scans to the score."""
+    out = OUT / f"strip_{rows}x{cols}_{seed}"
+    shutil.rmtree(out, ignore_errors=True)
+    synth = make_synth(SynthConfig(cut=CutConfig(rows, cols), scan=ScanConfig(px=150, per_sheet=20), seed=seed))
+    synth.write(out)
+    pieces = list(extract_pieces(collect_inputs([str(out)])[0]).solution.pieces)
+    if len(pieces) < 2:
+        return {"grid": f"{rows}x{cols}", "seed": seed, "found": len(pieces), "perfect": False}
+    asm = assemble(pieces, AssemblyConfig())
+    sc = score(asm.solution, synth.truth, truth_dir=out)
+    return {"grid": f"{rows}x{cols}", "seed": seed, "found": len(pieces), "perfect": sc.perfect,
+            "complete": asm.complete, "neighbour_accuracy": round(sc.neighbour_accuracy, 4)}
+
+
 def real(folder: str, extra: list[str], grid: tuple[int, int] | None, present: int | None) -> dict:
     out = OUT / ("real_" + folder.replace("/", "_"))
     t = time.perf_counter()
@@ -134,7 +150,7 @@ def real(folder: str, extra: list[str], grid: tuple[int, int] | None, present: i
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips"], default="all")
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
@@ -169,6 +185,15 @@ def main() -> None:
                 report["missing"].append(r)
                 print(f"6 x 8 with {drop} missing, seed {seed}: {r['in_right_cell']} of {r['present']} present "
                       "pieces in their cells", flush=True)
+    if args.part in ("all", "strips"):
+        runs = [strip(rows, n, seed) for rows in (1, 2) for n in range(2, 11) for seed in range(3)]
+        for r in runs:
+            if not r["perfect"]:
+                print(f"strip {r}", flush=True)
+        report["strips"] = {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs),
+                            "exit_0": sum(bool(r.get("complete")) for r in runs), "details": runs}
+        print(f"strips 1 x N and 2 x N, N = 2..10, 3 seeds: {report['strips']['perfect']} of {len(runs)} perfect, "
+              f"{report['strips']['exit_0']} complete", flush=True)
     if args.part in ("all", "real"):
         report["real"] = {}
         if not DATA.is_dir():

@@ -27,7 +27,7 @@ __all__ = ["InputError", "SolveConfig", "Result", "inspect", "match", "solve"]
 
 Progress = Callable[[str, int, int], None]   # (stage, done, total)
 
-MIN_PIECES = 4               # fewer found: nothing to assemble
+MIN_PIECES = 2               # fewer found: nothing to assemble (a 1 x 2 strip has two)
 MAX_CELLS_PER_PIECE = 4      # a grid given by rows and cols: at most this many cells for each piece found
 
 
@@ -217,6 +217,10 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     if len(pieces) < MIN_PIECES:
         unread = f" ({len(vis.errors)} inputs could not be read: {'; '.join(vis.errors)})" if vis.errors else ""
         raise InputError(f"only {len(pieces)} pieces found in the input{unread}; nothing to assemble")
+    kinds = {s.kind for p in pieces for s in p.sides}
+    if not {"tab", "blank"} <= kinds:
+        raise InputError(f"the {len(pieces)} pieces found have no {'tab' if 'blank' in kinds else 'blank'} "
+                         "side: nothing mates, nothing to assemble")
     if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
         raise InputError(f"a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} pieces found "
                          f"(at most {MAX_CELLS_PER_PIECE} cells a piece): check the grid")

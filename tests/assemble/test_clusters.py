@@ -142,3 +142,16 @@ def test_the_frame_path_is_kept_when_the_grid_is_given(puzzle_5x7):
     four = [p for p in pieces if p.kind != "corner"][:10]
     asm = assemble(four, replace(AssemblyConfig(), rows=5, cols=7))
     assert "frame_free" not in asm.solution.stats["assembly"]
+
+
+@pytest.mark.parametrize("cols", [2, 6])
+def test_a_strip_is_solved_without_a_frame(tmp_path, cols):
+    synth = make_synth(SynthConfig(cut=CutConfig(1, cols), scan=ScanConfig(px=150, per_sheet=20), seed=4))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    assert len(pieces) == cols          # the ends have three straight sides, the middles two opposite ones
+    flats = sorted(sum(s.kind == "flat" for s in p.sides) for p in pieces)
+    assert flats == [2] * (cols - 2) + [3, 3]
+    asm = assemble(pieces)
+    assert asm.complete and any("a strip" in m for m in asm.messages)
+    assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect

@@ -3,8 +3,9 @@
 The paper's global assembly (Burdea & Wolfson, II-C) starts from the frame; a fragment, part of a box or a
 broken object has none.  Here every piece starts as a cluster of its own, placed in a grid of its own.
 Matings are taken surest first: a mutual best pair, by its margin over the second best of either side
-and costing little, joins two clusters when their placements then agree -- no two pieces in one cell, every adjacency the join
-makes a plausible mating, flat (frame) sides only on one border line per direction with nothing beyond it.
+and costing little, joins two clusters when their placements then agree -- no two pieces in one cell, every
+adjacency the join makes a plausible mating, flat (frame) sides only on one border line per direction with
+nothing beyond it.
 Then every other mating joins clusters only where it closes a loop: two or more adjacencies made at once,
 every one plausible (a 2 x 2 block closes), but for one in four along a long seam.  The clusters are grown
 small into large, so a piece is moved O(log n) times.
@@ -32,7 +33,11 @@ class ClusterConfig:
         candidate of either of its sides (1: a mutual best pair; lower asks for a margin)
     sure : float
         and at most ``sure`` median best scores (a true mating costs up to about 1.1 on synthetic and real
-        sets; a piece whose true mate is missing often finds a mutual best one dearer than that).
+        sets; a piece whose true mate is missing often finds a mutual best one dearer than that),
+    clear : float
+        or, at any plausible cost, when its cost is below ``clear`` times that other candidate's (a few pieces
+        give a poor median: a 1 x 4 strip's true mating costs 1.74 medians with a margin of 0.07; on random
+        halves of 8 x 13s no false mutual best pair under 0.5 costs over 1.5 medians).
     plausible : float
         Every adjacency a join makes costs at most this many median best scores (a typical true mating's
         cost, ``PairCost.median_best``), but for one in four of a join that makes four or more.
@@ -43,11 +48,12 @@ class ClusterConfig:
 
     max_ratio: float = 1.0
     sure: float = 1.5
+    clear: float = 0.5
     plausible: float = 3.0
     loop_min: int = 2
 
     def __post_init__(self) -> None:
-        check_numbers(self, positive=("max_ratio", "sure", "plausible"), at_least_one=("loop_min",))
+        check_numbers(self, positive=("max_ratio", "sure", "clear", "plausible"), at_least_one=("loop_min",))
 
 
 def _ext(direction: int, r: int, c: int) -> int:
@@ -185,8 +191,8 @@ def _edges(cost: PairCost, cand: Candidates, bound: float) -> list[tuple[float, 
     return out
 
 
-def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: ClusterConfig = ClusterConfig()
-                  ) -> list[Cluster]:
+def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: ClusterConfig = ClusterConfig(),
+                  strip: bool = False) -> list[Cluster]:
     """Clusters of placed pieces grown from the surest matings, without a frame.
 
     Parameters
@@ -198,6 +204,9 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
     cand : Candidates
         The candidate matings of every side (II-B 7).
     cfg : ClusterConfig
+    strip : bool
+        The pieces make a strip (one row): no loop can confirm a mating, so after the loops every mutual
+        best pair that is plausible joins too.
 
     Returns
     -------
@@ -213,10 +222,13 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
     sure = cfg.sure * cost.median_best
     # The sure mutual best pairs join on their own; every other mating (the dearer mutual best pairs too:
     # pieces whose true mate is missing find a wrong one that is often mutual best) only where it closes a loop.
-    for _, _, a, b in (e for e in edges if e[0] < cfg.max_ratio and e[1] <= sure):
+    tree = [e for e in edges if e[0] < cfg.max_ratio and (e[1] <= sure or e[0] < cfg.clear)]
+    for _, _, a, b in tree:
         _join(owner, a, b, cost, bound, flats, 1)
-    rest = sorted((e for e in edges if not (e[0] < cfg.max_ratio and e[1] <= sure)), key=lambda e: e[1])
+    rest = sorted(set(edges) - set(tree), key=lambda e: (e[1], e[2], e[3]))
     _close_loops(owner, rest, cost, bound, flats, cfg.loop_min)
+    for _, _, a, b in (e for e in edges if strip and e[0] < cfg.max_ratio):
+        _join(owner, a, b, cost, bound, flats, 1)
     found = {id(c): c for c in owner.values()}
     return sorted(found.values(), key=lambda c: (-len(c.where), min(c.where)))
 

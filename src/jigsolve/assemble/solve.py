@@ -415,6 +415,11 @@ def finish_stage(st: AssemblyState) -> Assembly:
     return Assembly(sol, frame, complete, st.messages, st.timings, cells)
 
 
+def _strip_piece(flats: list[int]) -> bool:
+    """Three flat sides (a strip's end) or two opposite ones (its middle): a piece no frame cycle can take."""
+    return len(flats) == 3 or (len(flats) == 2 and (flats[1] - flats[0]) % 2 == 0)
+
+
 def _upright(cluster, by_id: dict, pitch: float) -> dict:
     """The cluster's cells in the quarter turn that leaves its pieces closest to the turn they lie in on their
     scans (a fragment laid out as assembled comes out as laid out; a cut with no frame has no up)."""
@@ -443,7 +448,8 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
     """Clusters grown from the surest matings (:func:`.clusters.grow_clusters`), each a puzzle of its own with
     its grid from (0, 0); pieces that no mating joined are unplaced.  ``why``: the message's reason."""
     t0 = time.perf_counter()
-    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
+    strip = all(_strip_piece(f) for f in st.flats.values())
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters, strip=strip)
     st.timings["clusters"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     pitch = grid_pitch(st.pieces)
@@ -520,6 +526,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     st.timings["match"] = time.perf_counter() - t0
     if cfg.frame_free == "on":
         return frame_free_stage(st, "as asked")
+    strip = [p for p, f in st.flats.items() if _strip_piece(f)]
+    if strip and cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
+        return frame_free_stage(st, f"{len(strip)} pieces with three straight sides or two opposite ones: a strip")
     t0 = time.perf_counter()
     grid_stage(st)
     failed = frame_stage(st)

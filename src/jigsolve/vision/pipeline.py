@@ -307,7 +307,7 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     Raises
     ------
     ValueError
-        With the reason the blob is no piece (no rectangle of corners, three straight sides...).
+        With the reason the blob is no piece (no rectangle of corners, four straight sides...).
     """
     raw = blob.boundary
     perimeter = polyline_length(raw)
@@ -341,10 +341,9 @@ def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroi
     # a rounded corner's arc is no part of the straight sides it joins: classed without it
     kinds = [classify_side(_trimmed(sp, bp.rounding[k], bp.rounding[(k + 1) % 4]), bp.points, side_cfg)
              for k, sp in enumerate(sides_pts)]
-    if kinds.count("flat") > 2:
-        raise ValueError(f"{kinds.count('flat')} straight sides: not a piece of a rectangular puzzle")
-    if kinds[0] == kinds[2] == "flat" or kinds[1] == kinds[3] == "flat":
-        raise ValueError("two opposite straight sides: not a piece of a rectangular puzzle with more than one row")
+    # three straight sides end a strip (a 1 x N puzzle), two opposite ones are its middle; four are no piece
+    if kinds.count("flat") > 3:
+        raise ValueError("four straight sides: not a piece of a jigsaw puzzle")
     samples = [resample_side(sp, side_cfg) for sp in sides_pts]
     colours = colour_of(samples) if colour_of is not None else [None] * len(samples)
     return tuple(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col)
