@@ -412,3 +412,27 @@ def test_the_stages_one_at_a_time(small_synth, tmp_path):
 def test_configs_check_their_own_values(make):
     with pytest.raises(ValueError):
         make()
+
+
+def test_the_last_free_cell_is_checked_like_any_other(tmp_path):
+    """An interior piece swapped for another puzzle's: elimination puts the stranger in the free cell, and the
+    solution must not claim to be complete."""
+    from dataclasses import replace
+
+    a = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=6))
+    b = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=11))
+    a.write(tmp_path / "a")
+    b.write(tmp_path / "b")
+    pa = list(extract_pieces(collect_inputs([str(tmp_path / "a")])[0]).solution.pieces)
+    pb = list(extract_pieces(collect_inputs([str(tmp_path / "b")])[0]).solution.pieces)
+    gone = [p for p in pa if p.kind == "interior"][0]
+    stranger = replace([p for p in pb if p.kind == "interior"][0], id=1000)
+    asm = assemble([p for p in pa if p.id != gone.id] + [stranger], AssemblyConfig(rows=4, cols=5))
+    placed = {pl.piece for pl in asm.solution.puzzles[0].placements}
+    assert 1000 in placed                          # the only piece left for the only free cell
+    assert not asm.complete
+    assert any("by elimination" in m and "fits" in m for m in asm.messages), asm.messages
+    assert [d["piece"] for d in asm.solution.stats["assembly"]["doubtful"]] == [1000]
+    # the true piece in its cell is no doubt
+    right = assemble(pa, AssemblyConfig(rows=4, cols=5))
+    assert right.complete and right.solution.stats["assembly"]["doubtful"] == []

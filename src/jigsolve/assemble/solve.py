@@ -13,10 +13,10 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .clusters import ClusterConfig, cluster_cells, grow_clusters
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost, repair_by_swaps,
-                       total_cost)
+from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost,
+                       placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
-from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost
+from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,9 @@ class AssemblyConfig:
     loop_closure : {'auto', 'on', 'off'}
         The 2 x 2 loop closure and the whole-grid try; 'auto': on when fewer than ``ambiguous_below`` of the
         sides are their best candidate's best (where the scores separate the mates they only cost time).
+    doubt : float
+        A piece put in the last free cell by elimination whose dearest mating costs over this many median best
+        scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``.
     frame_free : {'auto', 'on', 'off'}
         Assemble without a frame, as clusters grown from the surest matings (:mod:`.clusters`): 'auto' when
         no frame can be built (fragments, part of a box), 'on' always, 'off' never.
@@ -55,6 +58,7 @@ class AssemblyConfig:
     loop_closure: str = "auto"
     ambiguous_below: float = 0.95
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
+    doubt: float = 3.0
     frame_free: str = "auto"
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
 
@@ -62,7 +66,7 @@ class AssemblyConfig:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, positive=("ambiguous_below",))
+        check_numbers(self, positive=("ambiguous_below", "doubt"))
         for name in ("rows", "cols"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
@@ -230,6 +234,7 @@ class AssemblyState:
     frame_cells: dict = field(default_factory=dict)
     beam_cost: float = 0.0
     whole_grid: dict | None = None
+    doubtful: list = field(default_factory=list)    # pieces put by elimination that fit poorly
 
 
 def match_stage(st: AssemblyState, workers: int, matching) -> None:
@@ -375,7 +380,15 @@ def elimination_stage(st: AssemblyState) -> None:
         cells[cell] = (pid, o)
         empty_cells.remove(cell)
         left.remove(pid)
-        st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
+        # checked as the beam checks a placement: against every placed neighbour
+        worst = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(cells.get, cell)),
+                    default=0.0) / st.cost.median_best
+        if worst > st.cfg.doubt:
+            st.doubtful.append({"piece": pid, "cell": list(cell), "worst_mating": round(min(worst, 1e6), 2)})
+            st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination fits its neighbours "
+                               f"poorly (a mating {min(worst, 1e6):.3g} times a typical one): doubtful there")
+        else:
+            st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
     st.unplaced = [u for u in st.unplaced if u["piece"] in left]
     placed_ids = {pid for pid, _ in cells.values()}
     for pid in st.interior:
@@ -398,7 +411,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
     if impossible:
         st.messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a "
                            "flat side inside): the solution is wrong there")
-    complete = not st.unplaced and not empty and not impossible
+    complete = not st.unplaced and not empty and not impossible and not st.doubtful
     cand = st.cand
     info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact if frame else None,
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
@@ -406,7 +419,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
-            "breakpoints_repaired": st.repaired,
+            "breakpoints_repaired": st.repaired, "doubtful": st.doubtful,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "either_kind_sides": int(cand.table.either.sum()),
             "timings": {k: round(v, 3) for k, v in st.timings.items()}}
