@@ -283,10 +283,12 @@ class FragmentScore:
 
     @property
     def found_fraction(self) -> float:
+        """The true adjacencies found, as a fraction (1 when there are none)."""
         return self.found / self.true_adjacencies if self.true_adjacencies else 1.0
 
     @property
     def wrong_fraction(self) -> float:
+        """The adjacencies made that are wrong, as a fraction (0 when none were made)."""
         return self.wrong / self.made if self.made else 0.0
 
 
