@@ -16,7 +16,7 @@ from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_co
 from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost,
                        placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
-from .sides import BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
+from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
 
 
 @dataclass(frozen=True)
@@ -381,12 +381,15 @@ def elimination_stage(st: AssemblyState) -> None:
         empty_cells.remove(cell)
         left.remove(pid)
         # checked as the beam checks a placement: against every placed neighbour
-        worst = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(cells.get, cell)),
-                    default=0.0) / st.cost.median_best
+        dearest = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(cells.get, cell)),
+                      default=0.0)
+        worst = dearest / st.cost.median_best
         if worst > st.cfg.doubt:
-            st.doubtful.append({"piece": pid, "cell": list(cell), "worst_mating": round(min(worst, 1e6), 2)})
+            st.doubtful.append({"piece": pid, "cell": list(cell), "worst_mating": round(worst, 2) if dearest < BIG
+                                else "cannot mate"})
+            how = f"{worst:.1f} times a typical one" if dearest < BIG else "that cannot be"
             st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination fits its neighbours "
-                               f"poorly (a mating {min(worst, 1e6):.3g} times a typical one): doubtful there")
+                               f"poorly (a mating {how}): doubtful there")
         else:
             st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
     st.unplaced = [u for u in st.unplaced if u["piece"] in left]
