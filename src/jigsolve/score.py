@@ -299,12 +299,10 @@ def _adjacent_pairs(cells: dict) -> list[tuple[int, int, tuple[int, int]]]:
 
 
 def _turned(step: tuple[int, int], sym: Symmetry) -> tuple[int, int]:
-    """A step between two cells when the whole grid is turned/mirrored as in :func:`map_cell`."""
-    turns, mirror = sym
-    dr, dc = step[0], -step[1] if mirror else step[1]
-    for _ in range(turns % 4):
-        dr, dc = dc, -dr
-    return dr, dc
+    """A step between two cells when the whole grid is turned/mirrored as in :func:`map_cell` (which moves
+    every cell alike, so the step is the moved cell's offset from the moved origin)."""
+    (r0, c0), (r1, c1) = map_cell(0, 0, 1, 1, sym), map_cell(step[0], step[1], 1, 1, sym)
+    return r1 - r0, c1 - c0
 
 
 def score_by_cells(solution: Solution, true_cell: dict[int, tuple[int, int, int]],

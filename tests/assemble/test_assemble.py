@@ -204,16 +204,19 @@ def test_frame_pieces_missing_every_present_piece_in_its_cell(tmp_path):
                        {p.id for p in present if p.kind == "corner"}, cost)
 
 
+def _written(folder, cut, per_sheet, seed):
+    """A synthetic puzzle at 150 px written to ``folder`` and read back: (synth, its pieces as vision finds them)."""
+    synth = make_synth(SynthConfig(cut=cut, scan=ScanConfig(px=150, per_sheet=per_sheet), seed=seed))
+    synth.write(folder)
+    return synth, list(extract_pieces(collect_inputs([str(folder)])[0]).solution.pieces)
+
+
 @pytest.mark.slow
 def test_extra_pieces_from_another_puzzle_and_a_piece_scanned_twice(tmp_path):
     from dataclasses import replace
 
-    a = make_synth(SynthConfig(cut=CutConfig(5, 6), scan=ScanConfig(px=150, per_sheet=30), seed=2))
-    b = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=9))
-    a.write(tmp_path / "a")
-    b.write(tmp_path / "b")
-    pa = list(extract_pieces(collect_inputs([str(tmp_path / "a")])[0]).solution.pieces)
-    pb = list(extract_pieces(collect_inputs([str(tmp_path / "b")])[0]).solution.pieces)
+    a, pa = _written(tmp_path / "a", CutConfig(5, 6), 30, seed=2)
+    b, pb = _written(tmp_path / "b", CutConfig(4, 5), 20, seed=9)
     extra = [replace(p, id=1000 + k) for k, p in
              enumerate([p for p in pb if p.kind == "interior"][:2] + [p for p in pb if p.kind == "edge"][:1])]
     twice = replace([p for p in pa if p.kind == "interior"][0], id=2000)
@@ -419,12 +422,8 @@ def test_the_last_free_cell_is_checked_like_any_other(tmp_path):
     solution must not claim to be complete."""
     from dataclasses import replace
 
-    a = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=6))
-    b = make_synth(SynthConfig(cut=CutConfig(4, 5), scan=ScanConfig(px=150, per_sheet=20), seed=11))
-    a.write(tmp_path / "a")
-    b.write(tmp_path / "b")
-    pa = list(extract_pieces(collect_inputs([str(tmp_path / "a")])[0]).solution.pieces)
-    pb = list(extract_pieces(collect_inputs([str(tmp_path / "b")])[0]).solution.pieces)
+    a, pa = _written(tmp_path / "a", CutConfig(4, 5), 20, seed=6)
+    _, pb = _written(tmp_path / "b", CutConfig(4, 5), 20, seed=11)
     gone = [p for p in pa if p.kind == "interior"][0]
     stranger = replace([p for p in pb if p.kind == "interior"][0], id=1000)
     asm = assemble([p for p in pa if p.id != gone.id] + [stranger], AssemblyConfig(rows=4, cols=5))

@@ -37,10 +37,13 @@ def report_html(result, outputs: list[str], overlays: list[str]) -> str:
     sol = result.solution
     info = sol.stats.get("assembly", {})
     free = info.get("frame_free")
-    cycle = (" &rarr; ".join(str(p) for p in result.frame_cycle) if result.frame_cycle
-             else f"none: assembled without a frame, as {len(free['clusters'])} clusters of "
-                  f"{', '.join(map(str, free['clusters'])) or 0} pieces (numbered on the solution)" if free
-             else "none: pieces missing from the frame, so frame and interior were filled together")
+    if result.frame_cycle:
+        cycle = " &rarr; ".join(str(p) for p in result.frame_cycle)
+    elif free:
+        cycle = (f"none: assembled without a frame, as {len(free['clusters'])} clusters of "
+                 f"{', '.join(map(str, free['clusters'])) or 0} pieces (numbered on the solution)")
+    else:
+        cycle = "none: pieces missing from the frame, so frame and interior were filled together"
     messages = list(result.warnings) + list(result.messages) + list(result.errors)
     page = ["<!doctype html><meta charset='utf-8'><title>jigsolve report</title>", STYLE,
             "<h1>jigsolve report</h1>",
