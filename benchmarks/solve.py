@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/solve.py --part real [--sets solved]   # every folder of ../shared/data
     .venv/bin/python benchmarks/solve.py --part missing    # synthetic sets with pieces missing, grid given
     .venv/bin/python benchmarks/solve.py --part strips     # 1 x N and 2 x N, N = 2..10, 3 seeds each
+    .venv/bin/python benchmarks/solve.py --part picture    # template-cut and --similar pictured puzzles
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
 """
@@ -67,10 +68,14 @@ def expected_kinds(grid: tuple[int, int] | None) -> dict | None:
     return {"corner": 4, "edge": 2 * (r + c) - 8, "interior": (r - 2) * (c - 2)}
 
 
-def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False) -> dict:
-    out = OUT / f"synth_{rows}x{cols}_{int(px)}_{int(similar)}_{seed}"
+def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False, template: bool = False,
+              picture: str = "plain", background: str = "black") -> dict:
+    out = OUT / (f"synth_{rows}x{cols}_{int(px)}_{int(similar)}_{seed}" if not (template or picture != "plain")
+                 else f"picture_{rows}x{cols}_{'template' if template else 'similar' if similar else 'free'}_"
+                 f"{picture}_{background}_{seed}")
     shutil.rmtree(out, ignore_errors=True)
-    synth = make_synth(SynthConfig(cut=CutConfig(rows, cols, similar=similar), scan=ScanConfig(px=px, per_sheet=30),
+    synth = make_synth(SynthConfig(cut=CutConfig(rows, cols, similar=similar, template=template),
+                                   scan=ScanConfig(px=px, per_sheet=30, picture=picture, background=background),
                                    seed=seed))
     synth.write(out, workers=2)
     t0 = time.perf_counter()
@@ -87,7 +92,9 @@ def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool 
         M = frame_costs(frame, cost)
         exact_cost = tour_cost(M, list(range(len(frame))))
         frame_heuristic_same = bool(abs(tour_cost(M, solve_atsp_heuristic(M)) - exact_cost) < 1e-9)
-    return {"grid": f"{rows}x{cols}", "seed": seed, "px": px, "similar": similar, "perfect": sc.perfect,
+    return {"grid": f"{rows}x{cols}", "seed": seed, "px": px, "similar": similar, "template": template,
+            "picture": picture, "background": background, "found": len(pieces), "complete": asm.complete,
+            "perfect": sc.perfect,
             "neighbour_accuracy": round(sc.neighbour_accuracy, 4), "direct_accuracy": round(sc.direct_accuracy, 4),
             "frame_exact": asm.frame.exact if asm.frame else None, "heuristic_frame_as_good": frame_heuristic_same,
             "seconds_total": round(total, 2), "seconds": {"vision": round(t_vision, 2),
@@ -148,12 +155,46 @@ def real(folder: str, extra: list[str], grid: tuple[int, int] | None, present: i
             "messages": proc.stderr.strip().splitlines()[-3:], "solution_png": str(out / "solution.png")}
 
 
+# template-cut (30, 50, 100 pieces) and --similar (48, 104) puzzles, pictured, on the real scans' boards
+PICTURE_CASES = [(5, 6, {"template": True}), (5, 10, {"template": True}), (10, 10, {"template": True}),
+                 (6, 8, {"similar": True}), (8, 13, {"similar": True})]
+
+
+def picture_part(seeds: int) -> dict:
+    """Every case of :data:`PICTURE_CASES` with two pictures on three boards, ``seeds`` seeds each."""
+    runs = []
+    for rows, cols, kw in PICTURE_CASES:
+        for picture in ("astronaut", "coffee"):
+            for background in ("black", "green", "white"):
+                for seed in range(seeds):
+                    r = synthetic(rows, cols, seed, px=150.0, picture=picture, background=background, **kw)
+                    runs.append(r)
+                    print(f"picture {rows}x{cols} {'template' if kw.get('template') else 'similar'} {picture} on "
+                          f"{background} seed {seed}: found {r['found']} of {rows * cols}, perfect {r['perfect']}, "
+                          f"complete {r['complete']}, neighbour {r['neighbour_accuracy']}, {r['seconds_total']} s",
+                          flush=True)
+    by: dict = {}
+    for r in runs:
+        key = f"{r['grid']} {'template' if r['template'] else 'similar'} {r['background']}"
+        by.setdefault(key, [0, 0, 0])
+        by[key][0] += r["perfect"]
+        by[key][1] += 1
+        by[key][2] += r["found"] == int(np.prod([int(v) for v in r["grid"].split("x")]))
+    for key, (p, n, f) in by.items():
+        print(f"picture {key}: {p} of {n} perfect, all pieces found in {f}", flush=True)
+    wrong_exit_0 = sum(r["complete"] and not r["perfect"] for r in runs)
+    return {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs), "complete_but_wrong": wrong_exit_0,
+            "by_case": {k: {"perfect": p, "runs": n, "all_found": f} for k, (p, n, f) in by.items()},
+            "details": runs}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips", "picture"], default="all")
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
+    ap.add_argument("--picture-seeds", type=int, default=3, help="seeds per case of --part picture")
     ap.add_argument("--sets", choices=["solved", "all"], default="all",
                     help="real sets: those solved before issue 19 (quick), or every folder")
     args = ap.parse_args()
@@ -194,6 +235,8 @@ def main() -> None:
                             "exit_0": sum(bool(r.get("complete")) for r in runs), "details": runs}
         print(f"strips 1 x N and 2 x N, N = 2..10, 3 seeds: {report['strips']['perfect']} of {len(runs)} perfect, "
               f"{report['strips']['exit_0']} complete", flush=True)
+    if args.part in ("all", "picture"):
+        report["picture"] = picture_part(args.picture_seeds)
     if args.part in ("all", "real"):
         report["real"] = {}
         if not DATA.is_dir():

@@ -101,6 +101,27 @@ def test_side_colours_round_trip_and_must_match_the_samples(tmp_path):
         Side("tab", points=pts, colours=cols[:2])
 
 
+def test_side_strips_round_trip_and_must_match_the_samples(tmp_path):
+    import json
+
+    pts = [[0, 0], [1, 0], [2, 0.5]]
+    strip = np.arange(27, dtype=float).reshape(3, 3, 3) + 0.04
+    p = Piece(id=0, source="a.png", centroid=(0, 0), corners=[[0, 0], [0, 9], [9, 9], [9, 0]],
+              sides=(Side("tab", points=pts, arclength=2.1, strip=strip),) + (Side("flat"),) * 3)
+    path = tmp_path / "s.json"
+    write_solution(Solution((), (p,)), path)
+    np.testing.assert_allclose(read_solution(path).pieces[0].sides[0].strip, np.round(strip, 1))
+    with pytest.raises(ValueError, match="side strip"):
+        Side("tab", points=pts, strip=strip[:2])
+    with pytest.raises(ValueError, match="side strip"):
+        Side("tab", points=pts, strip=strip[:, :, :2])
+    d = json.loads(path.read_text())
+    d["pieces"][0]["side_strips"][0] = d["pieces"][0]["side_strips"][0][:2]
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="side_strips"):
+        read_solution(path)
+
+
 def test_piece_scale_round_trips_and_must_be_positive(tmp_path):
     from dataclasses import replace
 

@@ -114,13 +114,24 @@ def _progress(label: str):
     return update, prog
 
 
+def _picture_line(pic: dict) -> str:
+    """Why the picture cue was used, from ``stats.assembly.picture``."""
+    why = []
+    if "confident_colour_ratio" in pic:
+        why.append(f"the surest matings differ in colour {pic['confident_colour_ratio']:.2f} times as much as "
+                   "a typical pair")
+    if pic.get("evident_matings"):
+        why.append(f"{pic['evident_matings']} sides have a clear mutual best mate by colour alone")
+    return "; ".join(why) or "asked for"
+
+
 def synth_config_from_args(args: argparse.Namespace):
     """The generator's SynthConfig from ``generate``'s options."""
     from .synth import CutConfig, ScanConfig, SynthConfig
 
     try:
         return SynthConfig(
-            cut=CutConfig(rows=args.rows, cols=args.cols, similar=args.similar),
+            cut=CutConfig(rows=args.rows, cols=args.cols, similar=args.similar, template=args.template),
             scan=ScanConfig(px=args.px, per_sheet=args.per_sheet, background=args.background, picture=args.picture,
                             back=args.back, noise=args.noise),
             puzzles=args.puzzles,
@@ -401,8 +412,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(f"{_placed_line(result)}; timings {result.timings}")
     pic = sol.stats.get("assembly", {}).get("picture", {})
     if pic.get("used"):
-        print(f"the picture cue was used: the surest matings differ in colour {pic['confident_colour_ratio']:.2f} "
-              "times as much as a typical pair (--picture off matches shapes alone)")
+        print(f"the picture cue was used: {_picture_line(pic)} (--picture off matches shapes alone)")
     for m in result.messages:
         print(f"warning: {m.replace('rows and cols', '--rows and --cols')}", file=sys.stderr)
     if sol.unplaced:
@@ -581,6 +591,8 @@ def _add_generate(sub) -> None:
     g.add_argument("--cols", type=int_in(1, 1000), default=13, help="columns of pieces (default: %(default)s)")
     g.add_argument("--seed", type=SEED, default=0, help="random seed; everything is reproducible from it")
     g.add_argument("--similar", action="store_true", help="nearly identical tabs (the paper's hard case)")
+    g.add_argument("--template", action="store_true", help="every piece cut from one template on a regular grid, "
+                   "tabs and blanks alternating: only the picture tells the pieces apart")
     g.add_argument("--per-sheet", type=int_in(1, 1000), default=12,
                    help="pieces per scanned image; 1 = one image per piece "
                    "(default: %(default)s)")

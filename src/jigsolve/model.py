@@ -91,12 +91,17 @@ class Side:
         The scan's colour just inside the piece at each sample point, CIE Lab
         (L 0-100): the picture along the side, for the picture cue
         (:mod:`jigsolve.match.picture`).
+    strip : ndarray of shape (n, d, 3), optional
+        Lab colours at each sample point at ``d`` depths inside the piece
+        (``VisionConfig.strip_depths_px``): the picture's gradients along the side, for the
+        seam compatibility (:func:`jigsolve.match.picture.gradient_compatibility`).
     """
 
     kind: str
     points: np.ndarray | None = None
     arclength: float | None = None
     colours: np.ndarray | None = None
+    strip: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in SIDE_KINDS:
@@ -107,6 +112,14 @@ class Side:
             object.__setattr__(self, "colours", _frozen_array(self.colours, (3,), "side colours"))
             if self.points is not None and len(self.colours) != len(self.points):
                 raise ValueError(f"side colours: {len(self.colours)} for {len(self.points)} sample points")
+        if self.strip is not None:
+            arr = np.array(self.strip, dtype=float)
+            if arr.ndim != 3 or arr.shape[2] != 3 or arr.shape[1] < 1:
+                raise ValueError(f"side strip must have shape (n, depths, 3), got {arr.shape}")
+            if self.points is not None and len(arr) != len(self.points):
+                raise ValueError(f"side strip: {len(arr)} for {len(self.points)} sample points")
+            arr.setflags(write=False)
+            object.__setattr__(self, "strip", arr)
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,6 +292,8 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
         d["side_arclength"] = [s.arclength for s in p.sides]
     if any(s.colours is not None for s in p.sides):
         d["side_colours"] = [None if s.colours is None else _round(s.colours, 1) for s in p.sides]
+    if any(s.strip is not None for s in p.sides):
+        d["side_strips"] = [None if s.strip is None else _round(s.strip, 1) for s in p.sides]
     return d
 
 
@@ -303,7 +318,9 @@ def piece_from_dict(d: dict) -> Piece:
     pts = d.get("side_points") or [None] * 4
     arcs = d.get("side_arclength") or [None] * 4
     cols = d.get("side_colours") or [None] * 4
-    sides = tuple(Side(k, points=pt, arclength=a, colours=c) for k, pt, a, c in zip(d["sides"], pts, arcs, cols))
+    strips = d.get("side_strips") or [None] * 4
+    sides = tuple(Side(k, points=pt, arclength=a, colours=c, strip=st)
+                  for k, pt, a, c, st in zip(d["sides"], pts, arcs, cols, strips))
     piece = Piece(
         id=int(d["id"]),
         source=str(d["source"]),

@@ -24,6 +24,7 @@ Point = tuple[Coord, Coord]
 Id = Annotated[int, Field(ge=-(2 ** 53), le=2 ** 53)]
 Points = Annotated[list[Point], Field(max_length=MAX_POINTS)]
 Colour = tuple[Finite, Finite, Finite]
+Strip = Annotated[list[Colour], Field(min_length=1, max_length=16)]   # one colour per depth
 
 
 class _Model(BaseModel):
@@ -79,6 +80,8 @@ class PieceDoc(_Model):
     side_arclength: Optional[tuple[Optional[Annotated[float, Field(allow_inf_nan=False, ge=0)]], ...]] = None
     side_colours: Optional[tuple[Optional[list[Colour]], Optional[list[Colour]], Optional[list[Colour]],
                                  Optional[list[Colour]]]] = None
+    side_strips: Optional[tuple[Optional[list[Strip]], Optional[list[Strip]], Optional[list[Strip]],
+                                Optional[list[Strip]]]] = None
 
     @model_validator(mode="after")
     def _lengths(self) -> "PieceDoc":
@@ -88,6 +91,12 @@ class PieceDoc(_Model):
             for k, (p, c) in enumerate(zip(self.side_points, self.side_colours)):
                 if p is not None and c is not None and len(p) != len(c):
                     raise ValueError(f"side_colours[{k}]: {len(c)} colours for {len(p)} side points")
+        if self.side_points is not None and self.side_strips is not None:
+            for k, (p, c) in enumerate(zip(self.side_points, self.side_strips)):
+                if p is not None and c is not None and len(p) != len(c):
+                    raise ValueError(f"side_strips[{k}]: {len(c)} strip samples for {len(p)} side points")
+                if c is not None and len({len(x) for x in c}) > 1:
+                    raise ValueError(f"side_strips[{k}]: the samples hold different numbers of depths")
         return self
 
 

@@ -90,3 +90,69 @@ def test_pair_distance_is_the_matrix_distance_pair_by_pair():
     rng = np.random.default_rng(2)
     tabs, blanks = rng.uniform(0, 100, (5, 12, 3)), rng.uniform(0, 100, (5, 12, 3))
     np.testing.assert_allclose(pair_colour_distance(tabs, blanks), np.diag(colour_distance(tabs, blanks)))
+
+
+def _strips(rng, sides, n=20, slope=None):
+    """Strips (sides, n, 2, 3) at depths 4 and 8 px of a picture whose colour changes by ``slope`` per px
+    towards the inside; the seam's other side continues it."""
+    base = rng.uniform(20, 80, (sides, n, 3))
+    slope = rng.uniform(-2, 2, (sides, 1, 3)) if slope is None else slope
+    return np.stack([base + 4 * slope, base + 8 * slope], axis=2), base, slope
+
+
+def test_gradient_compatibility_prefers_the_side_that_continues_the_gradient():
+    from jigsolve.match.picture import gradient_compatibility
+
+    rng = np.random.default_rng(4)
+    tabs, base, slope = _strips(rng, 3)
+    # blank 0 continues tab 1 across the seam: its colour keeps changing the same way, read backwards
+    cont = base[1] - 4 * slope[1]                     # 4 px beyond the boundary, on the other piece
+    blank0 = np.stack([cont, cont - 4 * slope[1]], axis=1)[::-1]
+    jump = blank0 + np.array([15.0, 0, 0])             # the same, with a step of 15 L units at the seam
+    blanks = np.stack([blank0, jump, _strips(rng, 1)[0][0]])
+    d = gradient_compatibility(tabs, blanks, (4.0, 8.0), trim=0.0, eps=1.0)
+    assert d.shape == (3, 3)
+    assert int(np.argmin(d[1])) == 0 and int(np.argmin(d[:, 0])) == 1
+    assert d[1, 0] < 0.05 * d[1, 1]                    # the step costs, the continued gradient does not
+    # flat colours on both sides mate at no cost, the regularised covariance keeps it finite
+    flat = np.full((1, 20, 2, 3), 50.0)
+    assert gradient_compatibility(flat, flat, (4.0, 8.0), eps=10.0)[0, 0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_evident_matings_count_clear_mutual_bests_only():
+    from jigsolve.match.picture import evident_matings
+
+    d = np.array([[1.0, 5.0, 6.0], [5.0, 1.0, 1.2], [6.0, 7.0, 1.1]])
+    # 0-0 is clear; 1-1's row second (1.2) is too close; 2-2 is clear in its row, not in its column (1.2)
+    assert evident_matings([d], 0.6) == 1
+    assert evident_matings([d[:2], d[2:]], 0.6) == 1            # chunks of rows, the same count
+    assert evident_matings([np.where(np.eye(3) > 0, 1.0, np.inf)], 0.6) == 0   # nothing to compare with
+    assert evident_matings([], 0.6) == 0
+
+
+def test_a_template_cut_puzzle_is_solved_by_the_picture_alone(tmp_path):
+    """Every piece of one shape: the shapes cannot tell mates apart, the colours do, and say so themselves."""
+    from jigsolve.assemble import AssemblyConfig, assemble
+    from jigsolve.score import score
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import collect_inputs, extract_pieces
+
+    synth = make_synth(SynthConfig(cut=CutConfig(4, 5, template=True),
+                                   scan=ScanConfig(px=120, per_sheet=20, picture="astronaut", background="green"),
+                                   seed=2))
+    synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    assert len(pieces) == 20
+    shape = all_pairs(pieces, MatchConfig(picture=PictureConfig(mode="off")))
+    assert PairCost_fraction(pieces, shape) < 0.5           # the shapes alone: most best mates not mutual
+    cand = all_pairs(pieces)
+    assert cand.picture["used"] and cand.picture["gradient"]
+    assert cand.picture["evident_matings"] >= 8
+    asm = assemble(pieces, AssemblyConfig())
+    assert asm.complete and score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+
+
+def PairCost_fraction(pieces, cand) -> float:
+    from jigsolve.assemble.sides import PairCost
+
+    return PairCost(pieces, cand).mutual_fraction

@@ -72,3 +72,21 @@ def test_bad_grid_raises():
         CutConfig(rows=0, cols=4)
     with pytest.raises(ValueError, match="at least 2 pieces"):
         CutConfig(rows=1, cols=1)
+
+
+def test_a_template_cut_gives_every_interior_piece_one_of_two_shapes():
+    cut = _cut(5, 6, template=True)
+    assert np.allclose(cut.grid[..., 0], np.arange(7)[None, :]) and np.allclose(cut.grid[..., 1], np.arange(6)[:, None])
+    shapes = {}
+    for r in range(1, 4):
+        for c in range(1, 5):
+            o = cut.piece_outline(r, c, 200) - (c, r)      # the cell's own frame
+            key = tuple(cut.side_kinds(r, c))
+            shapes.setdefault(key, []).append(o)
+    assert len(shapes) == 2                                 # tabs left/right and blanks up/down, or the reverse
+    for outlines in shapes.values():
+        assert all(np.allclose(o, outlines[0], atol=1e-9) for o in outlines)
+    assert all(Polygon(cut.piece_outline(r, c, 200)).is_valid for r, c in cut.cells)
+    # a random cut: no two interior pieces alike
+    free = _cut(5, 6)
+    assert not np.allclose(free.piece_outline(1, 1, 200) - (1, 1), free.piece_outline(3, 3, 200) - (3, 3), atol=1e-3)

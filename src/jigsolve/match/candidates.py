@@ -22,8 +22,8 @@ import numpy as np
 from ..config import check_numbers
 from ..extras import require
 from ..model import Piece
-from .picture import (PictureConfig, colour_distance, pair_colour_distance, picture_informative,
-                      table_colours)
+from .picture import (PictureConfig, colour_distance, evident_matings, gradient_compatibility,
+                      pair_colour_distance, picture_informative, table_colours, table_strips)
 from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
 
@@ -327,11 +327,18 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     pair_colour = pair_colour_distance(colours[shape_cand.tab], colours[shape_cand.blank], pc.trim)
     informative, info = picture_informative(shape_cand.score, pair_colour, shape_cand.tab, shape_cand.blank,
                                             len(table), pc)
+    colour, info["gradient"] = _picture_scores(pieces, table, shape_cand, colours, results, pc)
+    if colour is None:
+        return without(reason="no spread in the colours to weigh the cue by", **info)
+    evident = evident_matings([np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _, _) in zip(colour, results)],
+                              pc.confident_ratio)
+    sides = min(len(shape_cand.tab_ids), len(shape_cand.blank_ids))
+    info["evident_matings"] = evident
+    informative |= evident >= max(pc.min_confident, pc.evident_fraction * sides)
     if not (informative or pc.mode == "on"):
-        return without(reason="the colours do not tell the surest matings from the rest", **info)
+        return without(reason="the colours do not tell the surest matings from the rest, nor mate sides by "
+                       "themselves", **info)
     tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
-    colour = [colour_distance(colours[tab_ids[start: start + len(sc)]], colours[blank_ids], pc.trim)
-              for start, sc, _, _ in results]
     s_unit = float(np.median(np.concatenate([sc[np.isfinite(sc)] for _, sc, _, _ in results])))
     c_unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(colour, results)])))
     if not (s_unit > 0 and c_unit > 0):
@@ -342,6 +349,32 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
                    {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
                     "weight": pc.weight})
+
+
+def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndarray, results: list,
+                    pc: PictureConfig) -> tuple[list[np.ndarray] | None, bool]:
+    """The colour term of every scored chunk: the RMS colour difference and (where the sides carry strips
+    and ``pc.gradient``) each depth pair's gradient compatibility, each over its median on the compatible
+    pairs, summed; None when a term has no spread.  Also whether the gradients were used."""
+    tab_ids, blank_ids = cand.tab_ids, cand.blank_ids
+    terms = [[colour_distance(colours[tab_ids[s: s + len(sc)]], colours[blank_ids], pc.trim)
+              for s, sc, _, _ in results]]
+    strips = table_strips(pieces, table) if pc.gradient else None
+    depths = pc.strip_depths_px
+    if strips is not None and strips.shape[2] == len(depths) >= 2:
+        for j in range(len(depths) - 1):
+            pair = strips[:, :, j: j + 2]
+            terms.append([np.sqrt(np.maximum(gradient_compatibility(
+                pair[tab_ids[s: s + len(sc)]], pair[blank_ids], (depths[j], depths[j + 1]), pc.trim,
+                pc.gradient_eps), 0.0)) for s, sc, _, _ in results])
+    out = [np.zeros_like(c) for c in terms[0]]
+    for term in terms:
+        unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(term, results)])))
+        if not unit > 0:
+            return None, False
+        for acc, c in zip(out, term):
+            acc += c / unit
+    return out, len(terms) > 1
 
 
 def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, table: SideTable,

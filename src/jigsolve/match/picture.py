@@ -11,6 +11,15 @@ each sample point.  Two mating sides run opposite ways, so the tab's sample i
 meets the blank's sample n - 1 - i; their distance is the RMS colour
 difference (Lab units, about "delta E") over the samples, leaving out the
 ends, where the strip leaves the side at the corners.
+
+Beside the colours themselves, the seam's gradients: where the sides carry
+their colours at several depths (``Side.strip``), each side's gradient
+predicts the step across the seam, and the step the other side shows is
+weighed by the Mahalanobis distance under that side's own gradient
+statistics, both ways (Gallagher, "Jigsaw puzzles with pieces of unknown
+orientation", CVPR 2012: the MGC).  The colour term is the sum of the RMS
+difference and of each depth pair's MGC (its square root, in Lab units),
+each in units of its median over the compatible pairs.
 """
 
 from __future__ import annotations
@@ -35,6 +44,12 @@ class PictureConfig:
     informative_below: float = 0.6
     confident_ratio: float = 0.6
     min_confident: int = 8
+    # ... or when the colours are sure of themselves: at least evident_fraction of the sides (and
+    # min_confident) have a mutual best by colour under confident_ratio x either side's second best.
+    evident_fraction: float = 0.1
+    gradient: bool = True               # add the seam's gradient compatibility (needs Side.strip)
+    gradient_eps: float = 10.0          # added to each gradient covariance's diagonal, Lab units squared
+    strip_depths_px: tuple[float, ...] = (4.0, 8.0, 16.0)   # the depths of Side.strip (as the vision's), px
 
     def __post_init__(self) -> None:
         if self.mode not in PICTURE_MODES:
@@ -43,6 +58,10 @@ class PictureConfig:
             raise ValueError(f"picture weight must be >= 0, got {self.weight}")
         if not 0 <= self.trim < 0.5:
             raise ValueError(f"picture trim must be in [0, 0.5), got {self.trim}")
+        if not 0 < self.evident_fraction <= 1:
+            raise ValueError(f"picture evident_fraction must be in (0, 1], got {self.evident_fraction}")
+        if not self.gradient_eps > 0:
+            raise ValueError(f"picture gradient_eps must be positive, got {self.gradient_eps}")
 
 
 def colour_distance(tabs: np.ndarray, blanks: np.ndarray, trim: float = 0.1) -> np.ndarray:
@@ -104,6 +123,77 @@ def picture_informative(shape: np.ndarray, colour: np.ndarray, tab: np.ndarray, 
     return ratio < cfg.informative_below, info
 
 
+def gradient_compatibility(tabs: np.ndarray, blanks: np.ndarray, depths: tuple[float, float], trim: float = 0.1,
+                           eps: float = 10.0) -> np.ndarray:
+    """Mahalanobis gradient compatibility (Gallagher 2012) of every tab (rows) with every blank (columns).
+
+    Parameters
+    ----------
+    tabs, blanks : ndarray (a, n, 2, 3) and (b, n, 2, 3)
+        Lab colours at two depths inside each side (``Side.strip``), the shallower first.
+    depths : (float, float)
+        The two depths, px.  The seam's step, from one side's shallow sample to the other's, spans
+        twice the shallow depth; each side's gradient between its depths is scaled to it.
+    trim : float
+        Fraction of the samples left out at each end of a side.
+    eps : float
+        Added to the diagonal of each side's gradient covariance, Lab units squared: a side of one
+        flat colour has none, and would call any step impossible.
+
+    Returns
+    -------
+    ndarray (a, b)
+        The mean squared Mahalanobis distance of the seam's step from each side's gradients, both
+        ways summed (Lab units squared over the covariance: dimensionless); the blank is read backwards.
+    """
+    n = tabs.shape[1]
+    k = int(round(trim * n))
+    factor = 2.0 * depths[0] / (depths[1] - depths[0])
+    t = tabs[:, k: n - k].astype(np.float64)
+    b = blanks[:, ::-1][:, k: n - k].astype(np.float64)
+    return _predicted_step(t, b, factor, eps) + _predicted_step(b, t, factor, eps).T
+
+
+def _predicted_step(sides: np.ndarray, others: np.ndarray, factor: float, eps: float) -> np.ndarray:
+    """One way of the MGC: how far each of ``others``' shallow colours (b, m, 3) lies from each side's
+    shallow colour plus its mean gradient, under that side's gradient covariance (a, b)."""
+    near = sides[:, :, 0]
+    g = (near - sides[:, :, 1]) * factor
+    mu = g.mean(axis=1)
+    dev = g - mu[:, None]
+    cov = np.einsum("ami,amj->aij", dev, dev) / g.shape[1] + eps * np.eye(3)
+    prec = np.linalg.inv(cov)
+    y = near + mu[:, None]                  # the other side's colour each side predicts, (a, m, 3)
+    x = others[:, :, 0]                     # (b, m, 3)
+    m = x.shape[1]
+    # sum_i (x_i - y_i)' P (x_i - y_i), expanded so that every (a, b) pair costs two matrix products
+    xx = np.einsum("bmi,bmj->bij", x, x).reshape(len(x), 9)
+    py = np.einsum("aij,amj->ami", prec, y)
+    quad = prec.reshape(len(prec), 9) @ xx.T - 2.0 * py.reshape(len(y), -1) @ x.reshape(len(x), -1).T
+    return (quad + np.einsum("ami,ami->a", py, y)[:, None]) / m
+
+
+def evident_matings(chunks: list[np.ndarray], ratio: float) -> int:
+    """How many tabs have a mutual best blank in the picture score alone, under ``ratio`` times the
+    second best of both: the colours' own confidence, shape aside.
+
+    ``chunks``: the score's row blocks (tabs by all blanks), inf where a pair cannot mate.
+    """
+    if not chunks:
+        return 0
+    d = np.vstack(chunks)
+    if d.shape[0] < 2 or d.shape[1] < 2:
+        return 0
+    row = np.argmin(d, axis=1)
+    col = np.argmin(d, axis=0)
+    r2 = np.partition(d, 1, axis=1)[:, :2]
+    c2 = np.partition(d, 1, axis=0)[:2]
+    rows = np.arange(len(d))
+    mutual = (col[row] == rows) & np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
+    sure = (r2[:, 0] < ratio * r2[:, 1]) & (c2[0, row] < ratio * c2[1, row])
+    return int((mutual & sure).sum())
+
+
 def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
     """Colour profiles (K, n, 3) of a :class:`~jigsolve.match.SideTable`'s sides, from the pieces' sides.
 
@@ -122,3 +212,14 @@ def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
             return None, f"piece {int(pid)} side {int(k)} carries no colours (pieces not from scans)"
         out[i] = c
     return out, ""
+
+
+def table_strips(pieces, table) -> np.ndarray | None:
+    """Colour strips (K, n, d, 3) of a side table's sides, or None when any side has none."""
+    from ..vision.sides import front_view_sides
+
+    by_id = {p.id: p for p in pieces}
+    strips = [front_view_sides(by_id[int(pid)])[int(k)].strip for pid, k in zip(table.piece, table.side)]
+    if not strips or any(s is None for s in strips) or len({s.shape for s in strips}) != 1:
+        return None
+    return np.stack(strips).astype(np.float32)

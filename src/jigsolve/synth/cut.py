@@ -11,7 +11,7 @@ be told by their straight sides as in Burdea & Wolfson, II-B 6.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.interpolate import splev, splprep
@@ -24,12 +24,16 @@ class CutConfig:
 
     Ranges are (low, high) of uniform draws; ``similar`` shrinks every random
     spread to ``similar_spread`` of itself around the middle of the range
-    (the paper's "visually quite similar shapes", the hard case).
+    (the paper's "visually quite similar shapes", the hard case).  ``template``
+    cuts every inner side from one drawn shape on an unjittered grid, its tab
+    and blank alternating like a chessboard, as a die-cut "grid style" puzzle:
+    the shapes then tell nothing but which kinds can mate.
     """
 
     rows: int = 8
     cols: int = 13
     similar: bool = False
+    template: bool = False
     similar_spread: float = 0.08
     corner_jitter: float = 0.05       # grid-corner displacement, cell units
     wave: float = 0.018               # amplitude of the wavy cut line
@@ -123,7 +127,7 @@ class Cut:
         self._edge_cache: dict = {}
         R, C = cfg.rows, cfg.cols
         spread = cfg.similar_spread if cfg.similar else 1.0
-        j = cfg.corner_jitter * spread
+        j = 0.0 if cfg.template else cfg.corner_jitter * spread
         gx, gy = np.meshgrid(np.arange(C + 1, dtype=float), np.arange(R + 1, dtype=float))
         dx = rng.uniform(-j, j, gx.shape)
         dy = rng.uniform(-j, j, gy.shape)
@@ -134,18 +138,15 @@ class Cut:
         self.h_tabs: dict[tuple[int, int], TabParams] = {}
         # Inner vertical sides: between cols j-1 and j, j = 1..C-1, running top to bottom.
         self.v_tabs: dict[tuple[int, int], TabParams] = {}
-        for i in range(1, R):
-            for jj in range(C):
-                self.h_tabs[(i, jj)] = draw_tab(rng, cfg)
-        for i in range(R):
-            for jj in range(1, C):
-                self.v_tabs[(i, jj)] = draw_tab(rng, cfg)
+        self._draw_sides(rng)
         # Redraw any side whose tabs make a piece self-intersect (rare).
         for _ in range(cfg.max_redraws):
             bad = [(r, c) for r in range(R) for c in range(C) if not self.piece_polygon(r, c).is_valid]
             if not bad:
                 break
-            for r, c in bad:
+            if cfg.template:
+                self._draw_sides(rng)
+            for r, c in [] if cfg.template else bad:
                 for key, store in (((r, c), self.h_tabs), ((r + 1, c), self.h_tabs),
                                    ((r, c), self.v_tabs), ((r, c + 1), self.v_tabs)):
                     if key in store:
@@ -153,6 +154,15 @@ class Cut:
             self._edge_cache.clear()
         else:
             raise RuntimeError("could not draw a valid cut; loosen the tab parameters")
+
+    def _draw_sides(self, rng: np.random.Generator) -> None:
+        """Draw every inner side: each its own shape, or (template) one shape, signs alternating."""
+        R, C, cfg = self.cfg.rows, self.cfg.cols, self.cfg
+        base = draw_tab(rng, cfg) if cfg.template else None
+        for store, keys in ((self.h_tabs, [(i, j) for i in range(1, R) for j in range(C)]),
+                            (self.v_tabs, [(i, j) for i in range(R) for j in range(1, C)])):
+            for i, j in keys:
+                store[(i, j)] = draw_tab(rng, cfg) if base is None else replace(base, sign=1 - 2 * ((i + j) % 2))
 
     # -- sides -------------------------------------------------------------
 

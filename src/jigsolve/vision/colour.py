@@ -61,6 +61,20 @@ def boundary_colours(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[fl
     return rgb_to_lab(acc / max(len(offsets_px), 1))
 
 
+def boundary_strip(rgb: np.ndarray, boundary: np.ndarray, depths_px: tuple[float, ...]) -> np.ndarray:
+    """Lab colours (m, len(depths_px), 3) at each of ``depths_px`` inside a closed ``boundary`` (m, 2).
+
+    The strip along the boundary whose colour gradients continue across a mating (Gallagher 2012's
+    compatibility, :func:`jigsolve.match.picture.gradient_compatibility`); each depth read as
+    :func:`boundary_colours` reads one.
+    """
+    b = np.asarray(boundary, float)
+    n = boundary_normals(b)
+    img, origin = _remappable(rgb, b, max(depths_px, default=0.0))
+    layers = [_remap_points(img, (b + d * n).astype(np.float32) - origin) for d in depths_px]
+    return rgb_to_lab(np.stack(layers, axis=1))
+
+
 REMAP_LIMIT = 32767   # OpenCV's remap takes neither images nor maps longer than this
 
 
@@ -91,7 +105,7 @@ def _remap_points(img: np.ndarray, q: np.ndarray, width: int = 4096) -> np.ndarr
 def side_colours(boundary: np.ndarray, colours: np.ndarray, side_points: list[np.ndarray]) -> list[np.ndarray]:
     """Each side's colour profile (n, 3): the colour of the boundary point nearest each of its samples.
 
-    ``boundary`` (m, 2) and ``colours`` (m, 3): points with known colours, e.g. from
+    ``boundary`` (m, 2) and ``colours`` (m, 3) or (m, depths, 3): points with known colours, e.g. from
     :func:`boundary_colours`, or a piece's old side samples; ``side_points`` in the same pixels.
     """
     tree = cKDTree(np.asarray(boundary, float))

@@ -20,7 +20,7 @@ from scipy.ndimage import find_objects
 
 from ..parallel import process_pool
 from ..model import Piece, Side, Solution
-from .colour import boundary_colours, side_colours
+from .colour import boundary_colours, boundary_strip, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
@@ -74,6 +74,8 @@ class VisionConfig:
     back: bool = False                # scans of piece backs (mirror images)
     colour_offsets_px: tuple[float, ...] = (4.0, 8.0)   # depths inside the boundary where the picture along
                                                           # each side is read (vision.colour), px
+    strip_depths_px: tuple[float, ...] = (4.0, 8.0, 16.0)  # depths of the strip along each side whose
+    #                                   gradients continue across a mating (match.picture), px; () none
     scale_tolerance: float = 0.06     # the real photo sets spread 2 %, pokemon-pink's 14 %
     scale_min_pieces: int = 5
     max_pixels: int = DEFAULT_MAX_PIXELS
@@ -101,6 +103,7 @@ class Blob:
     boundary: np.ndarray | None
     touches_border: bool
     colours: np.ndarray | None = None   # Lab colour just inside each boundary point (vision.colour)
+    strip: np.ndarray | None = None     # (m, depths, 3) Lab colours at each of VisionConfig.strip_depths_px
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -277,7 +280,8 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
             cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
         colours = None if touches else boundary_colours(rgb, boundary, cfg.colour_offsets_px)
-        blobs.append(Blob(source, image_index, area, boundary, touches, colours))
+        strip = None if touches or not cfg.strip_depths_px else boundary_strip(rgb, boundary, cfg.strip_depths_px)
+        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip))
     return blobs
 
 
@@ -321,19 +325,23 @@ def piece_from_blob(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
     bp = find_breakpoints(b, cfg.corners)
     s = smooth_boundary(b, cfg)
     centroid = np.array(blob.centroid)
-    colour_of = None
+    colour_of = strip_of = None
     if blob.colours is not None:
         def colour_of(samples):
             return side_colours(blob.boundary, blob.colours, samples)
-    sides = sides_at_breakpoints(s, bp, cfg.sides, centroid, colour_of)
+    if blob.strip is not None:
+        def strip_of(samples):
+            return side_colours(blob.boundary, blob.strip, samples)
+    sides = sides_at_breakpoints(s, bp, cfg.sides, centroid, colour_of, strip_of)
     return Piece(id=pid, source=blob.source, centroid=tuple(centroid), corners=bp.points, sides=sides,
                  outline=s[:: max(1, int(round(2.0 / spacing)))], back=cfg.back)
 
 
 def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroid: np.ndarray,
-                         colour_of=None) -> tuple[Side, ...]:
+                         colour_of=None, strip_of=None) -> tuple[Side, ...]:
     """The four sides of a closed ``boundary`` split at breakpoints ``bp``: classed, sampled at equal
-    arclength relative to ``centroid``; ``colour_of(samples)`` gives their colour profiles (None: none).
+    arclength relative to ``centroid``; ``colour_of(samples)`` gives their colour profiles and
+    ``strip_of(samples)`` their colour strips (None: none).
 
     ValueError with the reason when they make no piece of a rectangular puzzle.
     """
@@ -346,8 +354,9 @@ def sides_at_breakpoints(boundary: np.ndarray, bp, side_cfg: SideConfig, centroi
         raise ValueError("four straight sides: not a piece of a jigsaw puzzle")
     samples = [resample_side(sp, side_cfg) for sp in sides_pts]
     colours = colour_of(samples) if colour_of is not None else [None] * len(samples)
-    return tuple(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col)
-                 for sp, pts, kind, col in zip(sides_pts, samples, kinds, colours))
+    strips = strip_of(samples) if strip_of is not None else [None] * len(samples)
+    return tuple(Side(kind, points=pts - centroid, arclength=side_arclength(sp), colours=col, strip=st)
+                 for sp, pts, kind, col, st in zip(sides_pts, samples, kinds, colours, strips))
 
 
 def _trimmed(side: np.ndarray, start: float, end: float) -> np.ndarray:
@@ -384,18 +393,23 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
         choices = ranked_breakpoints(o, cfg.corners, top + 1)
     except ValueError:
         return []
-    colour_of = None
+    colour_of = strip_of = None
     if len(old) == 4:   # each new sample takes the colour of the old sides' nearest sample
         old_points = np.vstack([s.points for s in old]) / k + centroid
         old_colours = np.vstack([s.colours for s in old])
 
         def colour_of(samples):
             return side_colours(old_points, old_colours, samples)
+        if all(s.strip is not None for s in old):
+            old_strips = np.vstack([s.strip for s in old])
+
+            def strip_of(samples):
+                return side_colours(old_points, old_strips, samples)
     for bp in choices:
         if np.allclose(np.sort(bp.points, axis=0), np.sort(own, axis=0), atol=1.0):
             continue   # the piece's own corners
         try:
-            sides = sides_at_breakpoints(o, bp, side_cfg, centroid, colour_of)
+            sides = sides_at_breakpoints(o, bp, side_cfg, centroid, colour_of, strip_of)
         except ValueError:
             continue   # no piece of a rectangular puzzle
         out.append(rescaled(replace(piece, corners=bp.points, sides=sides, scale=1.0), k))

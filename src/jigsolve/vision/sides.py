@@ -121,5 +121,6 @@ def front_view_sides(piece) -> list:
     for s in reversed(piece.sides):
         pts = None if s.points is None else (s.points * np.array([-1.0, 1.0]))[::-1]
         out.append(Side(s.kind, points=pts, arclength=s.arclength,
-                        colours=None if s.colours is None else s.colours[::-1]))
+                        colours=None if s.colours is None else s.colours[::-1],
+                        strip=None if s.strip is None else s.strip[::-1]))
     return out
