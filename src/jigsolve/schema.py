@@ -92,10 +92,10 @@ class PieceDoc(_Model):
                 if p is not None and c is not None and len(p) != len(c):
                     raise ValueError(f"side_colours[{k}]: {len(c)} colours for {len(p)} side points")
         if self.side_points is not None and self.side_strips is not None:
-            for k, (p, c) in enumerate(zip(self.side_points, self.side_strips)):
-                if p is not None and c is not None and len(p) != len(c):
-                    raise ValueError(f"side_strips[{k}]: {len(c)} strip samples for {len(p)} side points")
-                if c is not None and len({len(x) for x in c}) > 1:
+            for k, (p, st) in enumerate(zip(self.side_points, self.side_strips)):
+                if p is not None and st is not None and len(p) != len(st):
+                    raise ValueError(f"side_strips[{k}]: {len(st)} strip samples for {len(p)} side points")
+                if st is not None and len({len(x) for x in st}) > 1:
                     raise ValueError(f"side_strips[{k}]: the samples hold different numbers of depths")
         return self
 
