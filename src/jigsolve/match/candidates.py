@@ -22,7 +22,7 @@ import numpy as np
 from ..config import check_numbers
 from ..extras import require
 from ..model import Piece
-from .picture import (PictureConfig, colour_distance, evident_matings, gradient_compatibility,
+from .picture import (PictureConfig, colour_distance, evident_matings, gradient_compatibility, mutual_fraction,
                       pair_colour_distance, picture_informative, table_colours, table_strips)
 from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
@@ -344,11 +344,23 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     if not (s_unit > 0 and c_unit > 0):
         return without(reason="no spread in the scores to weigh the cue by", **info)
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
-    w = pc.weight * s_unit / c_unit
+    step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
+    w = pc.weight * step * s_unit / c_unit
     combined = [(start, sc + w * c, d, r) for c, (start, sc, d, r) in zip(colour, results)]
     return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
                    {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
-                    "weight": pc.weight})
+                    "weight": pc.weight * step})
+
+
+def _weight_step(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig) -> tuple[float, dict]:
+    """The step of ``pc.weight_steps`` the picture's weight ``w`` is multiplied by: the first, unless another
+    gives the combined scores ``pc.step_gain`` more mutual best matings; also each step's fraction."""
+    frac = {s: mutual_fraction([sc + s * w * c for c, (_, sc, _, _) in zip(colour, results)])
+            for s in pc.weight_steps}
+    first = pc.weight_steps[0]
+    best = max(frac, key=lambda s: (frac[s], -s))
+    step = best if frac[best] >= frac[first] + pc.step_gain else first
+    return step, {f"{s:g}": round(f, 4) for s, f in frac.items()}
 
 
 def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndarray, results: list,

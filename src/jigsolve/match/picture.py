@@ -50,6 +50,10 @@ class PictureConfig:
     gradient: bool = True               # add the seam's gradient compatibility (needs Side.strip)
     gradient_eps: float = 10.0          # added to each gradient covariance's diagonal, Lab units squared
     strip_depths_px: tuple[float, ...] = (4.0, 8.0, 16.0)   # the depths of Side.strip (as the vision's), px
+    # the weight is raised to weight x one of weight_steps when the combined scores then have more mutual
+    # best matings, by at least step_gain of the sides (shapes that tell little, as a template cut's)
+    weight_steps: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0)
+    step_gain: float = 0.03
 
     def __post_init__(self) -> None:
         if self.mode not in PICTURE_MODES:
@@ -60,6 +64,8 @@ class PictureConfig:
             raise ValueError(f"picture trim must be in [0, 0.5), got {self.trim}")
         if not 0 < self.evident_fraction <= 1:
             raise ValueError(f"picture evident_fraction must be in (0, 1], got {self.evident_fraction}")
+        if not self.weight_steps or min(self.weight_steps) <= 0:
+            raise ValueError(f"picture weight_steps must be positive numbers, got {self.weight_steps}")
         if not self.gradient_eps > 0:
             raise ValueError(f"picture gradient_eps must be positive, got {self.gradient_eps}")
 
@@ -192,6 +198,17 @@ def evident_matings(chunks: list[np.ndarray], ratio: float) -> int:
     mutual = (col[row] == rows) & np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
     sure = (r2[:, 0] < ratio * r2[:, 1]) & (c2[0, row] < ratio * c2[1, row])
     return int((mutual & sure).sum())
+
+
+def mutual_fraction(chunks: list[np.ndarray]) -> float:
+    """The fraction of tabs (rows) whose best blank has them as its best, over the smaller side count;
+    ``chunks`` are row blocks of one score, inf where a pair cannot mate."""
+    d = np.vstack(chunks) if chunks else np.zeros((0, 0))
+    if d.size == 0:
+        return 0.0
+    row, col = np.argmin(d, axis=1), np.argmin(d, axis=0)
+    ok = np.isfinite(d[np.arange(len(d)), row])
+    return float(((col[row] == np.arange(len(d))) & ok).sum() / min(d.shape))
 
 
 def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
