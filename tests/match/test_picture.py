@@ -156,3 +156,27 @@ def PairCost_fraction(pieces, cand) -> float:
     from jigsolve.assemble.sides import PairCost
 
     return PairCost(pieces, cand).mutual_fraction
+
+
+def test_the_picture_weight_is_raised_only_when_it_mates_more_sides():
+    from jigsolve.match.candidates import _weight_step
+    from jigsolve.match.picture import mutual_fraction
+
+    rng = np.random.default_rng(5)
+    n = 30
+    noise_shape = rng.uniform(0.0, 3.0, (n, n))                  # shapes that tell nothing
+    colour = rng.uniform(0.6, 1.4, (n, n))
+    colour[np.arange(n), rng.permutation(n)] = 0.2               # the colours know every mate
+    results = [(0, noise_shape[:15], None, None), (15, noise_shape[15:], None, None)]
+    chunks = [colour[:15], colour[15:]]
+    assert mutual_fraction(chunks) == 1.0
+    step, frac = _weight_step(results, chunks, 1.0, PictureConfig())
+    assert step > 1.0 and frac[f"{step:g}"] > frac["1"] + 0.03
+    # shapes that know every mate: the weight stays
+    good_shape = noise_shape.copy()
+    good_shape[np.arange(n), np.argmin(colour, axis=1)] = 0.01
+    results = [(0, good_shape[:15], None, None), (15, good_shape[15:], None, None)]
+    assert _weight_step(results, chunks, 1.0, PictureConfig())[0] == 1.0
+    assert _weight_step(results, chunks, 1.0, PictureConfig(weight_steps=(1.0,)))[0] == 1.0
+    with pytest.raises(ValueError, match="weight_steps"):
+        PictureConfig(weight_steps=())
