@@ -83,6 +83,8 @@ class VisionConfig:
     min_contrast: float = 3.0         # pieces standing less than this many times the board's own variation
     #                                   from it cannot be found: the image is named with both numbers
     twins: TwinConfig = field(default_factory=TwinConfig)
+    border_tolerance: float = 0.15    # a blob on the image border is a whole frame piece when its contact with
+    #                                   the border is a frame side's length within this fraction (border_piece)
 
     def __post_init__(self) -> None:
         if not 0 <= self.scale_tolerance <= 1:   # NaN too
@@ -104,6 +106,7 @@ class Blob:
     touches_border: bool
     colours: np.ndarray | None = None   # Lab colour just inside each boundary point (vision.colour)
     strip: np.ndarray | None = None     # (m, depths, 3) Lab colours at each of VisionConfig.strip_depths_px
+    border_runs: dict = field(default_factory=dict)   # image side ('top', ...) -> longest contact with it, px
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -279,10 +282,27 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         if boundary is None:
             cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
-        colours = None if touches else boundary_colours(rgb, boundary, cfg.colour_offsets_px)
-        strip = None if touches or not cfg.strip_depths_px else boundary_strip(rgb, boundary, cfg.strip_depths_px)
-        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip))
+        colours = boundary_colours(rgb, boundary, cfg.colour_offsets_px)
+        strip = boundary_strip(rgb, boundary, cfg.strip_depths_px) if cfg.strip_depths_px else None
+        runs = border_runs(seg.labels, lab, (y0, y1, x0, x1)) if touches else {}
+        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs))
     return blobs
+
+
+def border_runs(labels: np.ndarray, lab: int, box: tuple[int, int, int, int]) -> dict:
+    """The longest run of label ``lab`` along each image side its bounding ``box`` (y0, y1, x0, x1) reaches, px."""
+    h, w = labels.shape
+    y0, y1, x0, x1 = box
+    lines = {"top": (y0 == 0, lambda: labels[0, x0:x1]), "bottom": (y1 == h, lambda: labels[h - 1, x0:x1]),
+             "left": (x0 == 0, lambda: labels[y0:y1, 0]), "right": (x1 == w, lambda: labels[y0:y1, w - 1])}
+    return {side: _longest_run(line() == lab) for side, (reached, line) in lines.items() if reached}
+
+
+def _longest_run(line: np.ndarray) -> float:
+    """The longest run of True in a 1-D boolean array."""
+    edges = np.diff(np.r_[0, line.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return float((ends - starts).max()) if len(starts) else 0.0
 
 
 def smooth_boundary(points: np.ndarray, cfg: VisionConfig) -> np.ndarray:
@@ -562,20 +582,76 @@ def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tu
     typical = float(np.median(inside)) if inside else 0.0
     pieces: list[Piece] = []
     rejected: list[dict] = []
+    on_border = []
     for k, blob in enumerate(blobs):
-        reason = _blob_reason(blob, typical, cfg)
-        if reason is None:
+        reason = None if blob.touches_border else _blob_reason(blob, typical, cfg)
+        if blob.touches_border:
+            on_border.append(blob)
+        elif reason is None:
             try:
                 pieces.append(piece_from_blob(blob, len(pieces), cfg))
             except ValueError as e:
                 reason = str(e)
         if reason is not None:
-            cx, cy = blob.centroid if blob.boundary is not None and len(blob.boundary) > 2 else (np.nan, np.nan)
-            rejected.append({"source": blob.source, "centroid": [round(cx, 2), round(cy, 2)], "reason": reason,
-                             "area": round(blob.area, 1)})
+            rejected.append(_rejection(blob, reason))
         if progress:
             progress("pieces", k + 1, len(blobs))
+    chords = [np.linalg.norm(np.roll(p.corners, -1, axis=0) - p.corners, axis=1) for p in pieces]
+    side = float(np.median(np.concatenate(chords))) if chords else 0.0
+    for blob in on_border:   # judged against the whole pieces: the length of a side, corner to corner
+        piece, reason = border_piece(blob, len(pieces), typical, side, cfg)
+        if piece is not None:
+            pieces.append(piece)
+        else:
+            rejected.append(_rejection(blob, reason))
     return pieces, rejected, typical
+
+
+def _rejection(blob: Blob, reason: str) -> dict:
+    cx, cy = blob.centroid if blob.boundary is not None and len(blob.boundary) > 2 else (np.nan, np.nan)
+    return {"source": blob.source, "centroid": [round(cx, 2), round(cy, 2)], "reason": reason,
+            "area": round(blob.area, 1)}
+
+
+def border_piece(blob: Blob, pid: int, typical: float, side_length: float,
+                 cfg: VisionConfig) -> tuple[Piece | None, str]:
+    """A blob that reaches the image border kept as a whole piece, or the reason it is cut off.
+
+    In a tight crop a frame piece's straight side can lie along the border.  It is whole when along each
+    image side it reaches it runs for a side's length (``side_length``, corner to corner, the median over
+    the whole pieces, within ``cfg.border_tolerance``), its area is a piece's, and the piece found has a
+    straight side on that border line, corner to corner, and no side of another length.
+    """
+    cut = "cut off by the image border"
+    if not side_length or len(blob.border_runs) > 2:
+        return None, cut
+    if any(abs(run - side_length) > cfg.border_tolerance * side_length for run in blob.border_runs.values()):
+        return None, cut
+    if _blob_reason(replace(blob, touches_border=False), typical, cfg) is not None:
+        return None, cut
+    try:
+        piece = piece_from_blob(blob, pid, cfg)
+    except ValueError:
+        return None, cut
+    chords = np.linalg.norm(np.roll(piece.corners, -1, axis=0) - piece.corners, axis=1)
+    if np.any(np.abs(chords - side_length) > cfg.border_tolerance * side_length):
+        return None, cut   # a piece cut short across its body: the sides that meet the border are short
+    if all(_flat_on_border(piece, side, blob.boundary, side_length) for side in blob.border_runs):
+        return piece, ""
+    return None, cut
+
+
+def _flat_on_border(piece: Piece, image_side: str, boundary: np.ndarray, side_length: float) -> bool:
+    """Whether one of the piece's straight sides runs along ``image_side``: both its corners on that line."""
+    axis = 1 if image_side in ("top", "bottom") else 0
+    line = boundary[:, axis].min() if image_side in ("top", "left") else boundary[:, axis].max()
+    tol = 2.0 + 0.03 * side_length
+    corners = np.asarray(piece.corners, float)
+    for k, s in enumerate(piece.sides):
+        a, b = corners[k], corners[(k + 1) % 4]
+        if s.kind == "flat" and abs(a[axis] - line) <= tol and abs(b[axis] - line) <= tol:
+            return True
+    return False
 
 
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
