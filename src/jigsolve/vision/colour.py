@@ -51,28 +51,28 @@ def boundary_colours(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[fl
         Depths along the inward normal, px: deep enough to miss the cut's shadow and edge, shallow
         enough to stay in the strip that continues across the mating.
     """
-    b = np.asarray(boundary, float)
-    n = boundary_normals(b)
-    acc = np.zeros((len(b), 3), np.float32)
-    img, origin = _remappable(rgb, b, max(offsets_px, default=0.0))
-    for o in offsets_px:
-        q = (b + o * n).astype(np.float32)
-        acc += _remap_points(img, q - origin)
-    return rgb_to_lab(acc / max(len(offsets_px), 1))
+    return boundary_reading(rgb, boundary, offsets_px, ())[0]
 
 
-def boundary_strip(rgb: np.ndarray, boundary: np.ndarray, depths_px: tuple[float, ...]) -> np.ndarray:
-    """Lab colours (m, len(depths_px), 3) at each of ``depths_px`` inside a closed ``boundary`` (m, 2).
+def boundary_reading(rgb: np.ndarray, boundary: np.ndarray, offsets_px: tuple[float, ...],
+                     strip_depths_px: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray | None]:
+    """The colours of :func:`boundary_colours` and the strip: Lab colours (m, len(strip_depths_px), 3) at
+    each of ``strip_depths_px`` inside the ``boundary`` (None when there are none), each depth read once.
 
-    The strip along the boundary whose colour gradients continue across a mating (Gallagher 2012's
-    compatibility, :func:`jigsolve.match.picture.gradient_compatibility`); each depth read as
-    :func:`boundary_colours` reads one.
+    The strip carries the colour gradients that continue across a mating (Gallagher 2012's compatibility,
+    :func:`jigsolve.match.picture.gradient_compatibility`).
     """
     b = np.asarray(boundary, float)
     n = boundary_normals(b)
-    img, origin = _remappable(rgb, b, max(depths_px, default=0.0))
-    layers = [_remap_points(img, (b + d * n).astype(np.float32) - origin) for d in depths_px]
-    return rgb_to_lab(np.stack(layers, axis=1))
+    depths = sorted(set(offsets_px) | set(strip_depths_px))
+    img, origin = _remappable(rgb, b, max(depths, default=0.0))
+    layer = {d: _remap_points(img, (b + d * n).astype(np.float32) - origin) for d in depths}
+    acc = np.zeros((len(b), 3), np.float32)
+    for o in offsets_px:
+        acc += layer[o]
+    colours = rgb_to_lab(acc / max(len(offsets_px), 1))
+    strip = rgb_to_lab(np.stack([layer[d] for d in strip_depths_px], axis=1)) if strip_depths_px else None
+    return colours, strip
 
 
 REMAP_LIMIT = 32767   # OpenCV's remap takes neither images nor maps longer than this
@@ -106,7 +106,7 @@ def side_colours(boundary: np.ndarray, colours: np.ndarray, side_points: list[np
     """Each side's colour profile (n, 3): the colour of the boundary point nearest each of its samples.
 
     ``boundary`` (m, 2) and ``colours`` (m, 3) or (m, depths, 3): points with known colours, e.g. from
-    :func:`boundary_colours`, or a piece's old side samples; ``side_points`` in the same pixels.
+    :func:`boundary_reading`, or a piece's old side samples; ``side_points`` in the same pixels.
     """
     tree = cKDTree(np.asarray(boundary, float))
     return [np.asarray(colours)[tree.query(np.asarray(p, float))[1]] for p in side_points]

@@ -20,7 +20,7 @@ from scipy.ndimage import find_objects
 
 from ..parallel import process_pool
 from ..model import Piece, Side, Solution
-from .colour import boundary_colours, boundary_strip, side_colours
+from .colour import boundary_reading, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
@@ -282,8 +282,7 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         if boundary is None:
             cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
-        colours = boundary_colours(rgb, boundary, cfg.colour_offsets_px)
-        strip = boundary_strip(rgb, boundary, cfg.strip_depths_px) if cfg.strip_depths_px else None
+        colours, strip = boundary_reading(rgb, boundary, cfg.colour_offsets_px, cfg.strip_depths_px)
         runs = border_runs(seg.labels, lab, (y0, y1, x0, x1)) if touches else {}
         blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs))
     return blobs
