@@ -22,8 +22,8 @@ import numpy as np
 from ..config import check_numbers
 from ..extras import require
 from ..model import Piece
-from .picture import (PictureConfig, colour_distance, evident_matings, gradient_compatibility, mutual_fraction,
-                      pair_colour_distance, picture_informative, table_colours, table_strips)
+from .picture import (PictureConfig, colour_distance, evident_matings, mutual_fraction, pair_colour_distance,
+                      picture_informative, seam_compatibility, seam_gradients, table_colours, table_strips)
 from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
 
@@ -375,10 +375,11 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
     depths = pc.strip_depths_px
     if strips is not None and strips.shape[2] == len(depths) >= 2:
         for j in range(len(depths) - 1):
-            pair = strips[:, :, j: j + 2]
-            terms.append([np.sqrt(np.maximum(gradient_compatibility(
-                pair[tab_ids[s: s + len(sc)]], pair[blank_ids], (depths[j], depths[j + 1]), pc.trim,
-                pc.gradient_eps), 0.0)) for s, sc, _, _ in results])
+            pair, two = strips[:, :, j: j + 2], (depths[j], depths[j + 1])
+            tabs = seam_gradients(pair[tab_ids], two, pc.trim, pc.gradient_eps)
+            blanks = seam_gradients(pair[blank_ids], two, pc.trim, pc.gradient_eps, backwards=True)
+            terms.append([np.sqrt(np.maximum(seam_compatibility(tabs.rows(slice(s, s + len(sc))), blanks), 0.0))
+                          for s, sc, _, _ in results])
     out = [np.zeros_like(c) for c in terms[0]]
     for term in terms:
         unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(term, results)])))

@@ -152,31 +152,55 @@ def gradient_compatibility(tabs: np.ndarray, blanks: np.ndarray, depths: tuple[f
         The mean squared Mahalanobis distance of the seam's step from each side's gradients, both
         ways summed (Lab units squared over the covariance: dimensionless); the blank is read backwards.
     """
-    n = tabs.shape[1]
+    return seam_compatibility(seam_gradients(tabs, depths, trim, eps),
+                              seam_gradients(blanks, depths, trim, eps, backwards=True))
+
+
+@dataclass(frozen=True, eq=False)
+class SeamGradients:
+    """What the MGC needs of each side, once per side: its shallow colours in seam order (a, m, 3) and,
+    from its gradient's mean and covariance, the terms of the quadratic form it weighs a step by."""
+
+    near: np.ndarray     # (a, m, 3)
+    prec: np.ndarray     # (a, 9): the inverse gradient covariance, flattened
+    py: np.ndarray       # (a, m * 3): the inverse covariance times the colour the side predicts beyond the seam
+    pyy: np.ndarray      # (a,): that prediction's own quadratic term
+    xx: np.ndarray       # (a, 9): the sum over samples of near near', flattened
+
+    def rows(self, sl: slice) -> "SeamGradients":
+        return SeamGradients(self.near[sl], self.prec[sl], self.py[sl], self.pyy[sl], self.xx[sl])
+
+
+def seam_gradients(strips: np.ndarray, depths: tuple[float, float], trim: float = 0.1, eps: float = 10.0,
+                   backwards: bool = False) -> SeamGradients:
+    """Each side's part of :func:`gradient_compatibility` (``strips`` (a, n, 2, 3); ``backwards`` for blanks,
+    read in the tab's direction)."""
+    n = strips.shape[1]
     k = int(round(trim * n))
-    factor = 2.0 * depths[0] / (depths[1] - depths[0])
-    t = tabs[:, k: n - k].astype(np.float64)
-    b = blanks[:, ::-1][:, k: n - k].astype(np.float64)
-    return _predicted_step(t, b, factor, eps) + _predicted_step(b, t, factor, eps).T
-
-
-def _predicted_step(sides: np.ndarray, others: np.ndarray, factor: float, eps: float) -> np.ndarray:
-    """One way of the MGC: how far each of ``others``' shallow colours (b, m, 3) lies from each side's
-    shallow colour plus its mean gradient, under that side's gradient covariance (a, b)."""
-    near = sides[:, :, 0]
-    g = (near - sides[:, :, 1]) * factor
+    s = (strips[:, ::-1] if backwards else strips)[:, k: n - k].astype(np.float64)
+    near = s[:, :, 0]
+    g = (near - s[:, :, 1]) * (2.0 * depths[0] / (depths[1] - depths[0]))
     mu = g.mean(axis=1)
     dev = g - mu[:, None]
-    cov = np.einsum("ami,amj->aij", dev, dev) / g.shape[1] + eps * np.eye(3)
-    prec = np.linalg.inv(cov)
+    prec = np.linalg.inv(np.einsum("ami,amj->aij", dev, dev) / g.shape[1] + eps * np.eye(3))
     y = near + mu[:, None]                  # the other side's colour each side predicts, (a, m, 3)
-    x = others[:, :, 0]                     # (b, m, 3)
-    m = x.shape[1]
-    # sum_i (x_i - y_i)' P (x_i - y_i), expanded so that every (a, b) pair costs two matrix products
-    xx = np.einsum("bmi,bmj->bij", x, x).reshape(len(x), 9)
     py = np.einsum("aij,amj->ami", prec, y)
-    quad = prec.reshape(len(prec), 9) @ xx.T - 2.0 * py.reshape(len(y), -1) @ x.reshape(len(x), -1).T
-    return (quad + np.einsum("ami,ami->a", py, y)[:, None]) / m
+    return SeamGradients(near, prec.reshape(len(prec), 9), py.reshape(len(py), -1), np.einsum("ami,ami->a", py, y),
+                         np.einsum("bmi,bmj->bij", near, near).reshape(len(near), 9))
+
+
+def seam_compatibility(tabs: SeamGradients, blanks: SeamGradients) -> np.ndarray:
+    """The MGC (a, b) of :func:`gradient_compatibility` from the sides' :class:`SeamGradients`."""
+    return _predicted_step(tabs, blanks) + _predicted_step(blanks, tabs).T
+
+
+def _predicted_step(sides: SeamGradients, others: SeamGradients) -> np.ndarray:
+    """One way of the MGC: how far each of ``others``' shallow colours lies from each side's shallow colour
+    plus its mean gradient, under that side's gradient covariance (a, b)."""
+    x = others.near
+    # sum_i (x_i - y_i)' P (x_i - y_i), expanded so that every (a, b) pair costs two matrix products
+    quad = sides.prec @ others.xx.T - 2.0 * sides.py @ x.reshape(len(x), -1).T
+    return (quad + sides.pyy[:, None]) / x.shape[1]
 
 
 def evident_matings(chunks: list[np.ndarray], ratio: float) -> int:
