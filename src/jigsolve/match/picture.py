@@ -209,19 +209,21 @@ def evident_matings(chunks: list[np.ndarray], ratio: float) -> int:
 
     ``chunks``: the score's row blocks (tabs by all blanks), inf where a pair cannot mate.
     """
-    if not chunks:
-        return 0
-    d = np.vstack(chunks)
+    d = np.vstack(chunks) if chunks else np.zeros((0, 0))
     if d.shape[0] < 2 or d.shape[1] < 2:
         return 0
-    row = np.argmin(d, axis=1)
-    col = np.argmin(d, axis=0)
+    row, mutual = _mutual_best(d)
     r2 = np.partition(d, 1, axis=1)[:, :2]
     c2 = np.partition(d, 1, axis=0)[:2]
-    rows = np.arange(len(d))
-    mutual = (col[row] == rows) & np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
+    mutual &= np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
     sure = (r2[:, 0] < ratio * r2[:, 1]) & (c2[0, row] < ratio * c2[1, row])
     return int((mutual & sure).sum())
+
+
+def _mutual_best(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's best column and whether that column's best row is the row itself."""
+    row, col = np.argmin(d, axis=1), np.argmin(d, axis=0)
+    return row, col[row] == np.arange(len(d))
 
 
 def mutual_fraction(chunks: list[np.ndarray]) -> float:
@@ -230,9 +232,8 @@ def mutual_fraction(chunks: list[np.ndarray]) -> float:
     d = np.vstack(chunks) if chunks else np.zeros((0, 0))
     if d.size == 0:
         return 0.0
-    row, col = np.argmin(d, axis=1), np.argmin(d, axis=0)
-    ok = np.isfinite(d[np.arange(len(d)), row])
-    return float(((col[row] == np.arange(len(d))) & ok).sum() / min(d.shape))
+    row, mutual = _mutual_best(d)
+    return float((mutual & np.isfinite(d[np.arange(len(d)), row])).sum() / min(d.shape))
 
 
 def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
