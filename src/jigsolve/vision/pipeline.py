@@ -564,9 +564,7 @@ def segment_scans(sources: list[str], cfg: VisionConfig, progress=None, workers:
 
 
 def _blob_reason(blob: Blob, typical: float, cfg: VisionConfig) -> str | None:
-    """Why a blob is no piece (cut off, too small, too large), or None."""
-    if blob.touches_border:
-        return "cut off by the image border"
+    """Why a blob's area is no piece's (too small, too large), or None."""
     if blob.area < cfg.min_area_ratio * typical:
         return f"too small for a piece ({blob.area / typical:.2f} of the typical piece area)"
     if blob.area > cfg.max_area_ratio * typical:
@@ -583,16 +581,17 @@ def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tu
     rejected: list[dict] = []
     on_border = []
     for k, blob in enumerate(blobs):
-        reason = None if blob.touches_border else _blob_reason(blob, typical, cfg)
         if blob.touches_border:
             on_border.append(blob)
-        elif reason is None:
-            try:
-                pieces.append(piece_from_blob(blob, len(pieces), cfg))
-            except ValueError as e:
-                reason = str(e)
-        if reason is not None:
-            rejected.append(_rejection(blob, reason))
+        else:
+            reason = _blob_reason(blob, typical, cfg)
+            if reason is None:
+                try:
+                    pieces.append(piece_from_blob(blob, len(pieces), cfg))
+                except ValueError as e:
+                    reason = str(e)
+            if reason is not None:
+                rejected.append(_rejection(blob, reason))
         if progress:
             progress("pieces", k + 1, len(blobs))
     chords = [np.linalg.norm(np.roll(p.corners, -1, axis=0) - p.corners, axis=1) for p in pieces]
@@ -626,7 +625,7 @@ def border_piece(blob: Blob, pid: int, typical: float, side_length: float,
         return None, cut
     if any(abs(run - side_length) > cfg.border_tolerance * side_length for run in blob.border_runs.values()):
         return None, cut
-    if _blob_reason(replace(blob, touches_border=False), typical, cfg) is not None:
+    if _blob_reason(blob, typical, cfg) is not None:
         return None, cut
     try:
         piece = piece_from_blob(blob, pid, cfg)
