@@ -144,13 +144,14 @@ class Cut:
             bad = [(r, c) for r in range(R) for c in range(C) if not self.piece_polygon(r, c).is_valid]
             if not bad:
                 break
-            if cfg.template:
+            if cfg.template:   # one shape for all: draw it again
                 self._draw_sides(rng)
-            for r, c in [] if cfg.template else bad:
-                for key, store in (((r, c), self.h_tabs), ((r + 1, c), self.h_tabs),
-                                   ((r, c), self.v_tabs), ((r, c + 1), self.v_tabs)):
-                    if key in store:
-                        store[key] = draw_tab(rng, cfg)
+            else:
+                for r, c in bad:
+                    for key, store in (((r, c), self.h_tabs), ((r + 1, c), self.h_tabs),
+                                       ((r, c), self.v_tabs), ((r, c + 1), self.v_tabs)):
+                        if key in store:
+                            store[key] = draw_tab(rng, cfg)
             self._edge_cache.clear()
         else:
             raise RuntimeError("could not draw a valid cut; loosen the tab parameters")
