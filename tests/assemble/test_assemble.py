@@ -435,3 +435,25 @@ def test_the_last_free_cell_is_checked_like_any_other(tmp_path):
     # the true piece in its cell is no doubt
     right = assemble(pa, AssemblyConfig(rows=4, cols=5))
     assert right.complete and right.solution.stats["assembly"]["doubtful"] == []
+
+
+def test_a_complete_grid_with_dear_matings_is_doubtful(tmp_path):
+    """Exit 0 only when believable: a grid with two pieces swapped shows dear matings, the right one none, and
+    a grid whose matings are dear beyond the share is not complete, with the matings listed."""
+    from jigsolve.assemble.sides import PairCost
+    from jigsolve.assemble.solve import dear_matings
+    from jigsolve.match import all_pairs
+
+    _, pa = _written(tmp_path / "a", CutConfig(4, 6), 24, seed=6)
+    right = assemble(pa, AssemblyConfig())
+    assert right.complete and right.solution.stats["assembly"]["dear_matings"] == []
+    cost = PairCost(pa, all_pairs(pa))
+    inner = [cell for cell, (pid, _) in right.cells.items() if 0 < cell[0] < 3 and 0 < cell[1] < 5]
+    swapped = dict(right.cells)
+    swapped[inner[0]], swapped[inner[-1]] = right.cells[inner[-1]], right.cells[inner[0]]
+    dear = dear_matings(swapped, cost, 3.0)
+    assert len(dear) >= 2 and dear == sorted(dear, key=lambda d: -d["ratio"]) and dear[0]["ratio"] > 3.0
+    assert dear_matings(right.cells, cost, 3.0) == []
+    strict = assemble(pa, AssemblyConfig(doubt=0.5))       # every mating "dear": the grid is doubtful
+    assert not strict.complete and len(strict.solution.stats["assembly"]["dear_matings"]) > 2
+    assert any("doubtful" in m and "placed matings cost over 0.5" in m for m in strict.messages), strict.messages

@@ -13,7 +13,7 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .clusters import ClusterConfig, cluster_cells, grow_clusters
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .interior import (BeamConfig, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost,
+from .interior import (BeamConfig, adjacent_matings, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost,
                        placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
 from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
@@ -40,6 +40,9 @@ class AssemblyConfig:
     doubt : float
         A piece put in the last free cell by elimination whose dearest mating costs over this many median best
         scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``.
+    doubt_share : float
+        A whole grid is doubtful too when more of its matings than this share (and more than one) cost over
+        ``doubt`` median best scores: not complete (exit 1), the matings listed under ``dear_matings``.
     frame_free : {'auto', 'on', 'off'}
         Assemble without a frame, as clusters grown from the surest matings (:mod:`.clusters`): 'auto' when
         no frame can be built (fragments, part of a box), 'on' always, 'off' never.
@@ -59,6 +62,7 @@ class AssemblyConfig:
     ambiguous_below: float = 0.95
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
     doubt: float = 3.0
+    doubt_share: float = 0.01
     frame_free: str = "auto"
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
 
@@ -66,7 +70,7 @@ class AssemblyConfig:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, positive=("ambiguous_below", "doubt"))
+        check_numbers(self, positive=("ambiguous_below", "doubt", "doubt_share"))
         for name in ("rows", "cols"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
@@ -399,6 +403,17 @@ def elimination_stage(st: AssemblyState) -> None:
             st.unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
 
 
+def dear_matings(cells: dict, cost: PairCost, doubt: float) -> list[dict]:
+    """The placed matings that can mate but cost over ``doubt`` times the median best score, dearest first:
+    each side (piece, side) and the ratio."""
+    out = []
+    for a, b, _ in adjacent_matings(cells):
+        c = cost(a, b)
+        if doubt * cost.median_best < c < BIG:
+            out.append({"a": list(a), "b": list(b), "ratio": round(c / cost.median_best, 2)})
+    return sorted(out, key=lambda d: -d["ratio"])
+
+
 def finish_stage(st: AssemblyState) -> Assembly:
     """Poses fitted to the cells, the checks (empty cells, impossible matings) and the solution."""
     R, C, cells, cost, frame = st.rows, st.cols, st.cells, st.cost, st.frame
@@ -414,7 +429,13 @@ def finish_stage(st: AssemblyState) -> Assembly:
     if impossible:
         st.messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a "
                            "flat side inside): the solution is wrong there")
-    complete = not st.unplaced and not empty and not impossible and not st.doubtful
+    dear = dear_matings(cells, cost, st.cfg.doubt)
+    believable = len(dear) <= max(1, st.cfg.doubt_share * sum(1 for _ in adjacent_matings(cells)))
+    if not believable:
+        pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
+        st.messages.append(f"{len(dear)} placed matings cost over {st.cfg.doubt:g} times a typical one (pieces "
+                           f"{pairs}): the solution is doubtful there")
+    complete = not st.unplaced and not empty and not impossible and not st.doubtful and believable
     cand = st.cand
     info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact if frame else None,
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
@@ -422,7 +443,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
-            "breakpoints_repaired": st.repaired, "doubtful": st.doubtful,
+            "breakpoints_repaired": st.repaired, "doubtful": st.doubtful, "dear_matings": dear,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "either_kind_sides": int(cand.table.either.sum()),
             "timings": {k: round(v, 3) for k, v in st.timings.items()}}
