@@ -28,6 +28,11 @@ def owl_scan(shared_data):
     return str(shared_data / "owl-300" / "01.jpg")
 
 
+def _area(outline):
+    x, y = outline[:, 0], outline[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))))
+
+
 def _fragments(res):
     return [r for r in res.solution.rejected if r["reason"].startswith("too small")]
 
@@ -162,3 +167,29 @@ def test_synthetic_fronts_and_backs_pair_piece_by_piece(tmp_path):
         front = by_id[int(r["reason"].split()[4])]
         assert cell_of(tmp_path / "back", r["source"], r["centroid"]) == \
             cell_of(tmp_path / "front", front.source, front.centroid)
+
+
+
+
+@pytest.fixture(scope="module")
+def pink_scan(shared_data):
+    # pokemon-pink puzzle3_03.jpg: an edge piece whose tab carries a pink berry on the pink board; the
+    # threshold (Otsu's over the whole scan) cut the berry off, and its sides came out tab, tab, tab, flat
+    return str(shared_data / "pokemon-pink" / "puzzle3_03.jpg")
+
+
+def _berry_piece(res):
+    return _centre_piece(res, 1453, 1873)
+
+
+def test_print_in_the_board_colour_stays_in_the_piece(pink_scan):
+    res = extract_pieces([pink_scan])
+    assert len(res.solution.pieces) == 20
+    assert sorted(s.kind for s in _berry_piece(res).sides) == ["blank", "flat", "tab", "tab"]
+
+
+def test_without_the_faint_print_cue_the_outline_bites_in(pink_scan):
+    on = _berry_piece(extract_pieces([pink_scan]))
+    off = _berry_piece(extract_pieces([pink_scan], VisionConfig(segment=SegmentConfig(faint_noise=0.0))))
+    assert sorted(s.kind for s in off.sides) == ["flat", "tab", "tab", "tab"]
+    assert _area(off.outline) < 0.9 * _area(on.outline)   # the berry, about a sixth of the piece

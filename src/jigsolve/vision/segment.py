@@ -38,6 +38,11 @@ class SegmentConfig:
     tint_noise: float = 1.5            # ... and this many times the board's own variation (99.9th percentile),
     tint_erode: int = 2                # ... less this many px at its rim (the blur of the cut); used only where
     #                                    white print is within the low threshold of the board's colour
+    faint_noise: float = 3.0           # print in the board's colour: below the low threshold, but this many times
+    #                                    the board's own variation from it (lighter or of another hue), joins a
+    #                                    piece where it is a thick region beside it; 0: never
+    faint_width: int = 3               # ... at least this thick (an opening's radius, px): the cut's blur is thinner
+    faint_area: float = 0.4            # ... and at most this fraction of the median blob's area
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
@@ -184,7 +189,8 @@ def hysteresis_mask(image: np.ndarray, low: float, high: float) -> np.ndarray:
     -------
     ndarray (h, w) of bool
     """
-    n, labels = cv2.connectedComponents((image > low).astype(np.uint8), connectivity=4)
+    n, found = cv2.connectedComponents((image > low).astype(np.uint8), connectivity=4)
+    labels = np.asarray(found, np.int32)   # OpenCV's stubs type it as Mat, of any number
     keep = np.bincount(labels[image > high], minlength=n) > 0
     keep[0] = False
     return keep[labels]
@@ -235,12 +241,94 @@ def tinted_mask(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, threshold:
     """
     lift = colour_distance(lab, field, darker=False)
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.tint_erode + 1,) * 2)
-    # the board's own variation, away from the pieces and their blur
-    far = cv2.erode((dist < 0.25 * threshold).astype(np.uint8), k, iterations=4).astype(bool)
-    noise = float(np.percentile(lift[far], 99.9)) if far.any() else 0.0
+    noise = board_noise(lift, dist, threshold, cfg.tint_erode)
     mask = hysteresis_mask(lift, max(cfg.tint_floor, cfg.tint_noise * noise), threshold)
     del lift
     return cv2.erode(mask.astype(np.uint8), k).astype(bool)
+
+
+def board_noise(lift: np.ndarray, dist: np.ndarray, threshold: float, erode: int) -> float:
+    """The board's own variation, away from the pieces and their blur.
+
+    Parameters
+    ----------
+    lift : ndarray (h, w)
+        The colour distance to the board, lighter or of another hue only (:func:`colour_distance`, darker False).
+    dist : ndarray (h, w)
+        The colour distance to the board.
+    threshold : float
+        The Otsu threshold on ``dist``: the board is taken where ``dist`` is under a quarter of it.
+    erode : int
+        ... eroded 4 times by a disc of this radius (px), off the pieces' blur.
+
+    Returns
+    -------
+    float
+        The 99.9th percentile of ``lift`` there (CIELAB units); 0 without such pixels.
+    """
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * erode + 1,) * 2)
+    far = cv2.erode((dist < 0.25 * threshold).astype(np.uint8), k, iterations=4).astype(bool)
+    return float(np.percentile(lift[far], 99.9)) if far.any() else 0.0
+
+
+def faint_print(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, mask: np.ndarray, threshold: float,
+                low: float, cfg: SegmentConfig) -> np.ndarray:
+    """Print in the board's colour that bites into a piece: the regions to add to ``mask``.
+
+    Pink print on a pink board, or pale print on a pale one, lies below the
+    hysteresis' low threshold, and the outline cuts into the piece there.  Yet
+    it stands from the board by several times the board's own variation.  Such
+    pixels (lighter than the board or of another hue: a shadow is darker, of
+    the same hue) are kept where they form a region at least
+    ``cfg.faint_width`` px thick (the blur along every cut is thinner), beside
+    exactly one blob and smaller than ``cfg.faint_area`` of a blob.
+
+    Parameters
+    ----------
+    lab, field : ndarray (h, w, 3)
+        The scan and the board's colour field, CIELAB.
+    dist : ndarray (h, w)
+        The colour distance to ``field``.
+    mask : ndarray (h, w) of bool
+        The pieces found by the thresholds.
+    threshold, low : float
+        The Otsu threshold and the hysteresis' low one.
+    cfg : SegmentConfig
+
+    Returns
+    -------
+    ndarray (h, w) of bool
+        The pixels to add (none when the board's variation leaves no room under ``low``).
+    """
+    add = np.zeros(mask.shape, bool)
+    if cfg.faint_noise <= 0:
+        return add
+    lift = colour_distance(lab, field, darker=False)
+    level = max(cfg.tint_floor, cfg.faint_noise * board_noise(lift, dist, threshold, cfg.tint_erode))
+    if level >= low:
+        return add
+    faint = (lift > level) & ~mask
+    del lift
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.faint_width + 1,) * 2)
+    thick = cv2.morphologyEx(faint.astype(np.uint8), cv2.MORPH_OPEN, k)
+    n, cc, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
+    if n <= 1:
+        return add
+    m, blobs, blob_stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    areas = blob_stats[1:, cv2.CC_STAT_AREA]
+    big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
+    limit = cfg.faint_area * (float(np.median(big)) if len(big) else 0.0)
+    for i in range(1, n):
+        if stats[i, cv2.CC_STAT_AREA] > limit:
+            continue
+        x, y, w, h = stats[i, :4]
+        sl = (slice(max(0, y - cfg.faint_width - 2), y + h + cfg.faint_width + 2),
+              slice(max(0, x - cfg.faint_width - 2), x + w + cfg.faint_width + 2))
+        grown = cv2.dilate((cc[sl] == i).astype(np.uint8), k).astype(bool)
+        if len(np.unique(blobs[sl][grown & mask[sl]])) != 1:
+            continue
+        add[sl] |= grown & (faint[sl] | (cc[sl] == i))
+    return add
 
 
 def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
@@ -264,7 +352,8 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     # The holes: background (4-connected, as scipy's binary_fill_holes) that does not reach the image's edge;
     # by OpenCV's connected components, about 4 times faster than the fill on a scan.  Each hole is one
     # component of the background, so its area comes from the same labelling.
-    n, outside, hole_stats, _ = cv2.connectedComponentsWithStats((~mask).astype(np.uint8), connectivity=4)
+    n, found, hole_stats, _ = cv2.connectedComponentsWithStats((~mask).astype(np.uint8), connectivity=4)
+    outside = np.asarray(found, np.int32)   # OpenCV's stubs type it as Mat, of any number
     reaches = np.zeros(n, bool)
     reaches[np.unique(np.r_[outside[0], outside[-1], outside[:, 0], outside[:, -1]])] = True
     reaches[0] = True   # label 0 is the mask itself
@@ -395,6 +484,7 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     mask = hysteresis_mask(dist, cfg.low_fraction * t, t)
     if cfg.tint_floor > 0 and white_hides(bg, cfg.low_fraction * t):
         mask |= tinted_mask(lab, field, dist, t, cfg)
+    mask |= faint_print(lab, field, dist, mask, t, cfg.low_fraction * t, cfg)
     del field
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
     if cfg.open_radius > 0:
