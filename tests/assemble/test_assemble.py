@@ -457,3 +457,27 @@ def test_a_complete_grid_with_dear_matings_is_doubtful(tmp_path):
     strict = assemble(pa, AssemblyConfig(doubt=0.5))       # every mating "dear": the grid is doubtful
     assert not strict.complete and len(strict.solution.stats["assembly"]["dear_matings"]) > 2
     assert any("doubtful" in m and "placed matings cost over 0.5" in m for m in strict.messages), strict.messages
+
+
+def test_every_mating_carries_its_margin_and_loops(tmp_path):
+    """solution.json says how sure each mating is: a right grid's matings are each side's best with every loop
+    closed; two interior pieces swapped leave matings whose margin is under 1 or whose loops stay open."""
+    from jigsolve.assemble.confidence import puzzle_confidence
+    from jigsolve.assemble.sides import PairCost
+    from jigsolve.match import all_pairs
+
+    _, pa = _written(tmp_path / "a", CutConfig(4, 6), 24, seed=6)
+    right = assemble(pa, AssemblyConfig())
+    conf = right.solution.stats["assembly"]["confidence"]
+    assert len(conf) == 1 and conf[0]["count"] == 3 * 6 + 4 * 5 == len(conf[0]["matings"])
+    assert conf[0]["sure"] == 1.0 and conf[0]["loops_closed"] == [15, 15] and conf[0]["dear"] == 0
+    assert all(m["margin"] is None or m["margin"] > 1.0 for m in conf[0]["matings"])
+    cost = PairCost(pa, all_pairs(pa))
+    inner = [cell for cell in right.cells if 0 < cell[0] < 3 and 0 < cell[1] < 5]
+    swapped = dict(right.cells)
+    swapped[inner[0]], swapped[inner[-1]] = right.cells[inner[-1]], right.cells[inner[0]]
+    wrong = puzzle_confidence(swapped, cost, all_pairs(pa))
+    assert wrong["sure"] < 1.0 and wrong["loops_closed"][0] < 15
+    moved = {swapped[inner[0]][0], swapped[inner[-1]][0]}
+    unsure = [m for m in wrong["matings"] if m["margin"] is None or m["margin"] < 1.0]
+    assert unsure and all(m["a"][0] in moved or m["b"][0] in moved for m in unsure)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from jigsolve.assemble import AssemblyConfig, assemble
-from jigsolve.assemble.clusters import ClusterConfig, _border, _join_borders, _rotate, cluster_cells, Cluster
+from jigsolve.assemble.clusters import ClusterConfig, _border, _join_borders, rotate_cell, cluster_cells, Cluster
 from jigsolve.assemble.sides import LEFT, TOP
 from jigsolve.model import Placement, PuzzleSolution, Solution
 from jigsolve.score import score, score_by_cells, score_fragments
@@ -82,7 +82,7 @@ def test_cells_turn_with_the_orientations():
     assert cluster_cells(cl) == {(0, 0): (1, 0), (0, 1): (2, 0)}
     # a quarter turn: the row becomes a column, and every orientation advances by one
     assert cluster_cells(cl, 1) == {(0, 0): (1, 1), (1, 0): (2, 1)}
-    assert _rotate(*_rotate(2, 5, 1), 3) == (2, 5)
+    assert rotate_cell(*rotate_cell(2, 5, 1), 3) == (2, 5)
 
 
 def test_score_by_cells_counts_wrong_and_found():

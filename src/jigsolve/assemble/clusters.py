@@ -61,7 +61,7 @@ def _ext(direction: int, r: int, c: int) -> int:
     return (-c, r, c, -r)[direction]
 
 
-def _rotate(r: int, c: int, k: int) -> tuple[int, int]:
+def rotate_cell(r: int, c: int, k: int) -> tuple[int, int]:
     """Cell (r, c) turned ``k`` quarter turns, as the pieces' orientations advance by ``k``."""
     for _ in range(k % 4):
         r, c = c, -r
@@ -133,11 +133,11 @@ def _try_join(A: Cluster, B: Cluster, a: tuple[int, int], b: tuple[int, int], co
     dr, dc = STEP[d]
     oq = (t - OPPOSITE[d]) % 4
     k = (oq - B.where[q][2]) % 4
-    qr, qc = _rotate(B.where[q][0], B.where[q][1], k)
+    qr, qc = rotate_cell(B.where[q][0], B.where[q][1], k)
     sr, sc = rp + dr - qr, cp + dc - qc
     placed = []
     for pid, (r, c, o) in B.where.items():
-        r2, c2 = _rotate(r, c, k)
+        r2, c2 = rotate_cell(r, c, k)
         cell = (r2 + sr, c2 + sc)
         if cell in A.cells:
             return None
@@ -275,7 +275,7 @@ def cluster_cells(cluster: Cluster, turn: int = 0) -> dict[tuple[int, int], tupl
     dict
         (row, col) -> (piece, orientation).
     """
-    turned = {pid: (*_rotate(r, c, turn), (o + turn) % 4) for pid, (r, c, o) in cluster.where.items()}
+    turned = {pid: (*rotate_cell(r, c, turn), (o + turn) % 4) for pid, (r, c, o) in cluster.where.items()}
     r0 = min(r for r, _, _ in turned.values())
     c0 = min(c for _, c, _ in turned.values())
     return {(r - r0, c - c0): (pid, o) for pid, (r, c, o) in sorted(turned.items())}

@@ -39,6 +39,8 @@ class BeamConfig:
     empty_penalty: float = 4.0  # cost of an adjacency with an empty cell, in median best scores
     loop_weight: float = 1.5    # weight of the loop-closure error of each closed 2 x 2 block; 0: off
     loop_cap: float = 3.0       # a block's error counts at most this many empty adjacencies
+    any_side: bool = False      # candidates from every placed neighbour's mates, not only the left and upper
+    #                             one's (for filling orders that are not row by row)
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("kbest", "per_side", "per_side_min"))
@@ -190,6 +192,28 @@ def mates_of(cand: Candidates, index: dict, piece_side: tuple[int, int], k: int,
     return [(int(t.piece[j]), int(t.side[j])) for j, _ in found]
 
 
+def constrained_order(fixed: set, cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """``cells`` in the order that fills, each time, the cell with the most neighbours already decided (fixed
+    or filled before it; ties row by row): a beam filling around placed pieces meets them early.
+
+    Parameters
+    ----------
+    fixed : set of (row, col)
+    cells : list of (row, col)
+
+    Returns
+    -------
+    list of (row, col)
+    """
+    decided, left, order = set(fixed), set(cells), []
+    while left:
+        cell = min(left, key=lambda x: (-sum((x[0] + dr, x[1] + dc) in decided for dr, dc in STEP.values()), x))
+        order.append(cell)
+        decided.add(cell)
+        left.remove(cell)
+    return order
+
+
 def fill_interior(frame_cells: dict[tuple[int, int], tuple[int, int]], interior: list[int], rows: int, cols: int,
                   cost: PairCost, cand: Candidates, cfg: BeamConfig = BeamConfig(), progress=None
                   ) -> tuple[dict[tuple[int, int], tuple[int, int]], float]:
@@ -279,7 +303,7 @@ def _candidates(sx: _Search, st: _State, around, ok) -> list[tuple[int, int]]:
     seen = set()
     cands = []
     for direction, facing_side in around:
-        if direction not in (LEFT, TOP):
+        if direction not in (LEFT, TOP) and not sx.cfg.any_side:
             continue
         for pid, side in sx.mates(facing_side):
             o = (side - direction) % 4  # that side must face the neighbour

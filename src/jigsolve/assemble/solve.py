@@ -11,10 +11,11 @@ from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
-from .clusters import ClusterConfig, cluster_cells, grow_clusters
+from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
+from .confidence import puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .interior import (BeamConfig, adjacent_matings, beam_fill, count_big, fill_interior, grid_cost, neighbour_cost,
-                       placed_neighbours, repair_by_swaps, total_cost)
+from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
+                       neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
 from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
 
@@ -48,6 +49,15 @@ class AssemblyConfig:
         no frame can be built (fragments, part of a box), 'on' always, 'off' never.
     clusters : ClusterConfig
         When the frame-free assembly joins two clusters.
+    seeded : bool
+        Also fill the interior around the clusters grown from the surest matings, laid into the grid where their
+        frame pieces sit in the frame, and keep the cheaper grid: a beam that fills row by row from the frame
+        can go wrong early and never recover, the clusters hold what the matings are sure of.
+    seed_min : int
+        A cluster seeds the grid when at least this many of its frame pieces agree with the frame.
+    seed_share : float
+        ... and the clusters seed the grid only when they fix at least this share of its interior cells (with
+        fewer, the fill is the row-by-row beam again, at its cost in time).
     """
 
     match: MatchConfig = field(default_factory=MatchConfig)
@@ -65,12 +75,16 @@ class AssemblyConfig:
     doubt_share: float = 0.01
     frame_free: str = "auto"
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
+    seeded: bool = True
+    seed_min: int = 2
+    seed_share: float = 0.25
 
     def __post_init__(self) -> None:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, positive=("ambiguous_below", "doubt", "doubt_share"))
+        check_numbers(self, at_least_one=("seed_min",),
+                      positive=("ambiguous_below", "doubt", "doubt_share", "seed_share"))
         for name in ("rows", "cols"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
@@ -238,6 +252,7 @@ class AssemblyState:
     frame_cells: dict = field(default_factory=dict)
     beam_cost: float = 0.0
     whole_grid: dict | None = None
+    seeded: dict | None = None     # the fill around the surest clusters: its cost against the beam's, kept or not
     doubtful: list = field(default_factory=list)    # pieces put by elimination that fit poorly
 
 
@@ -371,19 +386,122 @@ def whole_grid_stage(st: AssemblyState, progress) -> None:
             st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
 
 
+def _frame_votes(cluster: Cluster, at: dict) -> dict:
+    """Per frame piece of the cluster, the (turn, row shift, col shift) that lays it on its cell of the frame."""
+    votes = {}
+    for pid, (r, c, o) in cluster.where.items():
+        if pid in at:
+            (gr, gc), go = at[pid]
+            turn = (go - o) % 4
+            tr, tc = rotate_cell(r, c, turn)
+            votes[pid] = (turn, gr - tr, gc - tc)
+    return votes
+
+
+def cluster_in_grid(cluster: Cluster, frame_cells: dict, min_agree: int) -> dict:
+    """A cluster's pieces laid into the grid where its frame pieces sit in the frame.
+
+    A cluster joined wrongly somewhere holds parts that the frame lays in differently: each piece is laid in
+    as its nearest frame pieces in the cluster (by steps on its grid) lay themselves in, when they all agree
+    and at least ``min_agree`` of the cluster's frame pieces agree with them.
+
+    Parameters
+    ----------
+    cluster : Cluster
+    frame_cells : dict
+        (row, col) -> (piece, orientation) of the frame.
+    min_agree : int
+
+    Returns
+    -------
+    dict
+        (row, col) -> (piece, orientation) of its pieces that are no frame piece.
+    """
+    at = {pid: (cell, o) for cell, (pid, o) in frame_cells.items()}
+    votes = _frame_votes(cluster, at)
+    tally: dict = {}
+    for v in votes.values():
+        tally[v] = tally.get(v, 0) + 1
+    out = {}
+    for pid, (r, c, o) in cluster.where.items():
+        if pid in at or not votes:
+            continue
+        steps = {f: abs(r - cluster.where[f][0]) + abs(c - cluster.where[f][1]) for f in votes}
+        near = {votes[f] for f, k in steps.items() if k == min(steps.values())}
+        if len(near) == 1 and tally[next(iter(near))] >= min_agree:
+            turn, dr, dc = next(iter(near))
+            tr, tc = rotate_cell(r, c, turn)
+            out[(tr + dr, tc + dc)] = (pid, (o + turn) % 4)
+    return out
+
+
+def seeded_cells(st: AssemblyState) -> dict:
+    """The interior cells the surest clusters fix, laid in by the frame: (row, col) -> (piece, orientation)."""
+    R, C = st.rows, st.cols
+    pool = set(st.interior)
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
+    fixed: dict = {}
+    for cl in grown:
+        for cell, (pid, o) in cluster_in_grid(cl, st.frame_cells, st.cfg.seed_min).items():
+            if 0 < cell[0] < R - 1 and 0 < cell[1] < C - 1 and cell not in fixed and pid in pool:
+                fixed[cell] = (pid, o)
+    return fixed
+
+
+def _eliminated(cells: dict, st: AssemblyState) -> dict:
+    """A copy of ``cells`` with its empty interior cells filled by :func:`eliminate` from the interior pieces."""
+    out = dict(cells)
+    empty = [(r, c) for r in range(1, st.rows - 1) for c in range(1, st.cols - 1) if (r, c) not in out]
+    placed = {pid for pid, _ in out.values()}
+    for _ in eliminate(out, empty, [p for p in st.interior if p not in placed], st.cost):
+        pass
+    return out
+
+
+def seeded_stage(st: AssemblyState, progress) -> None:
+    """Fill the interior around the surest clusters too (:func:`seeded_cells`) and keep the cheaper grid."""
+    if not (st.cfg.seeded and st.frame_cells and not st.gaps and st.interior):
+        return
+    fixed = seeded_cells(st)
+    if len(fixed) < max(1.0, st.cfg.seed_share * (st.rows - 2) * (st.cols - 2)):
+        return
+    used = {pid for pid, _ in fixed.values()}
+    free = [(r, c) for r in range(1, st.rows - 1) for c in range(1, st.cols - 1) if (r, c) not in fixed]
+    order = constrained_order(set(st.frame_cells) | set(fixed), free)
+    any_turn = {p: (0, 1, 2, 3) for p in st.interior if p not in used}
+    other, _ = beam_fill({**st.frame_cells, **fixed}, order, lambda cell: any_turn, st.cost, st.cand,
+                         replace(st.beam_cfg, any_side=True), progress)
+    other, _ = repair_by_swaps(other, st.cost, set(st.frame_cells)) if st.cfg.repair else (other, 0)
+    # both grids compared with the cells their beams left empty filled by elimination, as they will be
+    mine, theirs = (grid_cost(_eliminated(g, st), st.cost, st.beam_cfg) for g in (st.cells, other))
+    kept = bool(len(other) >= len(st.cells) and theirs < mine * (1.0 - 1e-6))
+    st.seeded = {"fixed_cells": len(fixed), "beam_cost": round(mine, 6), "seeded_cost": round(theirs, 6),
+                 "kept": kept}
+    if kept:
+        st.messages.append(f"the interior filled around {len(fixed)} pieces of the surest clusters cost "
+                           f"{theirs:.4f} against {mine:.4f} row by row: kept")
+        st.cells = other
+
+
+def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
+    """Put the cheapest (cell, piece, turn) of the empty cells and pieces left into ``cells``, and again, while
+    both remain; yields each placement as it is made (``empty_cells`` and ``left`` shrink)."""
+    while empty_cells and left:
+        _, cell, pid, o = min(((neighbour_cost(cells.get, cost, cell, pid, o), cell, pid, o)
+                               for cell in empty_cells for pid in left for o in range(4)), key=lambda x: x[0])
+        cells[cell] = (pid, o)
+        empty_cells.remove(cell)
+        left.remove(pid)
+        yield cell, pid, o
+
+
 def elimination_stage(st: AssemblyState) -> None:
     """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell."""
     cells = st.cells
     placed_ids = {pid for pid, _ in cells.values()}
     empty_cells = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in cells]
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
-    while empty_cells and left:
-        best = min(((neighbour_cost(cells.get, st.cost, cell, pid, o), cell, pid, o)
-                    for cell in empty_cells for pid in left for o in range(4)), key=lambda x: x[0])
-        _, cell, pid, o = best
-        cells[cell] = (pid, o)
-        empty_cells.remove(cell)
-        left.remove(pid)
+    for cell, pid, o in eliminate(cells, empty_cells, left, st.cost):
         # checked as the beam checks a placement: against every placed neighbour
         dearest = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(cells.get, cell)),
                       default=0.0)
@@ -442,10 +560,12 @@ def finish_stage(st: AssemblyState) -> Assembly:
             "interior_cost": round(st.beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
+            "seeded": st.seeded,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
             "breakpoints_repaired": st.repaired, "doubtful": st.doubtful, "dear_matings": dear,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
             "either_kind_sides": int(cand.table.either.sum()),
+            "confidence": [puzzle_confidence(cells, cost, cand, st.cfg.doubt)],
             "timings": {k: round(v, 3) for k, v in st.timings.items()}}
     sol = Solution((PuzzleSolution(R, C, placements),), tuple(st.pieces), tuple(st.unplaced), tuple(st.rejected),
                    {**(st.stats or {}), "assembly": info})
@@ -505,7 +625,9 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
             "pitch_px": round(pitch, 2), "frame_free": {"clusters": sizes, "empty_cells": empty, "why": why},
             "impossible_matings": impossible, "mutual_best_fraction": round(st.cost.mutual_fraction, 4),
             "picture": st.cand.picture, "breakpoints_repaired": st.repaired, "pairs_total": st.cand.pairs_total,
-            "pairs_scored": st.cand.pairs_scored, "timings": {k: round(v, 3) for k, v in st.timings.items()}}
+            "pairs_scored": st.cand.pairs_scored,
+            "confidence": [puzzle_confidence(g, st.cost, st.cand, st.cfg.doubt) for g in grids],
+            "timings": {k: round(v, 3) for k, v in st.timings.items()}}
     sol = Solution(tuple(puzzles), tuple(st.pieces), tuple(st.unplaced), tuple(st.rejected),
                    {**(st.stats or {}), "assembly": info})
     return Assembly(sol, None, complete, st.messages, st.timings, grids[0] if grids else None)
@@ -518,12 +640,14 @@ def leftover_stage(st: AssemblyState, asm: Assembly) -> Assembly:
     if st.cfg.frame_free != "auto" or len(left) < 2:
         return asm
     grown = grow_clusters(left, st.cost, st.cand, st.cfg.clusters)
-    puzzles, _, impossible = _cluster_puzzles(grown, {p.id: p for p in st.pieces}, grid_pitch(st.pieces), st.cost)
+    puzzles, grids, impossible = _cluster_puzzles(grown, {p.id: p for p in st.pieces}, grid_pitch(st.pieces),
+                                                  st.cost)
     if not puzzles:
         return asm
     placed = {pl.piece for pz in puzzles for pl in pz.placements}
     sizes = [len(pz.placements) for pz in puzzles]
     info = {**asm.solution.stats["assembly"], "leftover_clusters": sizes, "leftover_impossible": impossible}
+    info["confidence"] = info["confidence"] + [puzzle_confidence(g, st.cost, st.cand, st.cfg.doubt) for g in grids]
     sol = replace(asm.solution, puzzles=asm.solution.puzzles + tuple(puzzles),
                   unplaced=tuple(u for u in asm.solution.unplaced if u["piece"] not in placed),
                   stats={**asm.solution.stats, "assembly": info})
@@ -575,6 +699,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     t0 = time.perf_counter()
     fill_stage(st, progress)
     whole_grid_stage(st, progress)
+    seeded_stage(st, progress)
     st.timings["interior"] = time.perf_counter() - t0
     elimination_stage(st)
     return leftover_stage(st, finish_stage(st))
