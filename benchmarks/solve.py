@@ -68,6 +68,14 @@ def expected_kinds(grid: tuple[int, int] | None) -> dict | None:
     return {"corner": 4, "edge": 2 * (r + c) - 8, "interior": (r - 2) * (c - 2)}
 
 
+def exit_against_truth(runs: list[dict]) -> dict:
+    """How often the exit code claims more, or less, than the truth: complete (exit 0) but not perfect, and
+    perfect but not complete (exit 1), over runs with a ``complete`` and a ``perfect`` field."""
+    runs = [r for r in runs if "complete" in r]
+    return {"runs": len(runs), "complete_and_wrong": sum(bool(r["complete"]) and not r["perfect"] for r in runs),
+            "right_not_complete": sum(bool(r["perfect"]) and not r["complete"] for r in runs)}
+
+
 def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False, template: bool = False,
               picture: str = "plain", background: str = "black") -> dict:
     out = OUT / (f"synth_{rows}x{cols}_{int(px)}_{int(similar)}_{seed}" if not (template or picture != "plain")
@@ -94,7 +102,7 @@ def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool 
         frame_heuristic_same = bool(abs(tour_cost(M, solve_atsp_heuristic(M)) - exact_cost) < 1e-9)
     return {"grid": f"{rows}x{cols}", "seed": seed, "px": px, "similar": similar, "template": template,
             "picture": picture, "background": background, "found": len(pieces), "complete": asm.complete,
-            "perfect": sc.perfect,
+            "perfect": sc.perfect, "sure": (asm.solution.stats["assembly"].get("confidence") or [{}])[0].get("sure"),
             "neighbour_accuracy": round(sc.neighbour_accuracy, 4), "direct_accuracy": round(sc.direct_accuracy, 4),
             "frame_exact": asm.frame.exact if asm.frame else None, "heuristic_frame_as_good": frame_heuristic_same,
             "seconds_total": round(total, 2), "seconds": {"vision": round(t_vision, 2),
@@ -184,6 +192,7 @@ def picture_part(seeds: int) -> dict:
         print(f"picture {key}: {p} of {n} perfect, all pieces found in {f}", flush=True)
     wrong_exit_0 = sum(r["complete"] and not r["perfect"] for r in runs)
     return {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs), "complete_but_wrong": wrong_exit_0,
+            "exit_against_truth": exit_against_truth(runs),
             "by_case": {k: {"perfect": p, "runs": n, "all_found": f} for k, (p, n, f) in by.items()},
             "details": runs}
 
@@ -216,7 +225,8 @@ def main() -> None:
                             "mean_neighbour_accuracy": round(float(np.mean([r["neighbour_accuracy"]
                                                                             for r in runs])), 4),
                             "heuristic_frame_as_good": sum(bool(r["heuristic_frame_as_good"]) for r in runs),
-                            "max_seconds": max(r["seconds_total"] for r in runs), "details": runs}
+                            "max_seconds": max(r["seconds_total"] for r in runs),
+                            "exit_against_truth": exit_against_truth(runs), "details": runs}
             print(f"{name}: {report[name]['perfect']} of {len(runs)} perfect", flush=True)
     if args.part in ("all", "missing"):
         report["missing"] = []
@@ -232,7 +242,8 @@ def main() -> None:
             if not r["perfect"]:
                 print(f"strip {r}", flush=True)
         report["strips"] = {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs),
-                            "exit_0": sum(bool(r.get("complete")) for r in runs), "details": runs}
+                            "exit_0": sum(bool(r.get("complete")) for r in runs),
+                            "exit_against_truth": exit_against_truth(runs), "details": runs}
         print(f"strips 1 x N and 2 x N, N = 2..10, 3 seeds: {report['strips']['perfect']} of {len(runs)} perfect, "
               f"{report['strips']['exit_0']} complete", flush=True)
     if args.part in ("all", "picture"):
@@ -254,6 +265,12 @@ def main() -> None:
                   + (f" and {r['clusters']} in further clusters" if r["clusters"] else "") + ", "
                   f"{r['impossible_matings']} impossible matings, picture cue {r['picture_cue']} (mutual best "
                   f"{r['mutual_best_fraction']}), {r['seconds']} s", flush=True)
+    synthetic_runs = [r for key, part in report.items() if isinstance(part, dict) and key != "real"
+                      for r in part.get("details", [])]
+    if synthetic_runs:
+        report["exit_against_truth"] = exit_against_truth(synthetic_runs)
+        print(f"exit code against the truth over {len(synthetic_runs)} synthetic runs: "
+              f"{report['exit_against_truth']}", flush=True)
     print(json.dumps(report))
 
 

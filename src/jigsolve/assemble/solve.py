@@ -699,7 +699,9 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     t0 = time.perf_counter()
     fill_stage(st, progress)
     whole_grid_stage(st, progress)
-    seeded_stage(st, progress)
     st.timings["interior"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    seeded_stage(st, progress)
+    st.timings["seeded"] = time.perf_counter() - t0
     elimination_stage(st)
     return leftover_stage(st, finish_stage(st))
