@@ -193,3 +193,20 @@ def test_without_the_faint_print_cue_the_outline_bites_in(pink_scan):
     off = _berry_piece(extract_pieces([pink_scan], VisionConfig(segment=SegmentConfig(faint_noise=0.0))))
     assert sorted(s.kind for s in off.sides) == ["flat", "tab", "tab", "tab"]
     assert _area(off.outline) < 0.9 * _area(on.outline)   # the berry, about a sixth of the piece
+
+
+def test_plain_scans_are_no_front_and_back(tmp_path):
+    # the generator's different pieces, mirrored, look as alike as a photo's twins (84 small scans of a plain
+    # 25 x 40 paired 4 scans falsely): a front shows more colour than its back, two plain scans are no pair
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import collect_inputs
+    from jigsolve.vision.twosided import TwinConfig
+
+    for side, back in (("front", False), ("back", True)):
+        scan = ScanConfig(px=150, per_sheet=12, back=back, picture="plain", background="darkgrey")
+        make_synth(SynthConfig(cut=CutConfig(6, 8), scan=scan, seed=3)).write(tmp_path / side)
+    inputs = collect_inputs([str(tmp_path / "front"), str(tmp_path / "back")])[0]
+    assert extract_pieces(inputs).solution.stats["vision"]["two_sided"] == []
+    # without the colour test the shapes and layouts alone pair them
+    no_gate = VisionConfig(twins=TwinConfig(front_contrast=1e-9))
+    assert len(extract_pieces(inputs, no_gate).solution.stats["vision"]["two_sided"]) == 4

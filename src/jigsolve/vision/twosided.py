@@ -45,6 +45,11 @@ class TwinConfig:
     gate : float
         Scans whose best one-to-one shape twins differ by more than this fraction of the median
         difference (measured: 0.05 to 0.064 for twin scans, from 0.08 for others) are no twins.
+    front_contrast : float
+        Two scans are twins only when one's colours spread at least this many times the other's: the front
+        shows the picture, the back is plain (measured: 1.47 to 2.5 times on atsmon-varon-572's 19 pairs of
+        scans, at most 1.04 between plain synthetic scans).  Shapes alone do not tell: the generator's
+        different pieces, mirrored, are as alike as a photo's twins.
     """
 
     mode: str = "auto"
@@ -54,11 +59,12 @@ class TwinConfig:
     count_tolerance: float = 0.1
     seeds: int = 12
     gate: float = 0.12
+    front_contrast: float = 1.25
 
     def __post_init__(self) -> None:
         if self.mode not in ("auto", "off"):
             raise ValueError(f"TwinConfig.mode must be 'auto' or 'off', got {self.mode!r}")
-        check_numbers(self, positive=("shape_ratio", "layout_tolerance", "min_fraction"))
+        check_numbers(self, positive=("shape_ratio", "layout_tolerance", "min_fraction", "front_contrast"))
 
 
 def side_profiles(piece: Piece) -> np.ndarray:
@@ -229,9 +235,15 @@ def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) 
     """
     names = sorted(by_scan)
     prof = {n: _profiles(by_scan[n]) for n in names if by_scan[n]}
+    colour = {n: colourfulness(by_scan[n]) for n in prof}
+
+    def front_and_back(x: str, y: str) -> bool:
+        lo, hi = sorted((colour[x], colour[y]))
+        return hi >= cfg.front_contrast * lo and hi > 0
+
     twins: dict = {}
     for x, y in combinations(names, 2):
-        if x in _paired(twins) or y in _paired(twins) or x not in prof or y not in prof:
+        if x in _paired(twins) or y in _paired(twins) or x not in prof or y not in prof or not front_and_back(x, y):
             continue
         pairs = twin_pairs(by_scan[x], by_scan[y], cfg, (prof[x], prof[y]))
         if pairs:
@@ -240,7 +252,8 @@ def scan_twins(by_scan: dict[str, list[Piece]], cfg: TwinConfig = TwinConfig()) 
     if 2 * len(twins) < 0.5 * len(names) or len(left) < 2:
         return twins
     fit = {(x, y): _shape_twins(by_scan[x], by_scan[y]) for x, y in combinations(left, 2)
-           if abs(len(by_scan[x]) - len(by_scan[y])) <= cfg.count_tolerance * max(len(by_scan[x]), len(by_scan[y]))}
+           if abs(len(by_scan[x]) - len(by_scan[y])) <= cfg.count_tolerance * max(len(by_scan[x]), len(by_scan[y]))
+           and front_and_back(x, y)}
     for (x, y), (ratio, pairs) in sorted(fit.items(), key=lambda kv: kv[1][0]):
         if ratio <= cfg.gate and x not in _paired(twins) and y not in _paired(twins):
             twins[(x, y)] = pairs
