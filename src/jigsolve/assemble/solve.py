@@ -422,12 +422,15 @@ def cluster_in_grid(cluster: Cluster, frame_cells: dict, min_agree: int) -> dict
     tally: dict = {}
     for v in votes.values():
         tally[v] = tally.get(v, 0) + 1
-    out = {}
+    out: dict = {}
+    if not votes:
+        return out
     for pid, (r, c, o) in cluster.where.items():
-        if pid in at or not votes:
+        if pid in at:
             continue
         steps = {f: abs(r - cluster.where[f][0]) + abs(c - cluster.where[f][1]) for f in votes}
-        near = {votes[f] for f, k in steps.items() if k == min(steps.values())}
+        nearest = min(steps.values())
+        near = {votes[f] for f, k in steps.items() if k == nearest}
         if len(near) == 1 and tally[next(iter(near))] >= min_agree:
             turn, dr, dc = next(iter(near))
             tr, tc = rotate_cell(r, c, turn)

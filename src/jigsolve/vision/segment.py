@@ -247,6 +247,22 @@ def tinted_mask(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, threshold:
     return cv2.erode(mask.astype(np.uint8), k).astype(bool)
 
 
+def typical_area(areas: np.ndarray) -> float:
+    """The median area of the blobs over 5 % of the largest one's (dust left out); 0 without blobs.
+
+    Parameters
+    ----------
+    areas : ndarray (n,)
+        The blobs' areas, px^2.
+
+    Returns
+    -------
+    float
+    """
+    big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
+    return float(np.median(big)) if len(big) else 0.0
+
+
 def board_noise(lift: np.ndarray, dist: np.ndarray, threshold: float, erode: int) -> float:
     """The board's own variation, away from the pieces and their blur.
 
@@ -314,10 +330,8 @@ def faint_print(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, mask: np.n
     n, cc, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
     if n <= 1:
         return add
-    m, blobs, blob_stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    areas = blob_stats[1:, cv2.CC_STAT_AREA]
-    big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
-    limit = cfg.faint_area * (float(np.median(big)) if len(big) else 0.0)
+    _, blobs, blob_stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    limit = cfg.faint_area * typical_area(blob_stats[1:, cv2.CC_STAT_AREA])
     for i in range(1, n):
         if stats[i, cv2.CC_STAT_AREA] > limit:
             continue
@@ -362,9 +376,7 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     if not holes.any():
         return filled
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    areas = stats[1:, cv2.CC_STAT_AREA]
-    big = areas[areas > 0.05 * areas.max()] if len(areas) else areas
-    limit = max_fraction * (float(np.median(big)) if len(big) else 0.0)
+    limit = max_fraction * typical_area(stats[1:, cv2.CC_STAT_AREA])
     keep_open = ~reaches & (hole_stats[:, cv2.CC_STAT_AREA] > limit)
     if keep_open.any():
         filled[keep_open[outside]] = False
