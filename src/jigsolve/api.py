@@ -179,7 +179,8 @@ def match(pieces: Sequence[Piece], *, config=None, workers: int = 1, dask_addres
 
 
 def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | None = None, back: bool = False,
-          config: SolveConfig | None = None, workers: int = 1, progress: Progress | None = None) -> Result:
+          puzzles: int | None = None, config: SolveConfig | None = None, workers: int = 1,
+          progress: Progress | None = None) -> Result:
     """The main job: from scans of the loose pieces to the assembled puzzle (Burdea & Wolfson, Fig. 1).
 
     Parameters
@@ -190,6 +191,9 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
         The grid, when pieces are missing or the frame cannot tell it; both or neither.
     back : bool
         The scans show the pieces' backs.
+    puzzles : int, optional
+        How many puzzles the pieces are mixed from; None: one, unless the frame pieces close several frames
+        (more than four corners), each then a puzzle of ``solution.puzzles``.
     config : SolveConfig, optional
     workers : int
         Processes and threads.
@@ -203,9 +207,10 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     Raises
     ------
     InputError
-        No readable image, fewer than 4 pieces, or a grid with far more cells than pieces.
+        No readable image, fewer than 4 pieces, a grid with far more cells than pieces, or a number of
+        puzzles that the frames found do not fit.
     """
-    from .assemble import assemble
+    from .assemble import PuzzleCountError, assemble
 
     cfg = config or SolveConfig()
     if (rows is None) != (cols is None):
@@ -224,10 +229,18 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
         raise InputError(f"a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} pieces found "
                          f"(at most {MAX_CELLS_PER_PIECE} cells a piece): check the grid")
+    if puzzles is not None and (isinstance(puzzles, bool) or not isinstance(puzzles, int) or puzzles < 1):
+        raise InputError(f"the number of puzzles must be a whole number of at least 1, got {puzzles!r}")
+    if puzzles is not None and puzzles > 1 and rows is not None:
+        raise InputError("a grid (rows and cols) is one puzzle's: give it or several puzzles, not both")
     asm_cfg = replace(cfg.assembly, rows=rows, cols=cols) if rows is not None else cfg.assembly
+    asm_cfg = replace(asm_cfg, puzzles=puzzles) if puzzles is not None else asm_cfg
     cb = (lambda d, n: progress("interior (beam search)", d, n)) if progress else None
-    asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected, stats=vis.solution.stats,
-                   progress=cb)
+    try:
+        asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected, stats=vis.solution.stats,
+                       progress=cb)
+    except PuzzleCountError as e:
+        raise InputError(str(e)) from None
     timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
     asm.solution.stats.setdefault("assembly", {})["timings"] = timings
     return Result(solution=asm.solution, complete=asm.complete, sources=tuple(vis.sources), vision=vis,

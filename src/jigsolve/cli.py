@@ -69,6 +69,20 @@ def float_in(lo: float, hi: float, lo_open: bool = False):
 
 SEED = int_in(0, 2 ** 32 - 1)
 WORKERS = int_in(1, 256)
+
+
+def grid_list(text: str) -> tuple[tuple[int, int], ...]:
+    """An argparse type: grids as ROWSxCOLS separated by commas (``6x8,8x13``), each side 1 to 1000."""
+    grids = []
+    for part in text.split(","):
+        rows, x, cols = part.strip().lower().partition("x")
+        if not (x and rows.isdigit() and cols.isdigit() and 1 <= int(rows) <= 1000 and 1 <= int(cols) <= 1000):
+            raise argparse.ArgumentTypeError(f"must be grids like 6x8,8x13 (rows and columns 1 to 1000 each), got "
+                                             f"{_shown(text)}")
+        grids.append((int(rows), int(cols)))
+    if len(grids) > 50:
+        raise argparse.ArgumentTypeError(f"at most 50 grids, got {len(grids)}")
+    return tuple(grids)
 MAX_GRID = 1000              # rows or columns of a puzzle to solve
 MAX_GENERATED_PIECES = 20_000
 MAX_SHEET_PIXELS = 80_000_000   # a rendered sheet holds 12 bytes a pixel in floats, plus its copies
@@ -137,6 +151,7 @@ def synth_config_from_args(args: argparse.Namespace):
             puzzles=args.puzzles,
             seed=args.seed,
             cell_mm=args.cell_mm,
+            grids=args.grids,
         )
     except ValueError as e:
         raise UsageError(f"jigsolve generate: {e}") from None
@@ -150,7 +165,7 @@ def run_generate(config, out: Path, force: bool, quiet: bool = False, workers: i
     from .synth import describe, make_synth
 
     prepare_output_dir(out, force)
-    n = config.cut.rows * config.cut.cols * config.puzzles
+    n = sum(cut.rows * cut.cols for cut in config.cut_configs)
     if n > MAX_GENERATED_PIECES:
         raise UsageError(f"jigsolve generate: {n} pieces asked for; at most {MAX_GENERATED_PIECES} (fewer --rows, "
                          "--cols or --puzzles)")
@@ -366,13 +381,13 @@ def solve_config_from_args(args: argparse.Namespace):
     return SolveConfig(vision=vision_config_from_args(args), assembly=assembly)
 
 
-def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool):
+def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool, puzzles=None):
     """The main job with progress bars: :func:`jigsolve.solve`, then every output into ``out``; the Result."""
     from . import api
     from .outputs import save_solve
 
     result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
-        inputs, rows=rows, cols=cols, config=config, workers=workers, progress=progress)))
+        inputs, rows=rows, cols=cols, puzzles=puzzles, config=config, workers=workers, progress=progress)))
     for line in result.warnings:
         print(f"warning: {line}", file=sys.stderr)
     save_solve(result, out, force=True)
@@ -383,6 +398,15 @@ def _placed_line(result) -> str:
     """What was placed where: one grid, several clusters without a frame, or a grid and clusters of leftovers."""
     sol = result.solution
     sizes = [len(pz.placements) for pz in sol.puzzles]
+    mixed = sol.stats.get("assembly", {}).get("puzzles")
+    if mixed:
+        grids = ", ".join(f"{pz.rows} x {pz.cols} with {len(pz.placements)} "
+                          f"({'complete' if m['complete'] else 'partial'})" for pz, m in zip(sol.puzzles, mixed))
+        line = f"placed {sum(sizes[:len(mixed)])} of {len(sol.pieces)} pieces in {len(mixed)} puzzles: {grids}"
+        if len(sizes) > len(mixed):
+            line += (f"; and {sum(sizes[len(mixed):])} of the pieces left over in {len(sizes) - len(mixed)} "
+                     f"clusters (puzzles {len(mixed) + 1} on, on solution.png)")
+        return line
     clusters = f"{len(sizes)} separate clusters of {', '.join(map(str, sizes))} pieces (numbered on solution.png)"
     if "frame_free" in sol.stats.get("assembly", {}) and len(sizes) > 1:
         return f"placed {sum(sizes)} of {len(sol.pieces)} pieces without a frame in {clusters}"
@@ -403,8 +427,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         raise UsageError("give both --rows and --cols, or neither")
     out = Path(args.out)
     prepare_folder(out, args.force, is_solve_output)
+    if args.puzzles is not None and args.puzzles > 1 and args.rows is not None:
+        raise UsageError("--rows and --cols are one puzzle's grid: give them or --puzzles, not both")
     result = run_solve(args.inputs, out, solve_config_from_args(args), args.rows, args.cols,
-                       _workers(args.workers), args.quiet)
+                       _workers(args.workers), args.quiet, args.puzzles)
     for line in result.errors:
         print(f"error: {line}", file=sys.stderr)
     sol = result.solution
@@ -609,6 +635,8 @@ def _add_generate(sub) -> None:
                    "artefacts; 0 = clean (default: %(default)s)")
     g.add_argument("--puzzles", type=int_in(1, 50), default=1,
                    help="mix this many different puzzles (default: %(default)s)")
+    g.add_argument("--grids", type=grid_list, default=(), metavar="RxC,...",
+                   help="mix puzzles of these grids, e.g. 6x8,8x13,12x12 (instead of --rows, --cols and --puzzles)")
     g.add_argument("--cell-mm", type=float_in(0, 1000, lo_open=True), default=25.0,
                    help="cell size in cut.svg, mm (default: %(default)s)")
     g.add_argument("--force", action="store_true", help="replace an earlier generated set in the output folder")
@@ -674,6 +702,9 @@ def _add_solve(sub) -> None:
                    "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
     v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None,
                    help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--puzzles", type=int_in(1, 100), default=None, metavar="K",
+                   help="the pieces are mixed from K puzzles, each solved in its own grid (default: one, unless "
+                   "the frame pieces close several frames; more than four corner pieces are needed for that)")
     v.add_argument("--kbest", type=int_in(1, 100_000), default=200, help="partial solutions kept by the beam search "
                    "(the paper's KBEST; default: %(default)s)")
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),

@@ -121,8 +121,37 @@ def solve_atsp_exact(M: np.ndarray, seconds: float = 20.0) -> list[int] | None:
     n = len(M)
     if n <= 2:
         return list(range(n))
+    found = cover_by_cycles(M, lambda cycle: "set" if len(cycle) < n else None, seconds)
+    return None if found is None else found[0][0]
+
+
+def cover_by_cycles(M: np.ndarray, cut, seconds: float = 20.0, leave: float | None = None
+                    ) -> tuple[list[list[int]], list[int]] | None:
+    """The cheapest cover of the nodes by cycles that ``cut`` accepts, by integer programming (HiGHS): the
+    assignment problem, with a cut added for each rejected cycle, solved again until every cycle passes.
+
+    Parameters
+    ----------
+    M : ndarray (n, n)
+        Arc costs; the diagonal is ignored.
+    cut : callable
+        ``cut(cycle)`` for a cycle of two nodes or more, each cycle starting at its lowest node: None to
+        accept it, ``"set"`` to forbid every cycle through exactly its nodes, ``"arcs"`` to forbid its arcs
+        together (this order only).
+    seconds : float
+        Time budget of SciPy's HiGHS.
+    leave : float, optional
+        A node may be left out of every cycle at this cost (None: every node is in a cycle).
+
+    Returns
+    -------
+    (cycles, left out) or None
+        Node sequences, and the nodes left out; None when the budget ran out or no cover exists.
+    """
+    n = len(M)
     cost = np.where(np.isfinite(M), M, BIG).ravel().copy()
-    cost[np.arange(n) * n + np.arange(n)] = 0.0
+    diagonal = np.arange(n) * n + np.arange(n)
+    cost[diagonal] = 0.0 if leave is None else leave
     assign = lil_matrix((2 * n, n * n))
     for i in range(n):
         for j in range(n):
@@ -130,7 +159,8 @@ def solve_atsp_exact(M: np.ndarray, seconds: float = 20.0) -> list[int] | None:
             assign[n + j, i * n + j] = 1  # one predecessor
     assign = assign.tocsr()
     upper = np.ones(n * n)
-    upper[np.arange(n) * n + np.arange(n)] = 0  # no self loops
+    if leave is None:
+        upper[diagonal] = 0  # no self loops
     cut_rows: list[list[int]] = []
     cut_rhs: list[int] = []
     deadline = time.monotonic() + seconds
@@ -149,17 +179,25 @@ def solve_atsp_exact(M: np.ndarray, seconds: float = 20.0) -> list[int] | None:
         if res.x is None or res.status not in (0,):
             return None
         succ = np.argmax(res.x.reshape(n, n) > 0.5, axis=1)
-        tours = _subtours(succ)
-        if len(tours) == 1:
-            return _from_succ(succ)
-        for t in tours:  # at most |S| - 1 arcs inside each subtour's set
-            cut_rows.append([i * n + j for i in t for j in t if i != j])
-            cut_rhs.append(len(t) - 1)
+        cycles = [_from_succ(succ, min(t)) for t in _subtours(succ) if len(t) > 1]
+        alone = [int(i) for i in range(n) if succ[i] == i]
+        added = 0
+        for t in cycles:
+            how = cut(t)
+            if how == "set":   # at most |S| - 1 arcs inside the set
+                cut_rows.append([i * n + j for i in t for j in t if i != j])
+            elif how == "arcs":
+                cut_rows.append([t[k] * n + t[(k + 1) % len(t)] for k in range(len(t))])
+            if how is not None:
+                cut_rhs.append(len(t) - 1)
+                added += 1
+        if not added:
+            return cycles, alone
 
 
-def _from_succ(succ: np.ndarray) -> list[int]:
-    tour, i = [0], int(succ[0])
-    while i != 0:
+def _from_succ(succ: np.ndarray, start: int = 0) -> list[int]:
+    tour, i = [int(start)], int(succ[start])
+    while i != start:
         tour.append(i)
         i = int(succ[i])
     return tour

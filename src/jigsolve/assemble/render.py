@@ -72,15 +72,16 @@ def render_assembled(pieces: dict[int, Piece], placements: list[Placement], imag
     return canvas
 
 
-def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_side: int = 2000) -> np.ndarray:
+def draw_assembly_map(image: np.ndarray, labels: list[tuple], max_side: int = 2000) -> np.ndarray:
     """A scan with each piece labelled by its target cell and turn, so a person can put it together.
 
     Parameters
     ----------
     image : ndarray (h, w, 3) uint8
         The scan.
-    labels : list of (Piece, str)
-        Each piece on it with its label (row, column and turn).
+    labels : list of (Piece, str) or (Piece, str, (r, g, b))
+        Each piece on it with its label (row, column and turn), and its outline's colour (its puzzle's, when
+        several are mixed; magenta when none is given).
     max_side : int
         The image's longer side at most, px.
 
@@ -92,10 +93,10 @@ def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_si
     img, scale = fit_within(image, max_side)
     img = np.ascontiguousarray(img)
     font = max(0.45, 0.8 * scale * max(1.0, min(image.shape[:2]) / 1500))
-    for p, text in labels:
+    for p, text, *colour in labels:
         if p.outline is not None:
-            cv2.polylines(img, [np.round(p.outline * scale * 16).astype(np.int32)], True, (255, 0, 255), 2,
-                          cv2.LINE_AA, shift=4)
+            cv2.polylines(img, [np.round(p.outline * scale * 16).astype(np.int32)], True,
+                          tuple(colour[0]) if colour else (255, 0, 255), 2 if not colour else 3, cv2.LINE_AA, shift=4)
         cx, cy = (np.array(p.centroid) * scale).astype(int)
         for k, line in enumerate(text.split("\n")):
             org = (cx - int(40 * font), cy + int(k * 28 * font))
@@ -104,7 +105,7 @@ def draw_assembly_map(image: np.ndarray, labels: list[tuple[Piece, str]], max_si
     return img
 
 
-def render_clusters(pieces: dict[int, Piece], puzzles: list, images: dict[str, np.ndarray], pitch: float,
+def render_clusters(pieces: dict[int, Piece], puzzles: list, images: dict[str, np.ndarray], pitch,
                     max_side: int = 3000, gap: int = 40) -> np.ndarray:
     """Several assembled puzzles (clusters of a frame-free assembly) on one sheet, at one scale, each numbered.
 
@@ -116,8 +117,9 @@ def render_clusters(pieces: dict[int, Piece], puzzles: list, images: dict[str, n
         Largest first; a sheet of one puzzle is :func:`render_assembled`'s picture.
     images : dict
         source path -> RGB scan.
-    pitch : float
-        A grid cell's side, px of the transforms.
+    pitch : float or list of float
+        A grid cell's side, px of the transforms: one for all, or each puzzle's (mixed puzzles scanned at
+        other scales).
     max_side : int
         The largest puzzle's longer side at most, px; the sheet is at most this wide (or the widest puzzle).
     gap : int
@@ -128,12 +130,13 @@ def render_clusters(pieces: dict[int, Piece], puzzles: list, images: dict[str, n
     ndarray (H, W, 3) uint8
         RGB on white; puzzle k (from 1) labelled k at its top-left.
     """
+    pitches = list(pitch) if isinstance(pitch, (list, tuple)) else [pitch] * len(puzzles)
     if len(puzzles) == 1:
         pz = puzzles[0]
-        return render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pitch, max_side)
+        return render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pitches[0], max_side)
     big = max(max(pz.rows, pz.cols) for pz in puzzles)
-    pics = [render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pitch,
-                             max(120, int(max_side * max(pz.rows, pz.cols) / big))) for pz in puzzles]
+    pics = [render_assembled(pieces, list(pz.placements), images, pz.rows, pz.cols, pt,
+                             max(120, int(max_side * max(pz.rows, pz.cols) / big))) for pz, pt in zip(puzzles, pitches)]
     width = max(max(p.shape[1] for p in pics), min(max_side, sum(p.shape[1] + gap for p in pics))) + 2 * gap
     spots, x, y, shelf = [], gap, gap, 0
     for p in pics:

@@ -14,6 +14,7 @@ from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
+from .mixed import MixedConfig, PuzzleCountError, assign_interior, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
                        neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
@@ -58,6 +59,11 @@ class AssemblyConfig:
     seed_share : float
         ... and the clusters seed the grid only when they fix at least this share of its interior cells (with
         fewer, the fill is the row-by-row beam again, at its cost in time).
+    puzzles : int, optional
+        How many puzzles are mixed in the pieces; None: one, unless more than four corners are found, when
+        the frames found say (:mod:`.mixed`).
+    mixed : MixedConfig
+        Finding the frames of several puzzles.
     """
 
     match: MatchConfig = field(default_factory=MatchConfig)
@@ -78,6 +84,8 @@ class AssemblyConfig:
     seeded: bool = True
     seed_min: int = 2
     seed_share: float = 0.25
+    puzzles: int | None = None
+    mixed: MixedConfig = field(default_factory=MixedConfig)
 
     def __post_init__(self) -> None:
         for name in ("loop_closure", "frame_free"):
@@ -85,7 +93,7 @@ class AssemblyConfig:
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, at_least_one=("seed_min",),
                       positive=("ambiguous_below", "doubt", "doubt_share", "seed_share"))
-        for name in ("rows", "cols"):
+        for name in ("rows", "cols", "puzzles"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"AssemblyConfig.{name} must be a whole number of at least 1, got {v!r}")
@@ -221,6 +229,7 @@ class Assembly:
     messages: list[str]
     timings: dict[str, float]
     cells: dict | None = None  # (row, col) -> (piece, orientation)
+    grids: list | None = None  # several puzzles: each one's cells, in the solution's order
 
 
 @dataclass(eq=False)
@@ -649,15 +658,82 @@ def leftover_stage(st: AssemblyState, asm: Assembly) -> Assembly:
         return asm
     placed = {pl.piece for pz in puzzles for pl in pz.placements}
     sizes = [len(pz.placements) for pz in puzzles]
+    first = len(asm.solution.puzzles)
     info = {**asm.solution.stats["assembly"], "leftover_clusters": sizes, "leftover_impossible": impossible}
     info["confidence"] = info["confidence"] + [puzzle_confidence(g, st.cost, st.cand, st.cfg.doubt) for g in grids]
     sol = replace(asm.solution, puzzles=asm.solution.puzzles + tuple(puzzles),
                   unplaced=tuple(u for u in asm.solution.unplaced if u["piece"] not in placed),
                   stats={**asm.solution.stats, "assembly": info})
     msg = (f"{len(placed)} of the {len(left)} pieces left over by the grid assembled without a frame into "
-           f"{len(puzzles)} clusters of {', '.join(map(str, sizes))} pieces, puzzles 2 to {len(puzzles) + 1} in "
-           "solution.json")
+           f"{len(puzzles)} clusters of {', '.join(map(str, sizes))} pieces, puzzles {first + 1} to "
+           f"{first + len(puzzles)} in solution.json")
     return replace(asm, solution=sol, messages=[*asm.messages, msg])
+
+
+def puzzle_state(st: AssemblyState, frame: list[int], interior: list[int]) -> AssemblyState:
+    """The state of one of several mixed puzzles: its frame pieces and interior pieces, matched already, its
+    grid from the frame's runs."""
+    runs, _ = corner_runs(frame, st.corners)
+    R, C = sorted((runs[0] + 2, runs[1] + 2))
+    by_id = {p.id: p for p in st.pieces}
+    ids = list(frame) + sorted(interior)
+    sub = AssemblyState([by_id[i] for i in ids], replace(st.cfg, rows=R, cols=C, puzzles=1), (), None,
+                        cand=st.cand, cost=st.cost, repaired=st.repaired)
+    sub.flats = {i: st.flats[i] for i in ids}
+    sub.corners = st.corners & set(frame)
+    sub.frame_ids, sub.interior = list(frame), sorted(interior)
+    return sub
+
+
+def _mixed_solution(st: AssemblyState, asms: list[Assembly], unplaced: list[dict], frames: list) -> Solution:
+    """The puzzles solved one by one as one solution: each puzzle's statistics under ``puzzles``."""
+    infos = [a.solution.stats.get("assembly", {}) for a in asms]
+    for sub in infos:
+        for k, v in sub.pop("timings", {}).items():
+            st.timings[k] = st.timings.get(k, 0.0) + v
+    per = [{k: v for k, v in i.items() if k not in ("confidence", "breakpoints_repaired")} | {"complete": a.complete}
+           for i, a in zip(infos, asms)]
+    info = {**per[0], "puzzles": per, "mixed": {"frames": [len(f) for f in frames], "left_out": len(unplaced)},
+            "confidence": [c for i in infos for c in i.get("confidence", [])], "breakpoints_repaired": st.repaired,
+            "timings": {k: round(v, 3) for k, v in st.timings.items()}}
+    puzzles = tuple(pz for a in asms for pz in a.solution.puzzles[:1])
+    return Solution(puzzles, tuple(st.pieces), tuple(unplaced), tuple(st.rejected),
+                    {**(st.stats or {}), "assembly": info})
+
+
+def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
+    """Several puzzles mixed: their frames found together (:func:`.mixed.frame_cover`), each interior piece
+    given to the puzzle of its best mates, each puzzle solved in its own grid.  None for one puzzle: the
+    number asked is one, a grid is given, or at most four corners are found and no number is asked."""
+    K = st.cfg.puzzles
+    if K == 1 or (st.cfg.rows and st.cfg.cols) or (K is None and len(st.corners) <= 4):
+        return None
+    t0 = time.perf_counter()
+    found = frame_cover(st.frame_ids, st.corners, st.cost, st.cfg.mixed)
+    frames, alone = found if found is not None else ([], list(st.frame_ids))
+    st.timings["frames"] = time.perf_counter() - t0
+    if K is not None and len(frames) != K:
+        raise PuzzleCountError(f"{K} puzzles asked for, but the {len(st.frame_ids)} frame pieces "
+                               f"({len(st.corners)} corners) close {len(frames)} frame{'s' * (len(frames) != 1)}: "
+                               "leave the number out to solve the frames found")
+    if not frames:
+        return None
+    label = assign_interior(st.interior, frames, st.cost, st.cand)
+    asms = []
+    for k, frame in enumerate(frames):
+        sub = puzzle_state(st, frame, [p for p, j in label.items() if j == k])
+        asms.append(grid_solve(sub, progress))
+        st.messages += [f"puzzle {k + 1}: {m}" for m in sub.messages]
+    unplaced = [u for a in asms for u in a.solution.unplaced]
+    unplaced += [{"piece": p, "reason": "a frame piece in none of the frames found"} for p in alone]
+    unplaced += [{"piece": p, "reason": "an interior piece that mates no puzzle's pieces"}
+                 for p in st.interior if p not in label]
+    sol = _mixed_solution(st, asms, unplaced, frames)
+    grids = [a.cells for a in asms if a.solution.puzzles]
+    if alone:
+        st.messages.append(f"{len(alone)} frame pieces are in none of the {len(frames)} frames found")
+    complete = all(a.complete for a in asms) and not unplaced
+    return Assembly(sol, asms[0].frame, complete, st.messages, st.timings, grids[0] if grids else None, grids)
 
 
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
@@ -693,6 +769,12 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     strip = [p for p, f in st.flats.items() if _strip_piece(f)]
     if strip and cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
         return frame_free_stage(st, f"{len(strip)} pieces with three straight sides or two opposite ones: a strip")
+    mixed = mixed_stage(st, progress)
+    return leftover_stage(st, mixed if mixed is not None else grid_solve(st, progress))
+
+
+def grid_solve(st: AssemblyState, progress) -> Assembly:
+    """One puzzle in a grid from matched pieces: the grid, the frame, the interior, the poses."""
     t0 = time.perf_counter()
     grid_stage(st)
     failed = frame_stage(st)
@@ -707,4 +789,4 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     seeded_stage(st, progress)
     st.timings["seeded"] = time.perf_counter() - t0
     elimination_stage(st)
-    return leftover_stage(st, finish_stage(st))
+    return finish_stage(st)

@@ -20,6 +20,8 @@ __all__ = ["EarlierResults", "is_solve_output", "is_inspect_output", "is_match_o
            "save_inspect"]
 
 SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
+# Each mixed puzzle's outlines on the assembly maps (RGB): told apart at a glance, none the default magenta.
+PUZZLE_COLOURS = ((0, 200, 255), (255, 140, 0), (0, 220, 90), (255, 60, 60), (150, 90, 255), (255, 220, 0))
 INSPECT_OUTPUTS = ("pieces.json",)
 MATCH_OUTPUTS = ("pieces.json", "candidates.json")
 GENERATED = ("ground_truth.json", "cut.svg")
@@ -41,7 +43,8 @@ def is_solve_output(path: Path) -> bool:
     -------
     bool
     """
-    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_")))
+    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_",
+                                                                                          "solution_puzzle_")))
 
 
 def is_inspect_output(path: Path) -> bool:
@@ -228,15 +231,22 @@ def write_pictures(result, out: Path, images: dict) -> list[str]:
     list of str
         The names written.
     """
-    from ..assemble import draw_assembly_map, render_clusters
+    from ..assemble import draw_assembly_map, render_assembled, render_clusters
     from ..assemble.pose import grid_pitch
 
     pieces = list(result.solution.pieces)
     by_id = {p.id: p for p in pieces}
     puzzles = list(result.solution.puzzles)
-    write_image(out / "solution.png", render_clusters(by_id, puzzles, images, grid_pitch(pieces)))
+    pitches = [grid_pitch([by_id[pl.piece] for pl in pz.placements]) for pz in puzzles]
+    write_image(out / "solution.png", render_clusters(by_id, puzzles, images, pitches))
     names = ["solution.png"]
-    # Several puzzles (clusters without a frame): each label says which, numbered as on solution.png.
+    mixed = len(result.solution.stats.get("assembly", {}).get("puzzles") or ())
+    for k in range(mixed if mixed > 1 else 0):   # several puzzles by their frames: each its own picture too
+        pz = puzzles[k]
+        name = f"solution_puzzle_{k + 1}.png"
+        write_image(out / name, render_assembled(by_id, list(pz.placements), images, pz.rows, pz.cols, pitches[k]))
+        names.append(name)
+    # Several puzzles: each label says which, numbered as on solution.png, each puzzle's outlines in its colour.
     where = {pl.piece: (k, pl) for k, pz in enumerate(puzzles) for pl in pz.placements}
     for i, src in enumerate(result.sources):
         labels = []
@@ -244,7 +254,8 @@ def write_pictures(result, out: Path, images: dict) -> list[str]:
             if p.source == src and p.id in where:
                 k, pl = where[p.id]
                 head = f"{k + 1}: " if len(puzzles) > 1 else ""
-                labels.append((p, f"{head}r{pl.row} c{pl.col}\nturn {round(pl.rotation_deg) % 360}"))
+                text = f"{head}r{pl.row} c{pl.col}\nturn {round(pl.rotation_deg) % 360}"
+                labels.append((p, text, PUZZLE_COLOURS[k % len(PUZZLE_COLOURS)]) if mixed > 1 else (p, text))
         name = output_name("assembly_map", i, src)
         write_image(out / name, draw_assembly_map(images[src], labels))
         names.append(name)

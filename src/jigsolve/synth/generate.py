@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -34,15 +34,26 @@ _SHEET_STREAM = 1_000_003  # spawn key that separates scan randomness from the c
 
 @dataclass(frozen=True)
 class SynthConfig:
-    """Everything that defines a synthetic data set."""
+    """Everything that defines a synthetic data set: ``puzzles`` cut alike from ``cut``, or one puzzle a grid
+    of ``grids`` ((rows, cols) each, overriding ``cut``'s grid and ``puzzles``)."""
 
     cut: CutConfig = field(default_factory=CutConfig)
     scan: ScanConfig = field(default_factory=ScanConfig)
     puzzles: int = 1
     seed: int = 0
     cell_mm: float = 25.0  # size of a cell in cut.svg, millimetres
+    grids: tuple[tuple[int, int], ...] = ()
+
+    @property
+    def cut_configs(self) -> list[CutConfig]:
+        """Each puzzle's cut."""
+        if not self.grids:
+            return [self.cut] * self.puzzles
+        return [replace(self.cut, rows=r, cols=c) for r, c in self.grids]
 
     def __post_init__(self) -> None:
+        if self.grids:
+            object.__setattr__(self, "puzzles", len(self.grids))
         if not 0 <= self.seed < 2 ** 32:
             raise ValueError(f"seed must be 0 to 2**32 - 1, got {self.seed}")
         if self.puzzles < 1:
@@ -257,7 +268,7 @@ def make_synth(config: SynthConfig) -> SynthSet:
     """
     scan = config.scan
     px = scan.px
-    cuts = [Cut(config.cut, np.random.default_rng([config.seed, k])) for k in range(config.puzzles)]
+    cuts = [Cut(cut, np.random.default_rng([config.seed, k])) for k, cut in enumerate(config.cut_configs)]
     rng = np.random.default_rng([config.seed, _SHEET_STREAM])
     cells = [(k, r, c) for k, cut in enumerate(cuts) for (r, c) in cut.cells]
     order = rng.permutation(len(cells))
@@ -276,14 +287,15 @@ def make_synth(config: SynthConfig) -> SynthSet:
         sheets.append(_lay_out_sheet(tmp, name, chunk, rng, pieces, placements, per_row))
 
     puzzles = tuple(
-        PuzzleSolution(config.cut.rows, config.cut.cols, tuple(sorted(placements[k], key=lambda p: (p.row, p.col))))
-        for k in range(config.puzzles)
+        PuzzleSolution(cut.cfg.rows, cut.cfg.cols, tuple(sorted(placements[k], key=lambda p: (p.row, p.col))))
+        for k, cut in enumerate(cuts)
     )
     stats = {
         "generator": {
             "seed": config.seed,
             "puzzles": config.puzzles,
             "cut": asdict(config.cut),
+            "grids": [list(g) for g in config.grids],
             "scan": asdict(scan),
             "cell_mm": config.cell_mm,
         },
@@ -307,18 +319,18 @@ def cut_svg(cuts: list[Cut], cell_mm: float) -> str:
     str
         The SVG document.
     """
-    C, R = cuts[0].cfg.cols, cuts[0].cfg.rows
-    width = C * cell_mm + 2 * cell_mm
-    height = len(cuts) * (R + 1) * cell_mm + cell_mm
+    width = max(cut.cfg.cols for cut in cuts) * cell_mm + 2 * cell_mm
+    height = sum(cut.cfg.rows + 1 for cut in cuts) * cell_mm + cell_mm
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.2f}mm" height="{height:.2f}mm" '
         f'viewBox="0 0 {width:.2f} {height:.2f}">'
     ]
+    oy = cell_mm
     for k, cut in enumerate(cuts):
-        oy = cell_mm + k * (R + 1) * cell_mm
         parts.append(f'<g id="puzzle-{k}" fill="none" stroke="#ff0000" stroke-width="0.1">')
         parts += [f'<path d="{d}"/>' for d in cut.svg_paths(cell_mm, (cell_mm, oy))]
         parts.append("</g>")
+        oy += (cut.cfg.rows + 1) * cell_mm
     parts.append("</svg>")
     return "\n".join(parts) + "\n"
 

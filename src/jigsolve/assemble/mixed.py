@@ -1,0 +1,139 @@
+"""Several puzzles mixed in one input (Burdea & Wolfson, II-C: "two different puzzles").
+
+The frame pieces of K puzzles form K closed frames.  The frames are found together as the cheapest cover of
+the frame pieces by cycles, each holding four corners with equal opposite runs (a rectangle's frame), a
+piece left out of every frame at a price (an integer programme, :func:`.frame.cover_by_cycles`).  Each
+interior piece then goes to the puzzle of its best-mating neighbours, grown inwards from the frames, and
+each puzzle is solved as one.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+from ..config import check_numbers
+from ..match import Candidates
+from .frame import corner_runs, cover_by_cycles, frame_costs
+from .sides import PairCost
+
+
+class PuzzleCountError(ValueError):
+    """The number of puzzles asked for does not fit the frames found."""
+
+
+@dataclass(frozen=True)
+class MixedConfig:
+    """Finding the frames of several mixed puzzles.
+
+    Attributes
+    ----------
+    leave : float
+        Leaving a frame piece out of every frame costs this many median best scores: dearer than a true
+        frame mating (about one), cheaper than the wrong matings that would close a frame round it.
+    seconds : float
+        Time budget of the integer programme (HiGHS), s.
+    limit : int
+        Frame pieces up to which the frames are sought (n squared variables).
+    """
+
+    leave: float = 4.0
+    seconds: float = 30.0
+    limit: int = 600
+
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("limit",), positive=("leave", "seconds"))
+
+
+def frame_cover(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: MixedConfig = MixedConfig()
+                ) -> tuple[list[list[int]], list[int]] | None:
+    """The frames of the puzzles mixed among ``frame_ids``: each a cycle through four corners whose
+    opposite runs are equal, the cheapest such cover, with the frame pieces that close no frame.
+
+    Parameters
+    ----------
+    frame_ids : list of int
+        Frame (corner and edge) piece ids.
+    corners : set of int
+        The corner pieces among them.
+    cost : PairCost
+    cfg : MixedConfig
+
+    Returns
+    -------
+    (frames, left out) or None
+        Each frame's piece ids in cycle order (clockwise, as :func:`.frame.frame_costs` walks), and the ids
+        left out of every frame; None when there are too many frame pieces or the budget ran out.
+    """
+    if not 4 <= len(frame_ids) <= cfg.limit:
+        return None
+    M = frame_costs(frame_ids, cost)
+
+    def cut(cycle: list[int]) -> str | None:
+        ids = [frame_ids[i] for i in cycle]
+        if sum(p in corners for p in ids) != 4:
+            return "set"
+        runs, _ = corner_runs(ids, corners)
+        return None if runs[0] == runs[2] and runs[1] == runs[3] else "arcs"
+
+    found = cover_by_cycles(M, cut, cfg.seconds, leave=cfg.leave * cost.median_best)
+    if found is None:
+        return None
+    cycles, alone = found
+    return [[frame_ids[i] for i in c] for c in cycles], [frame_ids[i] for i in alone]
+
+
+def _votes(p: int, label: dict, cost: PairCost, cand: Candidates, depth: int) -> Counter:
+    """Puzzle -> votes of piece ``p``'s sides: each side votes for the puzzle of its first labelled
+    candidate among its ``depth`` best."""
+    votes: Counter[int] = Counter()
+    for s in range(4):
+        i = cost.index.get((p, s))
+        if i is None:
+            continue
+        for rank, (j, _) in enumerate(cand.for_side(i)[:depth]):
+            q = int(cost.table.piece[j])
+            if q in label:
+                votes[label[q]] += 1 + 4 * (rank == 0)   # the best counts most
+                break
+    return votes
+
+
+def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost, cand: Candidates,
+                    depth: int = 12) -> dict[int, int]:
+    """Each interior piece's puzzle: grown inwards from the frames, a piece joining the puzzle of its sides'
+    best candidates once one of them is placed in a puzzle (first only by best candidates, then by any of the
+    ``depth`` best).
+
+    Parameters
+    ----------
+    interior : list of int
+        Interior piece ids.
+    frames : list of list of int
+        Each puzzle's frame pieces.
+    cost : PairCost
+    cand : Candidates
+    depth : int
+        Candidates per side looked at in the second pass.
+
+    Returns
+    -------
+    dict
+        Piece id -> puzzle index, for the interior pieces that any labelled piece reaches.
+    """
+    label = {p: k for k, fr in enumerate(frames) for p in fr}
+    left = set(interior)
+    for d in (1, depth):
+        while left:
+            new = {}
+            for p in sorted(left):
+                votes = _votes(p, label, cost, cand, d)
+                if votes:
+                    (k, top), *rest = votes.most_common(2)
+                    if not rest or top > rest[0][1]:
+                        new[p] = k
+            if not new:
+                break
+            label.update(new)
+            left -= set(new)
+    return {p: label[p] for p in interior if p in label}
