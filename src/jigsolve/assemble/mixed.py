@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 from ..config import check_numbers
 from ..match import Candidates
-from .frame import corner_runs, cover_by_cycles, frame_costs
+from .clusters import ClusterConfig, grow_clusters
+from .frame import FrameConfig, assemble_frame, corner_runs, cover_by_cycles, frame_costs
 from .sides import PairCost
 
 
@@ -32,13 +33,14 @@ class MixedConfig:
         Leaving a frame piece out of every frame costs this many median best scores: dearer than a true
         frame mating (about one), cheaper than the wrong matings that would close a frame round it.
     seconds : float
-        Time budget of the integer programme (HiGHS), s.
+        Time budget of the integer programme (HiGHS), s; out of it (a frame with pieces missing leaves many
+        near-frames to cut off), the frames are those of the clusters grown from the surest matings.
     limit : int
         Frame pieces up to which the frames are sought (n squared variables).
     """
 
     leave: float = 4.0
-    seconds: float = 30.0
+    seconds: float = 10.0
     limit: int = 600
 
     def __post_init__(self) -> None:
@@ -83,6 +85,34 @@ def frame_cover(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: Mi
     return [[frame_ids[i] for i in c] for c in cycles], [frame_ids[i] for i in alone]
 
 
+def cluster_frames(pieces: list[int], frame_ids: list[int], corners: set[int], cost: PairCost, cand: Candidates,
+                   clusters: ClusterConfig = ClusterConfig(), frame: FrameConfig = FrameConfig()
+                   ) -> tuple[list[list[int]], list[int]]:
+    """The frames that the clusters grown from the surest matings (:func:`.clusters.grow_clusters`) hold whole:
+    a cluster's frame pieces with four corners whose cycle (:func:`.frame.assemble_frame`) has equal opposite
+    runs.  The fallback of :func:`frame_cover`.
+
+    Returns
+    -------
+    (frames, left out)
+        As :func:`frame_cover`'s.
+    """
+    is_frame = set(frame_ids)
+    frames = []
+    for cl in grow_clusters(pieces, cost, cand, clusters):
+        ids = sorted(p for p in cl.where if p in is_frame)
+        if len(corners & set(ids)) != 4:
+            continue
+        try:
+            fr = assemble_frame(ids, corners & set(ids), cost, frame)
+        except ValueError:
+            continue
+        if fr.runs[0] == fr.runs[2] and fr.runs[1] == fr.runs[3]:
+            frames.append(list(fr.cycle))
+    used = {p for f in frames for p in f}
+    return frames, [p for p in frame_ids if p not in used]
+
+
 def _votes(p: int, label: dict, cost: PairCost, cand: Candidates, depth: int) -> Counter:
     """Puzzle -> votes of piece ``p``'s sides: each side votes for the puzzle of its first labelled
     candidate among its ``depth`` best."""
@@ -100,7 +130,7 @@ def _votes(p: int, label: dict, cost: PairCost, cand: Candidates, depth: int) ->
 
 
 def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost, cand: Candidates,
-                    depth: int = 12) -> dict[int, int]:
+                    depth: int = 12, alone: list[int] = ()) -> dict[int, int]:
     """Each interior piece's puzzle: grown inwards from the frames, a piece joining the puzzle of its sides'
     best candidates once one of them is placed in a puzzle (first only by best candidates, then by any of the
     ``depth`` best).
@@ -115,13 +145,16 @@ def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost
     cand : Candidates
     depth : int
         Candidates per side looked at in the second pass.
+    alone : list of int
+        Frame pieces in no frame: their puzzle is none of these (a puzzle whose frame is not whole), and the
+        pieces that mate them best go to none too.
 
     Returns
     -------
     dict
-        Piece id -> puzzle index, for the interior pieces that any labelled piece reaches.
+        Piece id -> puzzle index, for the interior pieces that reach a frame.
     """
-    label = {p: k for k, fr in enumerate(frames) for p in fr}
+    label = {p: -1 for p in alone} | {p: k for k, fr in enumerate(frames) for p in fr}
     left = set(interior)
     for d in (1, depth):
         while left:
@@ -136,4 +169,4 @@ def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost
                 break
             label.update(new)
             left -= set(new)
-    return {p: label[p] for p in interior if p in label}
+    return {p: label[p] for p in interior if label.get(p, -1) >= 0}

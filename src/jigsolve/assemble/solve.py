@@ -14,7 +14,7 @@ from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
-from .mixed import MixedConfig, PuzzleCountError, assign_interior, frame_cover
+from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
                        neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
@@ -572,7 +572,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
             "interior_cost": round(st.beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
-            "seeded": st.seeded,
+            "seeded": st.seeded, "believable": believable,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
             "breakpoints_repaired": st.repaired, "doubtful": st.doubtful, "dear_matings": dear,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
@@ -685,14 +685,23 @@ def puzzle_state(st: AssemblyState, frame: list[int], interior: list[int]) -> As
     return sub
 
 
+def _grid_complete(asm: Assembly) -> bool:
+    """Every cell of the assembly's grid filled and believable, whatever pieces it left over (a mixed puzzle's
+    leftovers may be another puzzle's)."""
+    info = asm.solution.stats.get("assembly", {})
+    pz = asm.solution.puzzles[0] if asm.solution.puzzles else None
+    return bool(pz and len(pz.placements) == pz.rows * pz.cols and not info.get("impossible_matings")
+                and not info.get("doubtful") and info.get("believable", True))
+
+
 def _mixed_solution(st: AssemblyState, asms: list[Assembly], unplaced: list[dict], frames: list) -> Solution:
     """The puzzles solved one by one as one solution: each puzzle's statistics under ``puzzles``."""
     infos = [a.solution.stats.get("assembly", {}) for a in asms]
     for sub in infos:
         for k, v in sub.pop("timings", {}).items():
             st.timings[k] = st.timings.get(k, 0.0) + v
-    per = [{k: v for k, v in i.items() if k not in ("confidence", "breakpoints_repaired")} | {"complete": a.complete}
-           for i, a in zip(infos, asms)]
+    per = [{k: v for k, v in i.items() if k not in ("confidence", "breakpoints_repaired")}
+           | {"complete": _grid_complete(a)} for i, a in zip(infos, asms)]
     info = {**per[0], "puzzles": per, "mixed": {"frames": [len(f) for f in frames], "left_out": len(unplaced)},
             "confidence": [c for i in infos for c in i.get("confidence", [])], "breakpoints_repaired": st.repaired,
             "timings": {k: round(v, 3) for k, v in st.timings.items()}}
@@ -710,7 +719,12 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
         return None
     t0 = time.perf_counter()
     found = frame_cover(st.frame_ids, st.corners, st.cost, st.cfg.mixed)
-    frames, alone = found if found is not None else ([], list(st.frame_ids))
+    if found is None:
+        found = cluster_frames([p.id for p in st.pieces], st.frame_ids, st.corners, st.cost, st.cand,
+                               st.cfg.clusters, st.cfg.frame)
+        st.messages.append(f"the frames of the mixed puzzles were not found in {st.cfg.mixed.seconds:g} s; "
+                           f"{len(found[0])} taken from the clusters of the surest matings")
+    frames, alone = found
     st.timings["frames"] = time.perf_counter() - t0
     if K is not None and len(frames) != K:
         raise PuzzleCountError(f"{K} puzzles asked for, but the {len(st.frame_ids)} frame pieces "
@@ -718,7 +732,7 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
                                "leave the number out to solve the frames found")
     if not frames:
         return None
-    label = assign_interior(st.interior, frames, st.cost, st.cand)
+    label = assign_interior(st.interior, frames, st.cost, st.cand, alone=alone)
     asms = []
     for k, frame in enumerate(frames):
         sub = puzzle_state(st, frame, [p for p, j in label.items() if j == k])
@@ -732,7 +746,7 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
     grids = [a.cells for a in asms if a.solution.puzzles]
     if alone:
         st.messages.append(f"{len(alone)} frame pieces are in none of the {len(frames)} frames found")
-    complete = all(a.complete for a in asms) and not unplaced
+    complete = all(map(_grid_complete, asms)) and not unplaced
     return Assembly(sol, asms[0].frame, complete, st.messages, st.timings, grids[0] if grids else None, grids)
 
 

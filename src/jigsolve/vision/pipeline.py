@@ -55,6 +55,10 @@ class VisionConfig:
         Larger images are refused by name before they are decoded.
     max_piece_ratio : float
         A piece enclosing more than this times the median piece's area is two pieces touching or overlapping.
+    own_size : float
+        An input whose blobs' median area is over this many times the median over all inputs, or under its
+        inverse (with at least ``scale_min_pieces`` blobs), has its blobs judged against its own median:
+        pieces of another puzzle, or scanned at another resolution.
     min_contrast : float
         An image whose pieces stand from the board by less than this many times the board's own variation
         (:func:`jigsolve.vision.segment.contrast`) is named in a warning with both numbers.
@@ -80,6 +84,7 @@ class VisionConfig:
     scale_min_pieces: int = 5
     max_pixels: int = DEFAULT_MAX_PIXELS
     max_piece_ratio: float = 1.7      # single real pieces reach 1.57 times the median
+    own_size: float = 1.5             # the real sets' inputs lie within 0.75 to 1.21 of their set's median
     min_contrast: float = 3.0         # pieces standing less than this many times the board's own variation
     #                                   from it cannot be found: the image is named with both numbers
     twins: TwinConfig = field(default_factory=TwinConfig)
@@ -446,22 +451,25 @@ def piece_size(piece: Piece) -> float:
 def photo_scales(pieces: list[Piece], tolerance: float, min_pieces: int = 5) -> dict[str, float]:
     """Scale factors (common px per source px) for the photos whose pieces are another size than the rest.
 
-    Each photo's size is the median :func:`piece_size` of its pieces, the
-    common one the median over all pieces; a photo more than ``tolerance``
-    (a fraction) off it with at least ``min_pieces`` pieces gets the factor
-    that brings it there.  Photos left out are not in the result (factor 1).
+    Each photo's size is the median :func:`piece_size` of its pieces (of its
+    folder's, with fewer than ``min_pieces``: :func:`own_medians`), the
+    common one the median over all pieces in its folder (another folder may
+    hold another puzzle, of other pieces); a photo more than ``tolerance``
+    (a fraction) off it gets the factor that brings it there.  Photos left
+    out are not in the result (factor 1).
     """
     if tolerance <= 0 or not pieces:
         return {}
-    sizes: dict[str, list[float]] = {}
-    for p in pieces:
-        sizes.setdefault(p.source, []).append(piece_size(p))
-    common = float(np.median([v for vs in sizes.values() for v in vs]))
+    sizes = [(p.source, piece_size(p)) for p in pieces]
+    folders: dict[str, list[float]] = {}
+    for src, v in sizes:
+        folders.setdefault(str(Path(src).parent), []).append(v)
+    common = {f: float(np.median(vs)) for f, vs in folders.items()}
     out = {}
-    for src, vs in sizes.items():
-        own = float(np.median(vs))
-        if len(vs) >= min_pieces and own > 0 and abs(own / common - 1.0) > tolerance:
-            out[src] = common / own
+    for src, own in own_medians(sizes, min_pieces).items():
+        ref = common[str(Path(src).parent)]
+        if own > 0 and abs(own / ref - 1.0) > tolerance:
+            out[src] = ref / own
     return out
 
 
@@ -515,8 +523,10 @@ def rescaled(piece: Piece, scale: float) -> Piece:
     return replace(piece, sides=sides, scale=scale)
 
 
-def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5) -> tuple[list[Piece], list[dict]]:
-    """Pieces whose outline encloses more than ``ratio`` times the median piece's area, set apart.
+def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5, own_size: float = 1.5
+                    ) -> tuple[list[Piece], list[dict]]:
+    """Pieces whose outline encloses more than ``ratio`` times the median piece's area (an input far off has
+    its own, :func:`typical_by_source`), set apart.
 
     Such a blob is two pieces touching or lying on each other, whose outline can still show four corners.
     Returns the other pieces, numbered anew in order, and one ``rejected`` entry per piece set apart.
@@ -524,7 +534,8 @@ def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5) -> t
     if len(pieces) < min_pieces or ratio <= 0:
         return pieces, []
     areas = np.array([abs(signed_area(np.asarray(p.outline, float))) for p in pieces])
-    rel = areas / max(float(np.median(areas)), 1e-9)
+    common, own = typical_by_source([(p.source, float(a)) for p, a in zip(pieces, areas)], own_size, min_pieces)
+    rel = areas / np.maximum([own.get(p.source, common) for p in pieces], 1e-9)
     keep = [p for p, r in zip(pieces, rel) if r <= ratio]
     if len(keep) == len(pieces):
         return pieces, []
@@ -572,11 +583,52 @@ def _blob_reason(blob: Blob, typical: float, cfg: VisionConfig) -> str | None:
     return None
 
 
+def typical_by_source(values: list[tuple[str, float]], far: float, min_count: int) -> tuple[float, dict[str, float]]:
+    """The median of ``values`` (source, value) over all sources, and each source's own median where it is
+    over ``far`` times that median or under its inverse and the source has at least ``min_count`` values.
+
+    Parameters
+    ----------
+    values : list of (str, float)
+        Each blob's or piece's source and its area, px^2.
+    far : float
+        How far off (a ratio, over 1) a source's median must be to count on its own.
+    min_count : int
+        Values a source needs for a median of its own.
+
+    Returns
+    -------
+    (float, dict)
+        The median of all (0 without values), and source -> its own median for those far off.
+    """
+    if not values:
+        return 0.0, {}
+    common = float(np.median([v for _, v in values]))
+    own = own_medians(values, min_count)
+    return common, {src: m for src, m in own.items() if common > 0 and not 1 / far <= m / common <= far}
+
+
+def own_medians(values: list[tuple[str, float]], min_count: int) -> dict[str, float]:
+    """Each source's median of ``values`` (source, value): its own with at least ``min_count`` values, else
+    its folder's (scans of one puzzle share a folder and a resolution), else none."""
+    by: dict[str, list[float]] = {}
+    folders: dict[str, list[float]] = {}
+    for src, v in values:
+        by.setdefault(src, []).append(v)
+        folders.setdefault(str(Path(src).parent), []).append(v)
+    out = {}
+    for src, vs in by.items():
+        of_folder = folders[str(Path(src).parent)]
+        if len(vs) >= min_count or len(of_folder) >= min_count:
+            out[src] = float(np.median(vs if len(vs) >= min_count else of_folder))
+    return out
+
+
 def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tuple[list[Piece], list[dict], float]:
     """The pieces among the blobs (breakpoints and sides, II-B 4-6) and the rest with their reasons;
-    also the typical blob area they were judged against."""
-    inside = [b.area for b in blobs if not b.touches_border]
-    typical = float(np.median(inside)) if inside else 0.0
+    also the typical blob area they were judged against (an input far off has its own, :func:`typical_by_source`)."""
+    typical, own = typical_by_source([(b.source, b.area) for b in blobs if not b.touches_border], cfg.own_size,
+                                     cfg.scale_min_pieces)
     pieces: list[Piece] = []
     rejected: list[dict] = []
     on_border = []
@@ -584,7 +636,7 @@ def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tu
         if blob.touches_border:
             on_border.append(blob)
         else:
-            reason = _blob_reason(blob, typical, cfg)
+            reason = _blob_reason(blob, own.get(blob.source, typical), cfg)
             if reason is None:
                 try:
                     pieces.append(piece_from_blob(blob, len(pieces), cfg))
@@ -594,10 +646,12 @@ def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tu
                 rejected.append(_rejection(blob, reason))
         if progress:
             progress("pieces", k + 1, len(blobs))
-    chords = [np.linalg.norm(np.roll(p.corners, -1, axis=0) - p.corners, axis=1) for p in pieces]
-    side = float(np.median(np.concatenate(chords))) if chords else 0.0
+    chords = [(p.source, float(c)) for p in pieces
+              for c in np.linalg.norm(np.roll(p.corners, -1, axis=0) - p.corners, axis=1)]
+    side, own_side = typical_by_source(chords, np.sqrt(cfg.own_size), 4 * cfg.scale_min_pieces)
     for blob in on_border:   # judged against the whole pieces: the length of a side, corner to corner
-        piece, reason = border_piece(blob, len(pieces), typical, side, cfg)
+        piece, reason = border_piece(blob, len(pieces), own.get(blob.source, typical),
+                                     own_side.get(blob.source, side), cfg)
         if piece is not None:
             pieces.append(piece)
         else:
@@ -692,7 +746,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
         blobs += found
         read.append(src)
     pieces, rejected, typical = pieces_from_blobs(blobs, cfg, progress)
-    pieces, merged = split_oversized(pieces, cfg.max_piece_ratio)
+    pieces, merged = split_oversized(pieces, cfg.max_piece_ratio, cfg.scale_min_pieces, cfg.own_size)
     rejected += merged
     pieces, backs, twins = set_aside_backs(pieces, cfg.twins) if not cfg.back else (pieces, [], [])
     rejected += backs
