@@ -10,6 +10,7 @@ each puzzle is solved as one.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..config import check_numbers
@@ -130,7 +131,7 @@ def _votes(p: int, label: dict, cost: PairCost, cand: Candidates, depth: int) ->
 
 
 def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost, cand: Candidates,
-                    depth: int = 12, alone: list[int] = ()) -> dict[int, int]:
+                    depth: int = 12, alone: Sequence[int] = ()) -> dict[int, int]:
     """Each interior piece's puzzle: grown inwards from the frames, a piece joining the puzzle of its sides'
     best candidates once one of them is placed in a puzzle (first only by best candidates, then by any of the
     ``depth`` best).
