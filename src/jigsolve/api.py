@@ -23,7 +23,7 @@ from typing import Any, Callable, Sequence
 
 from .model import Piece, Solution
 
-__all__ = ["InputError", "SolveConfig", "Result", "inspect", "match", "solve"]
+__all__ = ["InputError", "SolveConfig", "Result", "inspect", "match", "solve", "make_verifier"]
 
 Progress = Callable[[str, int, int], None]   # (stage, done, total)
 
@@ -180,7 +180,7 @@ def match(pieces: Sequence[Piece], *, config=None, workers: int = 1, dask_addres
 
 def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | None = None, back: bool = False,
           puzzles: int | None = None, config: SolveConfig | None = None, workers: int = 1,
-          progress: Progress | None = None) -> Result:
+          progress: Progress | None = None, verify: Any = None, rounds: int = 6) -> Result:
     """The main job: from scans of the loose pieces to the assembled puzzle (Burdea & Wolfson, Fig. 1).
 
     Parameters
@@ -199,6 +199,12 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
         Processes and threads.
     progress : callable, optional
         Called as ``progress(stage, done, total)``.
+    verify : Verifier or callable, optional
+        Run the verification loop of Fig. 1 with this verifier (a :class:`jigsolve.verify.Verifier`, or a
+        function of the pieces found that makes one, as :func:`make_verifier` does): the global solution's
+        matings verified, the score matrix updated, solved again; each round in ``stats["verification"]``.
+    rounds : int
+        The loop's rounds at most.
 
     Returns
     -------
@@ -207,8 +213,8 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     Raises
     ------
     InputError
-        No readable image, fewer than 4 pieces, a grid with far more cells than pieces, or a number of
-        puzzles that the frames found do not fit.
+        No readable image, fewer than 4 pieces, a grid with far more cells than pieces, a number of
+        puzzles that the frames found do not fit, or a verifier that cannot be made for these pieces.
     """
     from .assemble import PuzzleCountError, assemble
 
@@ -237,8 +243,11 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     asm_cfg = replace(asm_cfg, puzzles=puzzles) if puzzles is not None else asm_cfg
     cb = (lambda d, n: progress("interior (beam search)", d, n)) if progress else None
     try:
-        asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected, stats=vis.solution.stats,
-                       progress=cb)
+        if verify is None:
+            asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected,
+                           stats=vis.solution.stats, progress=cb)
+        else:
+            asm = _verified(pieces, verify, asm_cfg, rounds, workers, vis, progress)
     except PuzzleCountError as e:
         raise InputError(str(e)) from None
     timings = {"vision": round(t_vision, 3), **{k: round(v, 3) for k, v in asm.timings.items()}}
@@ -246,3 +255,71 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     return Result(solution=asm.solution, complete=asm.complete, sources=tuple(vis.sources), vision=vis,
                   frame_cycle=tuple(asm.frame.cycle) if asm.frame else None, messages=tuple(asm.messages),
                   warnings=tuple(vis.warnings), errors=tuple(vis.errors), timings=timings)
+
+
+def _verified(pieces: list, verify: Any, cfg, rounds: int, workers: int, vis, progress):
+    """The verification loop (Fig. 1) as the assembly: its last round's, with every round in the stats."""
+    from .verify import LoopConfig, verification_loop
+
+    try:
+        verifier = verify if hasattr(verify, "verify") else verify(pieces)
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    cb = (lambda k, d, n: progress(f"verifying round {k}", d, n)) if progress else None
+    loop = verification_loop(pieces, verifier, cfg, LoopConfig(max_rounds=rounds), workers=workers, progress=cb,
+                             rejected=vis.solution.rejected, stats=vis.solution.stats)
+    asm: Any = loop.assembly
+    asm.solution.stats["verification"] = [
+        {**{k: v for k, v in r.__dict__.items() if k != "checked"},
+         "checked": [{"a": [a, sa], "b": [b, sb], "verdict": v} for a, sa, b, sb, v in r.checked]}
+        for r in loop.rounds]
+    return asm
+
+
+def make_verifier(spec: str, ask_folder: str | None = None) -> Callable[[list], Any]:
+    """The verifier a spec names, as a function of the pieces found (for :func:`solve`'s ``verify``).
+
+    Parameters
+    ----------
+    spec : str
+        ``robot`` (the simulated force-guided robot, on the scanned outlines; needs the robot extra),
+        ``truth:FILE`` (the oracle of a ground-truth JSON, for benchmarks) or ``ask`` (a person answers, from
+        an image of each mating written into ``ask_folder``).
+    ask_folder : str, optional
+        Where ``ask`` writes its images.
+
+    Returns
+    -------
+    callable
+        pieces -> Verifier; it raises ValueError when the verifier cannot be made for them.
+
+    Raises
+    ------
+    InputError
+        An unknown spec, an unreadable truth file, or the robot without MuJoCo.
+    """
+    from pathlib import Path
+
+    from .verify import AskVerifier, oracle_from_truth
+
+    if spec == "robot":
+        try:
+            from .robot.verifier import RobotVerifier
+        except ImportError as e:
+            raise InputError(f"the robot verifier needs MuJoCo ({e}): pip install 'jigsolve[robot]'") from None
+        return lambda pieces: RobotVerifier({p.id: p.outline for p in pieces if p.outline is not None})
+    if spec == "ask":
+        folder = ask_folder or "."
+        return lambda pieces: AskVerifier({p.id: p.outline for p in pieces if p.outline is not None}, folder)
+    if spec.startswith("truth:"):
+        from .model import read_solution
+
+        path = Path(spec[len("truth:"):])
+        try:
+            truth = read_solution(path)
+        except ValueError as e:
+            raise InputError(str(e)) from None
+        if not truth.puzzles:
+            raise InputError(f"{path}: the ground truth holds no puzzle")
+        return lambda pieces: oracle_from_truth(pieces, truth, truth_dir=path.parent)
+    raise InputError(f"unknown verifier {spec!r}: robot, ask or truth:GROUND_TRUTH.json")

@@ -381,13 +381,15 @@ def solve_config_from_args(args: argparse.Namespace):
     return SolveConfig(vision=vision_config_from_args(args), assembly=assembly)
 
 
-def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool, puzzles=None):
+def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool, puzzles=None,
+              verify=None, rounds: int = 6):
     """The main job with progress bars: :func:`jigsolve.solve`, then every output into ``out``; the Result."""
     from . import api
     from .outputs import save_solve
 
     result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
-        inputs, rows=rows, cols=cols, puzzles=puzzles, config=config, workers=workers, progress=progress)))
+        inputs, rows=rows, cols=cols, puzzles=puzzles, config=config, workers=workers, progress=progress,
+        verify=verify, rounds=rounds)))
     for line in result.warnings:
         print(f"warning: {line}", file=sys.stderr)
     save_solve(result, out, force=True)
@@ -419,6 +421,21 @@ def _placed_line(result) -> str:
     return line
 
 
+def _verifier(spec: str):
+    """The verifier ``--verify`` names (:func:`jigsolve.api.make_verifier`); ask needs a terminal."""
+    import tempfile
+
+    from . import api
+
+    folder = None
+    if spec == "ask":
+        if not sys.stdin.isatty():
+            raise UsageError("--verify ask puts each mating to you in the terminal: run it in one (stdin is not)")
+        folder = tempfile.mkdtemp(prefix="jigsolve-verify-")
+        print(f"each mating to verify is drawn in {folder}/", file=sys.stderr)
+    return _library_call(lambda: api.make_verifier(spec, folder))
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     """``jigsolve solve``: the main job."""
     from .outputs import is_solve_output
@@ -429,8 +446,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     prepare_folder(out, args.force, is_solve_output)
     if args.puzzles is not None and args.puzzles > 1 and args.rows is not None:
         raise UsageError("--rows and --cols are one puzzle's grid: give them or --puzzles, not both")
+    verify = _verifier(args.verify) if args.verify else None
     result = run_solve(args.inputs, out, solve_config_from_args(args), args.rows, args.cols,
-                       _workers(args.workers), args.quiet, args.puzzles)
+                       _workers(args.workers), args.quiet or args.verify == "ask", args.puzzles, verify, args.rounds)
+    for r in result.solution.stats.get("verification", []):
+        print(f"verification round {r['round']}: {r['matings']} matings, {r['verified']} verified ({r['correct']} "
+              f"correct, {r['incorrect']} incorrect, {r['undecidable']} undecidable), cost {r['cost']:g}, "
+              f"{r['changed']} cells changed" + (": every mating verified correct" if r["all_correct"] else ""))
     for line in result.errors:
         print(f"error: {line}", file=sys.stderr)
     sol = result.solution
@@ -702,6 +724,12 @@ def _add_solve(sub) -> None:
                    "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
     v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None,
                    help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--verify", default=None, metavar="VERIFIER",
+                   help="the verification loop (the paper's Fig. 1): verify the matings of the solution, update the "
+                   "scores, solve again. robot: the simulated force-guided robot (needs the robot extra); "
+                   "truth:GROUND_TRUTH.json: the oracle of a generated set (benchmarks); ask: you answer y/n to an "
+                   "image of each mating")
+    v.add_argument("--rounds", type=int_in(1, 100), default=6, help="rounds of --verify at most (default: %(default)s)")
     v.add_argument("--puzzles", type=int_in(1, 100), default=None, metavar="K",
                    help="the pieces are mixed from K puzzles, each solved in its own grid (default: one, unless "
                    "the frame pieces close several frames; more than four corner pieces are needed for that)")

@@ -10,10 +10,10 @@ the global assembly is repeated.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..assemble import AssemblyConfig, assemble
-from ..assemble.interior import adjacent_matings
+from ..assemble.interior import adjacent_matings, total_cost
 from ..assemble.sides import PairCost
 from ..match import all_pairs
 from ..model import Piece
@@ -44,6 +44,9 @@ class LoopRound:
     incorrect: int
     undecidable: int
     all_correct: bool   # every mating of this round's solution verified correct
+    cost: float = 0.0   # the round's solution's total mating cost as solved (verified: 0, rejected: almost infinity)
+    changed: int = 0    # cells whose piece differs from the round before's
+    checked: tuple = ()  # each newly verified mating: (piece, side, piece, side, verdict)
 
 
 @dataclass
@@ -76,7 +79,8 @@ def _key(a, b):
 
 
 def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConfig = AssemblyConfig(),
-                      loop: LoopConfig = LoopConfig(), workers: int = 1, progress=None) -> LoopResult:
+                      loop: LoopConfig = LoopConfig(), workers: int = 1, progress=None, rejected: tuple = (),
+                      stats: dict | None = None) -> LoopResult:
     """Solve, verify the global solution's matings, feed the verdicts back, solve again (Fig. 1).
 
     Parameters
@@ -92,6 +96,8 @@ def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConf
         Threads for the all-pairs matching.
     progress : callable, optional
         ``progress(round, done, total)`` per verified mating.
+    rejected, stats
+        Carried into each round's solution (the vision stage's).
 
     Returns
     -------
@@ -101,32 +107,55 @@ def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConf
     cand = all_pairs(pieces, cfg.match, workers=workers)
     cost = PairCost(pieces, cand)
     result = LoopResult(None)
+    before: list[dict] = []
     for k in range(loop.max_rounds):
-        asm = assemble(pieces, cfg, workers=workers, matching=(cand, cost))
+        asm = assemble(pieces, cfg, workers=workers, matching=(cand, cost), rejected=rejected, stats=stats)
         result.assembly = asm
-        if asm.cells is None or not asm.solution.puzzles:
+        grids = asm.grids or ([asm.cells] if asm.cells is not None else [])
+        if not grids or not asm.solution.puzzles:
             break
-        poses = {pl.piece: pl.transform for pl in asm.solution.puzzles[0].placements}
-        pitch = float(asm.solution.stats.get("assembly", {}).get("pitch_px") or 1.0)
-        matings = solution_matings(asm.cells)
-        new = [m for m in matings if _key(m[0], m[1]) not in result.verdicts]
-        counts = {v: 0 for v in Verdict}
-        for i, (a, b, _) in enumerate(new):
-            v = verifier.verify(Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch))
-            result.verdicts[_key(a, b)] = v
-            counts[v] += 1
-            if v == Verdict.CORRECT:
-                cost.confirm(a, b)
-            elif v == Verdict.INCORRECT:
-                cost.reject(a, b)
-            if progress:
-                progress(k + 1, i + 1, len(new))
-        all_correct = all(result.verdicts[_key(a, b)] == Verdict.CORRECT for a, b, _ in matings)
-        result.rounds.append(LoopRound(k + 1, len(matings), len(new), counts[Verdict.CORRECT],
-                                       counts[Verdict.INCORRECT], counts[Verdict.UNDECIDABLE], all_correct))
-        if all_correct or not new:
+        rnd = _verify_round(k + 1, asm, grids, verifier, cost, loop, result.verdicts, progress)
+        result.rounds.append(replace(rnd, changed=_changed(before, grids)))
+        before = grids
+        if rnd.all_correct or not rnd.verified:
             break
     else:
         # Rounds ran out: solve once more with the last feedback (its new matings are unverified).
-        result.assembly = assemble(pieces, cfg, workers=workers, matching=(cand, cost))
+        result.assembly = assemble(pieces, cfg, workers=workers, matching=(cand, cost), rejected=rejected,
+                                   stats=stats)
     return result
+
+
+def _changed(before: list[dict], grids: list[dict]) -> int:
+    """Cells whose piece differs between two rounds' grids (all of them in the first round)."""
+    out = 0
+    for k, cells in enumerate(grids):
+        old = before[k] if k < len(before) else {}
+        out += sum(old.get(rc, (None,))[0] != pid for rc, (pid, _) in cells.items())
+    return out
+
+
+def _verify_round(k: int, asm, grids: list[dict], verifier: Verifier, cost: PairCost, loop: LoopConfig,
+                  verdicts: dict, progress) -> LoopRound:
+    """Verify the matings of one round's global solution not verified before; feed each verdict back."""
+    poses = {pl.piece: pl.transform for pz in asm.solution.puzzles for pl in pz.placements}
+    pitch = float(asm.solution.stats.get("assembly", {}).get("pitch_px") or 1.0)
+    matings = [m for cells in grids for m in solution_matings(cells)]
+    new = [m for m in matings if _key(m[0], m[1]) not in verdicts]
+    total = sum(total_cost(cells, cost) for cells in grids)   # as solved, before this round's verdicts
+    counts = {v: 0 for v in Verdict}
+    checked = []
+    for i, (a, b, _) in enumerate(new):
+        v = verifier.verify(Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch))
+        verdicts[_key(a, b)] = v
+        counts[v] += 1
+        checked.append((a[0], a[1], b[0], b[1], v.value))
+        if v == Verdict.CORRECT:
+            cost.confirm(a, b)
+        elif v == Verdict.INCORRECT:
+            cost.reject(a, b)
+        if progress:
+            progress(k, i + 1, len(new))
+    all_correct = all(verdicts[_key(a, b)] == Verdict.CORRECT for a, b, _ in matings)
+    return LoopRound(k, len(matings), len(new), counts[Verdict.CORRECT], counts[Verdict.INCORRECT],
+                     counts[Verdict.UNDECIDABLE], all_correct, round(float(total), 6), 0, tuple(checked))
