@@ -282,7 +282,9 @@ def make_verifier(spec: str, ask_folder: str | None = None) -> Callable[[list], 
     Parameters
     ----------
     spec : str
-        ``robot`` (the simulated force-guided robot, on the scanned outlines; needs the robot extra),
+        ``robot`` (the simulated force-guided robot, on the scanned outlines, each piece put in between all
+        its placed neighbours at once: :class:`jigsolve.robot.verifier.ClosedChainVerifier`; needs the robot
+        extra),
         ``truth:FILE`` (the oracle of a ground-truth JSON, for benchmarks) or ``ask`` (a person answers, from
         an image of each mating written into ``ask_folder``).
     ask_folder : str, optional
@@ -304,10 +306,10 @@ def make_verifier(spec: str, ask_folder: str | None = None) -> Callable[[list], 
 
     if spec == "robot":
         try:
-            from .robot.verifier import RobotVerifier
+            from .robot.verifier import ClosedChainVerifier
         except ImportError as e:
             raise InputError(f"the robot verifier needs MuJoCo ({e}): pip install 'jigsolve[robot]'") from None
-        return lambda pieces: RobotVerifier({p.id: p.outline for p in pieces if p.outline is not None})
+        return lambda pieces: ClosedChainVerifier({p.id: p.outline for p in pieces if p.outline is not None})
     if spec == "ask":
         folder = ask_folder or "."
         return lambda pieces: AskVerifier({p.id: p.outline for p in pieces if p.outline is not None}, folder)

@@ -65,3 +65,50 @@ def test_solve_verify_writes_the_rounds_into_solution_and_report(similar, tmp_pa
     data = json.loads((out / "solution.json").read_text())
     assert data["stats"]["verification"][-1]["all_correct"]
     assert "Verification rounds" in (out / "report.html").read_text()
+
+
+class _FitsEachAlone:
+    """A group verifier on the oracle that, like the robot on alike shapes, finds every pair fitting alone and
+    only the piece between all its neighbours at once wrong."""
+
+    def __init__(self, oracle):
+        self.oracle, self.groups = oracle, []
+
+    def verify(self, mating):
+        return Verdict.CORRECT
+
+    def verify_group(self, matings):
+        self.groups.append([m.fixed for m in matings])
+        right = all(self.oracle.verify(m) == Verdict.CORRECT for m in matings)
+        return [Verdict.CORRECT if right else Verdict.UNDECIDABLE] * len(matings), right
+
+
+def test_a_piece_that_fits_each_neighbour_but_not_all_is_left_undecided_and_dearer(similar):
+    from jigsolve.assemble import assemble
+    from jigsolve.assemble.sides import PairCost
+    from jigsolve.match import all_pairs
+    from jigsolve.verify import LoopConfig, oracle_from_truth
+    from jigsolve.verify.loop import _verify_round
+    from jigsolve.vision import collect_inputs, extract_pieces
+
+    folder, truth = similar
+    pieces = list(extract_pieces(collect_inputs([str(folder)])[0]).solution.pieces)
+    cost = PairCost(pieces, all_pairs(pieces))
+    asm = assemble(pieces)
+    cells = dict(asm.cells)
+    cells[(1, 1)], cells[(2, 3)] = cells[(2, 3)], cells[(1, 1)]   # two interior pieces swapped
+    fake = _FitsEachAlone(oracle_from_truth(pieces, read_solution(truth), truth_dir=folder))
+    before = {k: cost(a, b) for a, b, _ in _matings(cells) for k in [(a, b)]}
+    verdicts: dict = {}
+    rnd = _verify_round(1, asm, [cells], fake, cost, LoopConfig(), verdicts, None)
+    assert len(fake.groups) == 19 and max(map(len, fake.groups)) == 2   # each piece but the first, at once
+    assert not rnd.all_correct and rnd.incorrect == 0 and rnd.undecidable >= 4
+    undecided = [k for k, v in verdicts.items() if v == Verdict.UNDECIDABLE]
+    from jigsolve.assemble.sides import BIG
+    dearer = [min(BIG / 2, 3 * before[k] if k in before else 3 * before[k[::-1]]) for k in undecided]
+    assert [cost(*k) for k in undecided] == pytest.approx(dearer)
+
+
+def _matings(cells):
+    from jigsolve.verify import solution_matings
+    return solution_matings(cells)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -27,13 +27,18 @@ class RobotVerifier:
     seed: int = 0
     calls: int = field(default=0, init=False)
 
+    def _placed(self, pid: int, pose: np.ndarray, mm_per_px: float) -> np.ndarray:
+        """The piece's outline where the solution puts it, mm."""
+        pts = np.asarray(self.outlines_px[pid], float)
+        return (pts @ pose[:, :2].T + pose[:, 2]) * mm_per_px
+
     def verify(self, mating: Mating) -> Verdict:
+        """Mate the two pieces in simulation, as posed, with a random robot error; the sensed verdict."""
         if mating.fixed not in self.outlines_px or mating.moving not in self.outlines_px:
             return Verdict.UNDECIDABLE
 
         def placed(pid, pose):
-            pts = np.asarray(self.outlines_px[pid], float)
-            return (pts @ pose[:, :2].T + pose[:, 2]) * mating.mm_per_px
+            return self._placed(pid, pose, mating.mm_per_px)
 
         rng = np.random.default_rng([self.seed, self.calls])
         self.calls += 1
@@ -44,3 +49,52 @@ class RobotVerifier:
         except ValueError:  # an outline the scene cannot build (e.g. it self-intersects where placed)
             return Verdict.UNDECIDABLE
         return att.verdict
+
+
+@dataclass
+class ClosedChainVerifier(RobotVerifier):
+    """The simulated robot puts each piece into the place its placed neighbours leave together, as the
+    paper's four-piece assembly puts the fourth piece into the corner between two (III-C): a wrong piece
+    that fits each neighbour alone rarely fits both at once.
+
+    :meth:`verify_group` is what the verification loop calls for a piece and the matings with its left and
+    upper neighbours; :meth:`verify` (one mating) is the pair test of :class:`RobotVerifier`.
+    """
+
+    group_strategy: str = "tilted"   # the fourth piece's strategy of the four-piece assembly
+
+    def verify_group(self, matings: list[Mating]) -> tuple[list[Verdict], bool]:
+        """Mate one piece with all its given neighbours at once; where that fails, each pair alone.
+
+        Parameters
+        ----------
+        matings : list of Mating
+            The same moving piece, each with another fixed neighbour, posed by the global solution.
+
+        Returns
+        -------
+        (verdicts, together)
+            One verdict per mating, and whether the piece went in between all of them at once.  Failed
+            together but fitting each alone, the matings are UNDECIDABLE: one of them is wrong, the robot
+            cannot tell which.
+        """
+        if len(matings) == 1:
+            v = self.verify(matings[0])
+            return [v], v == Verdict.CORRECT
+        if any(m.fixed not in self.outlines_px for m in matings) or matings[0].moving not in self.outlines_px:
+            return [Verdict.UNDECIDABLE] * len(matings), False
+        m0 = matings[0]
+        fixed = [self._placed(m.fixed, m.fixed_pose, m.mm_per_px) for m in matings]
+        rng = np.random.default_rng([self.seed, self.calls])
+        self.calls += 1
+        err = random_pose_error(rng, self.error_mm, self.error_deg)
+        cfg = replace(self.config or SweepConfig(), strategy=self.group_strategy)
+        try:
+            att = mate(fixed, self._placed(m0.moving, m0.moving_pose, m0.mm_per_px), err, cfg,
+                       seed=int(rng.integers(1 << 31)))
+        except ValueError:
+            return [Verdict.UNDECIDABLE] * len(matings), False
+        if att.verdict == Verdict.CORRECT:
+            return [Verdict.CORRECT] * len(matings), True
+        alone = [self.verify(m) for m in matings]
+        return [Verdict.INCORRECT if v == Verdict.INCORRECT else Verdict.UNDECIDABLE for v in alone], False

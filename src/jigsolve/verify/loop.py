@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 from ..assemble import AssemblyConfig, assemble
 from ..assemble.interior import adjacent_matings, total_cost
-from ..assemble.sides import PairCost
+from ..assemble.sides import BIG, PairCost
 from ..match import all_pairs
 from ..model import Piece
 from .protocol import Mating, Verdict, Verifier
@@ -24,13 +24,16 @@ from ..config import check_numbers
 @dataclass(frozen=True)
 class LoopConfig:
     """The loop of Fig. 1: at most ``max_rounds`` rounds; ``cell_mm``, a grid cell's physical size for the
-    verifier."""
+    verifier; ``doubt_factor``: a verifier that checks a piece with all its neighbours at once (``verify_group``)
+    and finds it fits each alone but not all together leaves those matings undecided, their scores times this
+    (not almost infinity: all but one may be right), so that the next round can try another piece there."""
 
     max_rounds: int = 6
     cell_mm: float = 25.0   # physical size of a grid cell, for the verifier
+    doubt_factor: float = 3.0
 
     def __post_init__(self) -> None:
-        check_numbers(self, at_least_one=("max_rounds",), positive=("cell_mm",))
+        check_numbers(self, at_least_one=("max_rounds",), positive=("cell_mm", "doubt_factor"))
 
 
 @dataclass(frozen=True)
@@ -56,6 +59,7 @@ class LoopResult:
     assembly: object                         # the last round's Assembly
     rounds: list[LoopRound] = field(default_factory=list)
     verdicts: dict = field(default_factory=dict)   # ((piece, side), (piece, side)) -> Verdict
+    solutions: list = field(default_factory=list)  # each round's solution, before its verdicts
 
 
 def solution_matings(cells: dict) -> list[tuple[tuple[int, int], tuple[int, int], int]]:
@@ -114,6 +118,7 @@ def verification_loop(pieces: list[Piece], verifier: Verifier, cfg: AssemblyConf
         grids = asm.grids or ([asm.cells] if asm.cells is not None else [])
         if not grids or not asm.solution.puzzles:
             break
+        result.solutions.append(asm.solution)
         rnd = _verify_round(k + 1, asm, grids, verifier, cost, loop, result.verdicts, progress)
         result.rounds.append(replace(rnd, changed=_changed(before, grids)))
         before = grids
@@ -141,12 +146,35 @@ def _verify_round(k: int, asm, grids: list[dict], verifier: Verifier, cost: Pair
     poses = {pl.piece: pl.transform for pz in asm.solution.puzzles for pl in pz.placements}
     pitch = float(asm.solution.stats.get("assembly", {}).get("pitch_px") or 1.0)
     matings = [m for cells in grids for m in solution_matings(cells)]
-    new = [m for m in matings if _key(m[0], m[1]) not in verdicts]
+    verify_group = getattr(verifier, "verify_group", None)   # a piece with all its neighbours at once
+    grouped = verify_group is not None
+    new = [m for m in matings if _key(m[0], m[1]) not in verdicts
+           or (grouped and verdicts[_key(m[0], m[1])] == Verdict.UNDECIDABLE)]
     total = sum(total_cost(cells, cost) for cells in grids)   # as solved, before this round's verdicts
     counts = {v: 0 for v in Verdict}
     checked = []
-    for i, (a, b, _) in enumerate(new):
-        v = verifier.verify(Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch))
+
+    def mating(a, b):
+        return Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch)
+
+    if verify_group is not None:   # each piece with its left and upper neighbours at once
+        pieces = list(dict.fromkeys(b[0] for _, b, _ in new))
+        groups = [[(a, b) for a, b, _ in matings if b[0] == p] for p in pieces]
+        results = []
+        for i, group in enumerate(groups):
+            found, together = verify_group([mating(a, b) for a, b in group])
+            results += [(a, b, v, together) for (a, b), v in zip(group, found)]
+            if progress:
+                progress(k, i + 1, len(groups))
+    else:
+        results = []
+        for i, (a, b, _) in enumerate(new):
+            results.append((a, b, verifier.verify(mating(a, b)), True))
+            if progress:
+                progress(k, i + 1, len(new))
+    for a, b, v, together in results:
+        if verdicts.get(_key(a, b)) == Verdict.CORRECT:
+            continue   # verified before, checked again with a new neighbour
         verdicts[_key(a, b)] = v
         counts[v] += 1
         checked.append((a[0], a[1], b[0], b[1], v.value))
@@ -154,8 +182,8 @@ def _verify_round(k: int, asm, grids: list[dict], verifier: Verifier, cost: Pair
             cost.confirm(a, b)
         elif v == Verdict.INCORRECT:
             cost.reject(a, b)
-        if progress:
-            progress(k, i + 1, len(new))
+        elif not together:
+            cost.set(a, b, min(BIG / 2, cost(a, b) * loop.doubt_factor))
     all_correct = all(verdicts[_key(a, b)] == Verdict.CORRECT for a, b, _ in matings)
     return LoopRound(k, len(matings), len(new), counts[Verdict.CORRECT], counts[Verdict.INCORRECT],
                      counts[Verdict.UNDECIDABLE], all_correct, round(float(total), 6), 0, tuple(checked))

@@ -60,3 +60,24 @@ class Verifier(Protocol):
             CORRECT, INCORRECT or UNDECIDABLE.
         """
         ...
+
+
+class GroupVerifier(Verifier, Protocol):
+    """A verifier that also judges one piece against all its placed neighbours at once (the paper's
+    four-piece assembly): the loop then hands it each piece with the matings to its left and upper
+    neighbours."""
+
+    def verify_group(self, matings: list[Mating]) -> tuple[list[Verdict], bool]:
+        """Attempt the piece with every neighbour at once.
+
+        Parameters
+        ----------
+        matings : list of Mating
+            One moving piece, each with another fixed neighbour.
+
+        Returns
+        -------
+        (verdicts, together)
+            A verdict per mating, and whether the piece fitted all of them at once.
+        """
+        ...
