@@ -130,18 +130,21 @@ def _votes(p: int, label: dict, cost: PairCost, cand: Candidates, depth: int) ->
     return votes
 
 
-def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost, cand: Candidates,
-                    depth: int = 12, alone: Sequence[int] = ()) -> dict[int, int]:
+def assign_interior(interior: list[int], frames: list[list[int]], corners: set[int], cost: PairCost,
+                    cand: Candidates, depth: int = 12, alone: Sequence[int] = ()) -> dict[int, int]:
     """Each interior piece's puzzle: grown inwards from the frames, a piece joining the puzzle of its sides'
     best candidates once one of them is placed in a puzzle (first only by best candidates, then by any of the
-    ``depth`` best).
+    ``depth`` best); the pieces that reach no frame go where interior cells are left (their mates may be
+    misread), the puzzle with the most first.
 
     Parameters
     ----------
     interior : list of int
         Interior piece ids.
     frames : list of list of int
-        Each puzzle's frame pieces.
+        Each puzzle's frame pieces, in cycle order.
+    corners : set of int
+        The corner pieces (their runs give each frame's interior cells).
     cost : PairCost
     cand : Candidates
     depth : int
@@ -170,4 +173,10 @@ def assign_interior(interior: list[int], frames: list[list[int]], cost: PairCost
                 break
             label.update(new)
             left -= set(new)
+    room = [corner_runs(fr, corners)[0] for fr in frames]
+    free = [runs[0] * runs[1] - sum(label.get(p) == k for p in interior) for k, runs in enumerate(room)]
+    for p in (p for p in interior if p not in label):   # reached by no frame: where there is room
+        k = max(range(len(frames)), key=lambda k: free[k])
+        if free[k] > 0:
+            label[p], free[k] = k, free[k] - 1
     return {p: label[p] for p in interior if label.get(p, -1) >= 0}

@@ -685,6 +685,14 @@ def puzzle_state(st: AssemblyState, frame: list[int], interior: list[int]) -> As
     return sub
 
 
+def _without(asm: Assembly, taken: set) -> Assembly:
+    """The assembly without the unplaced pieces another puzzle took."""
+    if not any(u["piece"] in taken for u in asm.solution.unplaced):
+        return asm
+    sol = replace(asm.solution, unplaced=tuple(u for u in asm.solution.unplaced if u["piece"] not in taken))
+    return replace(asm, solution=sol, complete=asm.complete or (not sol.unplaced and _grid_complete(asm)))
+
+
 def _grid_complete(asm: Assembly) -> bool:
     """Every cell of the assembly's grid filled and believable, whatever pieces it left over (a mixed puzzle's
     leftovers may be another puzzle's)."""
@@ -732,11 +740,23 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
                                "leave the number out to solve the frames found")
     if not frames:
         return None
-    label = assign_interior(st.interior, frames, st.cost, st.cand, alone=alone)
-    asms = []
-    for k, frame in enumerate(frames):
-        sub = puzzle_state(st, frame, [p for p, j in label.items() if j == k])
-        asms.append(grid_solve(sub, progress))
+    label = assign_interior(st.interior, frames, st.corners, st.cost, st.cand, alone=alone)
+    inner = [[p for p, j in label.items() if j == k] for k in range(len(frames))]
+    subs = [puzzle_state(st, frame, inner[k]) for k, frame in enumerate(frames)]
+    asms = [grid_solve(sub, progress) for sub in subs]
+    # A puzzle's leftovers may be the pieces another puzzle's empty cells lack: it is solved again with them.
+    spare = [u["piece"] for a in asms for u in a.solution.unplaced if u["piece"] in st.interior]
+    for k, a in enumerate(asms):
+        pz = a.solution.puzzles[0] if a.solution.puzzles else None
+        if spare and pz and len(pz.placements) < pz.rows * pz.cols:
+            subs[k] = puzzle_state(st, frames[k], inner[k] + spare)
+            asms[k] = grid_solve(subs[k], progress)
+            taken = {pl.piece for pl in asms[k].solution.puzzles[0].placements} if asms[k].solution.puzzles else set()
+            spare = [p for p in spare if p not in taken]
+            for j, other in enumerate(asms):
+                if j != k:
+                    asms[j] = _without(other, taken)
+    for k, sub in enumerate(subs):
         st.messages += [f"puzzle {k + 1}: {m}" for m in sub.messages]
     unplaced = [u for a in asms for u in a.solution.unplaced]
     unplaced += [{"piece": p, "reason": "a frame piece in none of the frames found"} for p in alone]
