@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..verify.protocol import Mating, Verdict
-from .experiments import SweepConfig, mate, random_pose_error
+from .experiments import SweepConfig, mate, moved, random_pose_error
 
 
 @dataclass
@@ -58,10 +58,14 @@ class ClosedChainVerifier(RobotVerifier):
     that fits each neighbour alone rarely fits both at once.
 
     :meth:`verify_group` is what the verification loop calls for a piece and the matings with its left and
-    upper neighbours; :meth:`verify` (one mating) is the pair test of :class:`RobotVerifier`.
+    upper neighbours; :meth:`verify` (one mating) is the pair test of :class:`RobotVerifier`.  The neighbours
+    lie where the robot left them (``world``, the simulated table), not where the solution planned them, so
+    that their errors add up along the chain as on a real table (the appendix); a piece not put down yet lies
+    where the solution puts it.
     """
 
     group_strategy: str = "tilted"   # the fourth piece's strategy of the four-piece assembly
+    world: dict = field(default_factory=dict, init=False)   # piece -> its outline (mm) where the robot left it
 
     def verify_group(self, matings: list[Mating]) -> tuple[list[Verdict], bool]:
         """Mate one piece with all its given neighbours at once; where that fails, each pair alone.
@@ -78,23 +82,24 @@ class ClosedChainVerifier(RobotVerifier):
             together but fitting each alone, the matings are UNDECIDABLE: one of them is wrong, the robot
             cannot tell which.
         """
-        if len(matings) == 1:
-            v = self.verify(matings[0])
-            return [v], v == Verdict.CORRECT
         if any(m.fixed not in self.outlines_px for m in matings) or matings[0].moving not in self.outlines_px:
             return [Verdict.UNDECIDABLE] * len(matings), False
         m0 = matings[0]
-        fixed = [self._placed(m.fixed, m.fixed_pose, m.mm_per_px) for m in matings]
+        fixed = [self.world.get(m.fixed, self._placed(m.fixed, m.fixed_pose, m.mm_per_px)) for m in matings]
+        aim = self._placed(m0.moving, m0.moving_pose, m0.mm_per_px)
         rng = np.random.default_rng([self.seed, self.calls])
         self.calls += 1
         err = random_pose_error(rng, self.error_mm, self.error_deg)
-        cfg = replace(self.config or SweepConfig(), strategy=self.group_strategy)
+        cfg = self.config or SweepConfig()
+        cfg = replace(cfg, strategy=self.group_strategy) if len(fixed) > 1 else cfg
         try:
-            att = mate(fixed, self._placed(m0.moving, m0.moving_pose, m0.mm_per_px), err, cfg,
-                       seed=int(rng.integers(1 << 31)))
+            att = mate(fixed if len(fixed) > 1 else fixed[0], aim, err, cfg, seed=int(rng.integers(1 << 31)))
         except ValueError:
             return [Verdict.UNDECIDABLE] * len(matings), False
-        if att.verdict == Verdict.CORRECT:
+        if att.verdict == Verdict.CORRECT:   # it stays where it went down (the simulator's state, not a sensor)
+            self.world[m0.moving] = moved(aim, att.truth.get("p2_motion", (0.0, 0.0, 0.0)))
             return [Verdict.CORRECT] * len(matings), True
+        if len(matings) == 1:
+            return [att.verdict], False
         alone = [self.verify(m) for m in matings]
         return [Verdict.INCORRECT if v == Verdict.INCORRECT else Verdict.UNDECIDABLE for v in alone], False
