@@ -4,8 +4,9 @@
 
 synthetic: two 8 x 13 puzzles mixed (`jigsolve generate --puzzles 2`), and three of different sizes (6 x 8,
 8 x 13, 12 x 12: `--grids`), each perfect or not.  real: ../shared/data folders given together to one
-`jigsolve solve`; each puzzle found is compared, adjacency by adjacency, with the same pieces' solution
-when the folder is solved alone (same code, same options).  Outputs in bench-out/mixed/ (git-ignored).
+`jigsolve solve` (horses + the toystory backs also with `--grids 8x13,6x8`, the backs' frame being short of
+pieces); each puzzle found is compared, adjacency by adjacency, with the same pieces' solution when the folder
+is solved alone (same code, same options).  Outputs in bench-out/mixed/ (git-ignored).
 Ends with one JSON line.
 """
 
@@ -26,7 +27,8 @@ DATA = ROOT.parent / "shared" / "data"
 OUT = ROOT / "bench-out" / "mixed"
 # (folders given together, extra options): each folder also solved alone with the options of benchmarks/solve.py
 REAL = [(["toystory-48", "starwars-48", "bluesclues-24/puzzle1_1.jpg"], []),
-        (["horses-numbered-104", "toystory-back-48"], ["--back"])]
+        (["horses-numbered-104", "toystory-back-48"], ["--back"]),
+        (["horses-numbered-104", "toystory-back-48"], ["--back", "--grids", "8x13,6x8"])]
 ALONE = {"toystory-48": [], "starwars-48": [], "bluesclues-24/puzzle1_1.jpg": [], "horses-numbered-104": ["--back"],
          "toystory-back-48": ["--back", "--rows", "6", "--cols", "8"]}
 
@@ -74,7 +76,7 @@ def _keys(sol: dict) -> dict:
 
 
 def real(folders: list[str], extra: list[str]) -> dict:
-    name = "+".join(f.replace("/", "_") for f in folders)
+    name = "+".join(f.replace("/", "_") for f in folders) + ("_grids" if "--grids" in extra else "")
     code, secs, mixed = _solve([str(DATA / f) for f in folders], OUT / f"real_{name}", extra)
     mkeys = _keys(mixed)
     found = [_pairs(pz, mkeys) for pz in mixed.get("puzzles", [])]
@@ -123,7 +125,7 @@ def main() -> None:
         report["real"] = {}
         for folders, extra in REAL:
             r = real(folders, extra)
-            report["real"]["+".join(folders)] = r
+            report["real"][" ".join(["+".join(folders), *extra])] = r
             print(f"real {' + '.join(folders)}: {r}", flush=True)
     print(json.dumps(report))
 

@@ -179,7 +179,8 @@ def match(pieces: Sequence[Piece], *, config=None, workers: int = 1, dask_addres
 
 
 def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | None = None, back: bool = False,
-          puzzles: int | None = None, config: SolveConfig | None = None, workers: int = 1,
+          puzzles: int | None = None, grids: Sequence[tuple[int, int]] = (), config: SolveConfig | None = None,
+          workers: int = 1,
           progress: Progress | None = None, verify: Any = None, rounds: int = 6) -> Result:
     """The main job: from scans of the loose pieces to the assembled puzzle (Burdea & Wolfson, Fig. 1).
 
@@ -194,6 +195,9 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     puzzles : int, optional
         How many puzzles the pieces are mixed from; None: one, unless the frame pieces close several frames
         (more than four corners), each then a puzzle of ``solution.puzzles``.
+    grids : sequence of (int, int), optional
+        Several puzzles mixed, each one's grid (rows, cols): a puzzle whose frame pieces are missing is filled
+        from the pieces the others leave over.
     config : SolveConfig, optional
     workers : int
         Processes and threads.
@@ -239,8 +243,14 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
         raise InputError(f"the number of puzzles must be a whole number of at least 1, got {puzzles!r}")
     if puzzles is not None and puzzles > 1 and rows is not None:
         raise InputError("a grid (rows and cols) is one puzzle's: give it or several puzzles, not both")
+    grids = tuple((int(r), int(c)) for r, c in grids)
+    if grids and (rows is not None or (puzzles is not None and puzzles != len(grids))):
+        raise InputError(f"{len(grids)} grids given: give no rows and cols, and no other number of puzzles")
     asm_cfg = replace(cfg.assembly, rows=rows, cols=cols) if rows is not None else cfg.assembly
     asm_cfg = replace(asm_cfg, puzzles=puzzles) if puzzles is not None else asm_cfg
+    asm_cfg = replace(asm_cfg, grids=grids, puzzles=len(grids)) if len(grids) > 1 else asm_cfg
+    if len(grids) == 1:
+        asm_cfg = replace(asm_cfg, rows=grids[0][0], cols=grids[0][1])
     cb = (lambda d, n: progress("interior (beam search)", d, n)) if progress else None
     try:
         if verify is None:

@@ -382,14 +382,14 @@ def solve_config_from_args(args: argparse.Namespace):
 
 
 def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool, puzzles=None,
-              verify=None, rounds: int = 6):
+              verify=None, rounds: int = 6, grids=()):
     """The main job with progress bars: :func:`jigsolve.solve`, then every output into ``out``; the Result."""
     from . import api
     from .outputs import save_solve
 
     result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
-        inputs, rows=rows, cols=cols, puzzles=puzzles, config=config, workers=workers, progress=progress,
-        verify=verify, rounds=rounds)))
+        inputs, rows=rows, cols=cols, puzzles=puzzles, grids=grids, config=config, workers=workers,
+        progress=progress, verify=verify, rounds=rounds)))
     for line in result.warnings:
         print(f"warning: {line}", file=sys.stderr)
     save_solve(result, out, force=True)
@@ -446,9 +446,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     prepare_folder(out, args.force, is_solve_output)
     if args.puzzles is not None and args.puzzles > 1 and args.rows is not None:
         raise UsageError("--rows and --cols are one puzzle's grid: give them or --puzzles, not both")
+    if args.grids and (args.rows is not None or (args.puzzles is not None and args.puzzles != len(args.grids))):
+        raise UsageError(f"--grids gives {len(args.grids)} puzzles' grids: give no --rows and --cols, and no other "
+                         "--puzzles")
     verify = _verifier(args.verify) if args.verify else None
     result = run_solve(args.inputs, out, solve_config_from_args(args), args.rows, args.cols,
-                       _workers(args.workers), args.quiet or args.verify == "ask", args.puzzles, verify, args.rounds)
+                       _workers(args.workers), args.quiet or args.verify == "ask", args.puzzles, verify, args.rounds,
+                       args.grids)
     for r in result.solution.stats.get("verification", []):
         print(f"verification round {r['round']}: {r['matings']} matings, {r['verified']} verified ({r['correct']} "
               f"correct, {r['incorrect']} incorrect, {r['undecidable']} undecidable), cost {r['cost']:g}, "
@@ -724,6 +728,9 @@ def _add_solve(sub) -> None:
                    "--rows and --cols when pieces are missing from the box, or pieces of another puzzle are mixed in)")
     v.add_argument("--cols", type=int_in(2, MAX_GRID), default=None,
                    help="columns of the puzzle (default: from the frame)")
+    v.add_argument("--grids", type=grid_list, default=(), metavar="RxC,...",
+                   help="several puzzles mixed and each one's grid, e.g. 8x13,6x8: a puzzle whose frame pieces are "
+                   "missing is then filled from the pieces the others leave over")
     v.add_argument("--verify", default=None, metavar="VERIFIER",
                    help="the verification loop (the paper's Fig. 1): verify the matings of the solution, update the "
                    "scores, solve again. robot: the simulated force-guided robot (needs the robot extra); "

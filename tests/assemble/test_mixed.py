@@ -84,3 +84,20 @@ def test_generator_mixes_grids_of_different_sizes():
     synth = make_synth(SynthConfig(cut=CutConfig(2, 2), grids=((2, 3), (3, 3)), scan=ScanConfig(px=60), seed=1))
     assert [(pz.rows, pz.cols, len(pz.placements)) for pz in synth.truth.puzzles] == [(2, 3, 6), (3, 3, 9)]
     assert synth.config.puzzles == 2 and len(synth.truth.pieces) == 15
+
+
+def test_a_puzzle_short_of_frame_pieces_is_filled_in_the_grid_asked_for(two_puzzles):
+    from jigsolve.score import match_pieces
+    from jigsolve.model import Solution
+
+    synth, folder, pieces = two_puzzles
+    to_truth = match_pieces(Solution((), tuple(pieces)), synth.truth, truth_dir=folder)
+    big = {pl.piece for pl in synth.truth.puzzles[1].placements}   # the 4 x 5
+    edges = [p.id for p in pieces if to_truth[p.id] in big and p.kind == "edge"][:2]
+    present = [p for p in pieces if p.id not in edges]
+    asm = assemble(present, AssemblyConfig(grids=((3, 4), (4, 5))))
+    sol = asm.solution
+    assert [(pz.rows, pz.cols, len(pz.placements)) for pz in sol.puzzles] == [(3, 4, 12), (4, 5, 18)]
+    assert [m["complete"] for m in sol.stats["assembly"]["puzzles"]] == [True, False]
+    sc = score(sol, synth.truth, truth_dir=folder)
+    assert sorted(p.correct_cells for p in sc.puzzles) == [12, 18], sc.as_dict()

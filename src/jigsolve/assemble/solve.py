@@ -62,6 +62,9 @@ class AssemblyConfig:
     puzzles : int, optional
         How many puzzles are mixed in the pieces; None: one, unless more than four corners are found, when
         the frames found say (:mod:`.mixed`).
+    grids : tuple of (int, int)
+        Several puzzles mixed, each puzzle's grid (rows, cols): a frame found is a puzzle's when its grid is
+        one of these; a grid no frame has (its frame pieces missing) is filled with the pieces left over.
     mixed : MixedConfig
         Finding the frames of several puzzles.
     """
@@ -85,6 +88,7 @@ class AssemblyConfig:
     seed_min: int = 2
     seed_share: float = 0.25
     puzzles: int | None = None
+    grids: tuple = ()
     mixed: MixedConfig = field(default_factory=MixedConfig)
 
     def __post_init__(self) -> None:
@@ -93,6 +97,9 @@ class AssemblyConfig:
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, at_least_one=("seed_min",),
                       positive=("ambiguous_below", "doubt", "doubt_share", "seed_share"))
+        if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
+               for g in self.grids):
+            raise ValueError(f"AssemblyConfig.grids must be (rows, cols) pairs of whole numbers, got {self.grids!r}")
         for name in ("rows", "cols", "puzzles"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
@@ -670,19 +677,24 @@ def leftover_stage(st: AssemblyState, asm: Assembly) -> Assembly:
     return replace(asm, solution=sol, messages=[*asm.messages, msg])
 
 
-def puzzle_state(st: AssemblyState, frame: list[int], interior: list[int]) -> AssemblyState:
-    """The state of one of several mixed puzzles: its frame pieces and interior pieces, matched already, its
-    grid from the frame's runs."""
-    runs, _ = corner_runs(frame, st.corners)
-    R, C = sorted((runs[0] + 2, runs[1] + 2))
+def puzzle_state(st: AssemblyState, ids: list[int], rows: int, cols: int) -> AssemblyState:
+    """The state of one of several mixed puzzles: its pieces (frame pieces in cycle order first), matched
+    already, in a rows x cols grid."""
     by_id = {p.id: p for p in st.pieces}
-    ids = list(frame) + sorted(interior)
-    sub = AssemblyState([by_id[i] for i in ids], replace(st.cfg, rows=R, cols=C, puzzles=1), (), None,
-                        cand=st.cand, cost=st.cost, repaired=st.repaired)
+    sub = AssemblyState([by_id[i] for i in ids], replace(st.cfg, rows=rows, cols=cols, puzzles=1, grids=()), (),
+                        None, cand=st.cand, cost=st.cost, repaired=st.repaired)
     sub.flats = {i: st.flats[i] for i in ids}
-    sub.corners = st.corners & set(frame)
-    sub.frame_ids, sub.interior = list(frame), sorted(interior)
+    sub.corners = st.corners & set(ids)
+    sub.frame_ids = [i for i in ids if st.flats[i]]
+    sub.interior = sorted(i for i in ids if not st.flats[i])
     return sub
+
+
+def frame_grid(frame: list[int], corners: set) -> tuple[int, int]:
+    """rows <= cols of a frame cycle, from its runs."""
+    runs, _ = corner_runs(frame, corners)
+    R, C = sorted((runs[0] + 2, runs[1] + 2))
+    return R, C
 
 
 def _without(asm: Assembly, taken: set) -> Assembly:
@@ -718,13 +730,9 @@ def _mixed_solution(st: AssemblyState, asms: list[Assembly], unplaced: list[dict
                     {**(st.stats or {}), "assembly": info})
 
 
-def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
-    """Several puzzles mixed: their frames found together (:func:`.mixed.frame_cover`), each interior piece
-    given to the puzzle of its best mates, each puzzle solved in its own grid.  None for one puzzle: the
-    number asked is one, a grid is given, or at most four corners are found and no number is asked."""
-    K = st.cfg.puzzles
-    if K == 1 or (st.cfg.rows and st.cfg.cols) or (K is None and len(st.corners) <= 4):
-        return None
+def _frames_asked(st: AssemblyState) -> tuple[list, list, list]:
+    """The frames of the mixed puzzles (:func:`.mixed.frame_cover`, else the clusters'), checked against the
+    number or the grids asked for: (frames, frame pieces in none, grids asked for that no frame has)."""
     t0 = time.perf_counter()
     found = frame_cover(st.frame_ids, st.corners, st.cost, st.cfg.mixed)
     if found is None:
@@ -734,34 +742,70 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
                            f"{len(found[0])} taken from the clusters of the surest matings")
     frames, alone = found
     st.timings["frames"] = time.perf_counter() - t0
-    if K is not None and len(frames) != K:
+    rest = [tuple(sorted(g)) for g in st.cfg.grids]
+    if rest:   # a frame is a puzzle's only when its grid is one asked for
+        kept = []
+        for fr in frames:
+            g = frame_grid(fr, st.corners)
+            if g in rest:
+                rest.remove(g)
+                kept.append(fr)
+            else:
+                alone = alone + fr
+        frames = kept
+    K = st.cfg.puzzles
+    if K is not None and not st.cfg.grids and len(frames) != K:
         raise PuzzleCountError(f"{K} puzzles asked for, but the {len(st.frame_ids)} frame pieces "
                                f"({len(st.corners)} corners) close {len(frames)} frame{'s' * (len(frames) != 1)}: "
                                "leave the number out to solve the frames found")
-    if not frames:
-        return None
-    label = assign_interior(st.interior, frames, st.corners, st.cost, st.cand, alone=alone)
-    inner = [[p for p, j in label.items() if j == k] for k in range(len(frames))]
-    subs = [puzzle_state(st, frame, inner[k]) for k, frame in enumerate(frames)]
+    return frames, alone, rest
+
+
+def _solve_framed(st: AssemblyState, frames: list, inner: list, progress) -> tuple[list, list]:
+    """Each framed puzzle solved in its grid, a puzzle with empty cells again with the others' leftovers."""
+    subs = [puzzle_state(st, fr + inner[k], *frame_grid(fr, st.corners)) for k, fr in enumerate(frames)]
     asms = [grid_solve(sub, progress) for sub in subs]
-    # A puzzle's leftovers may be the pieces another puzzle's empty cells lack: it is solved again with them.
     spare = [u["piece"] for a in asms for u in a.solution.unplaced if u["piece"] in st.interior]
     for k, a in enumerate(asms):
         pz = a.solution.puzzles[0] if a.solution.puzzles else None
         if spare and pz and len(pz.placements) < pz.rows * pz.cols:
-            subs[k] = puzzle_state(st, frames[k], inner[k] + spare)
+            subs[k] = puzzle_state(st, frames[k] + inner[k] + spare, pz.rows, pz.cols)
             asms[k] = grid_solve(subs[k], progress)
             taken = {pl.piece for pl in asms[k].solution.puzzles[0].placements} if asms[k].solution.puzzles else set()
             spare = [p for p in spare if p not in taken]
-            for j, other in enumerate(asms):
-                if j != k:
-                    asms[j] = _without(other, taken)
+            asms = [other if j == k else _without(other, taken) for j, other in enumerate(asms)]
+    return subs, asms
+
+
+def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
+    """Several puzzles mixed: their frames found together (:func:`.mixed.frame_cover`), each interior piece
+    given to the puzzle of its best mates, each puzzle solved in its own grid; a grid asked for that no frame
+    has is filled with the pieces left over.  None for one puzzle: the number asked is one, a grid is given,
+    or at most four corners are found and neither a number nor grids are asked."""
+    K = st.cfg.puzzles
+    if K == 1 or (st.cfg.rows and st.cfg.cols) or (K is None and not st.cfg.grids and len(st.corners) <= 4):
+        return None
+    frames, alone, rest = _frames_asked(st)
+    if not frames and not rest:
+        return None
+    label = assign_interior(st.interior, frames, st.corners, st.cost, st.cand, alone=alone)
+    subs, asms = _solve_framed(st, frames, [[p for p, j in label.items() if j == k] for k in range(len(frames))],
+                               progress)
+    left = list(alone) + [p for p in st.interior if p not in label]
+    left = list(dict.fromkeys(left + [u["piece"] for a in asms for u in a.solution.unplaced]))
+    for R, C in rest:   # a puzzle whose frame is not whole: its grid filled from what is left (gaps allowed)
+        subs.append(puzzle_state(st, left, R, C))
+        asms.append(grid_solve(subs[-1], progress))
+        taken = {pl.piece for pz in asms[-1].solution.puzzles for pl in pz.placements}
+        left = [p for p in left if p not in taken]
+        asms = [a if j == len(asms) - 1 else _without(a, taken) for j, a in enumerate(asms)]
     for k, sub in enumerate(subs):
         st.messages += [f"puzzle {k + 1}: {m}" for m in sub.messages]
-    unplaced = [u for a in asms for u in a.solution.unplaced]
-    unplaced += [{"piece": p, "reason": "a frame piece in none of the frames found"} for p in alone]
-    unplaced += [{"piece": p, "reason": "an interior piece that mates no puzzle's pieces"}
-                 for p in st.interior if p not in label]
+    placed = {pl.piece for a in asms for pz in a.solution.puzzles for pl in pz.placements}
+    unplaced = list({u["piece"]: u for a in asms for u in a.solution.unplaced if u["piece"] not in placed}.values())
+    listed = {u["piece"] for u in unplaced}
+    unplaced += [{"piece": p, "reason": "a frame piece in none of the frames found" if p in alone else
+                  "an interior piece that mates no puzzle's pieces"} for p in left if p not in listed]
     sol = _mixed_solution(st, asms, unplaced, frames)
     grids = [a.cells for a in asms if a.solution.puzzles]
     if alone:
