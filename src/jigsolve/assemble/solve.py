@@ -786,8 +786,9 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
     if K == 1 or (st.cfg.rows and st.cfg.cols) or (K is None and not st.cfg.grids and len(st.corners) <= 4):
         return None
     frames, alone, rest = _frames_asked(st)
-    if not frames and not rest:
-        return None
+    cells = sum(r * c for r, c in (frame_grid(fr, st.corners) for fr in frames))
+    if (not frames and not rest) or (K is None and not st.cfg.grids and cells > len(st.pieces)):
+        return None   # frames of more cells than pieces: some corner is none (atsmon-varon-572: one of 5)
     label = assign_interior(st.interior, frames, st.corners, st.cost, st.cand, alone=alone)
     subs, asms = _solve_framed(st, frames, [[p for p, j in label.items() if j == k] for k in range(len(frames))],
                                progress)
