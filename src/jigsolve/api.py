@@ -276,9 +276,11 @@ def _verified(pieces: list, verify: Any, cfg, rounds: int, workers: int, vis, pr
     except ValueError as e:
         raise InputError(str(e)) from None
     cb = (lambda k, d, n: progress(f"verifying round {k}", d, n)) if progress else None
+    t0 = time.perf_counter()
     loop = verification_loop(pieces, verifier, cfg, LoopConfig(max_rounds=rounds), workers=workers, progress=cb,
                              rejected=vis.solution.rejected, stats=vis.solution.stats)
     asm: Any = loop.assembly
+    asm.timings["verification loop"] = time.perf_counter() - t0   # every round: matching, solving, verifying
     asm.solution.stats["verification"] = [
         {**{k: v for k, v in r.__dict__.items() if k != "checked"},
          "checked": [{"a": [a, sa], "b": [b, sb], "verdict": v} for a, sa, b, sb, v in r.checked]}
