@@ -101,3 +101,11 @@ def test_a_puzzle_short_of_frame_pieces_is_filled_in_the_grid_asked_for(two_puzz
     assert [m["complete"] for m in sol.stats["assembly"]["puzzles"]] == [True, False]
     sc = score(sol, synth.truth, truth_dir=folder)
     assert sorted(p.correct_cells for p in sc.puzzles) == [12, 18], sc.as_dict()
+
+
+def test_a_grid_asked_for_that_no_pieces_fill_is_said_and_not_complete(two_puzzles):
+    _, _, pieces = two_puzzles
+    asm = assemble(pieces, AssemblyConfig(grids=((3, 4), (4, 5), (2, 6))))
+    assert sorted((pz.rows, pz.cols) for pz in asm.solution.puzzles) == [(3, 4), (4, 5)]
+    assert not asm.complete
+    assert any("no pieces are left for the 2 x 6 grid" in m for m in asm.messages)

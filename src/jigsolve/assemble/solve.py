@@ -794,7 +794,12 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
                                progress)
     left = list(alone) + [p for p in st.interior if p not in label]
     left = list(dict.fromkeys(left + [u["piece"] for a in asms for u in a.solution.unplaced]))
+    missing: list = []
     for R, C in rest:   # a puzzle whose frame is not whole: its grid filled from what is left (gaps allowed)
+        if len(left) < 2:
+            st.messages.append(f"no pieces are left for the {R} x {C} grid asked for: that puzzle is not in the input")
+            missing.append((R, C))
+            continue
         subs.append(puzzle_state(st, left, R, C))
         asms.append(grid_solve(subs[-1], progress))
         taken = {pl.piece for pz in asms[-1].solution.puzzles for pl in pz.placements}
@@ -811,7 +816,7 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
     grids = [a.cells for a in asms if a.solution.puzzles]
     if alone:
         st.messages.append(f"{len(alone)} frame pieces are in none of the {len(frames)} frames found")
-    complete = all(map(_grid_complete, asms)) and not unplaced
+    complete = all(map(_grid_complete, asms)) and not unplaced and not missing
     return Assembly(sol, asms[0].frame, complete, st.messages, st.timings, grids[0] if grids else None, grids)
 
 
