@@ -285,9 +285,21 @@ def corner_runs(cycle: list[int], corners: set[int]) -> tuple[tuple[int, ...], l
     return tuple((pos[(k + 1) % 4] - pos[k] - 1) % len(cycle) for k in range(4)), pos
 
 
+def rectangular(runs: tuple[int, ...]) -> bool:
+    """True when opposite runs are equal: the frame of a rectangle of pieces."""
+    return runs[0] == runs[2] and runs[1] == runs[3]
+
+
+def frame_grid(cycle: list[int], corners: set[int]) -> tuple[int, int]:
+    """rows <= cols of the grid a frame cycle through four corners gives, from its runs."""
+    runs, _ = corner_runs(cycle, corners)
+    R, C = sorted((runs[0] + 2, runs[1] + 2))
+    return R, C
+
+
 def runs_fit(runs: tuple[int, ...], rows: int, cols: int) -> bool:
     """True when the runs are those of a rows x cols frame: opposite runs equal, the right lengths."""
-    return runs[0] == runs[2] and runs[1] == runs[3] and sorted(runs) == sorted([rows - 2, cols - 2] * 2)
+    return rectangular(runs) and sorted(runs) == sorted([rows - 2, cols - 2] * 2)
 
 
 def grid_from_counts(n_frame: int, n_total: int) -> tuple[int, int] | None:
@@ -356,7 +368,7 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
             cyc = [frame[i] for i in tour]
             runs, pos = corner_runs(cyc, corners)
     if rows is None or cols is None:
-        if runs[0] == runs[2] and runs[1] == runs[3]:
+        if rectangular(runs):
             a, b = runs[0] + 2, runs[1] + 2
         else:
             g = grid_from_counts(len(frame), n_total) if n_total else None

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..config import check_numbers
 from ..match import Candidates
 from .clusters import ClusterConfig, grow_clusters
-from .frame import FrameConfig, assemble_frame, corner_runs, cover_by_cycles, frame_costs
+from .frame import FrameConfig, assemble_frame, corner_runs, cover_by_cycles, frame_costs, frame_grid, rectangular
 from .sides import PairCost
 
 
@@ -77,7 +77,7 @@ def frame_cover(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: Mi
         if sum(p in corners for p in ids) != 4:
             return "set"
         runs, _ = corner_runs(ids, corners)
-        return None if runs[0] == runs[2] and runs[1] == runs[3] else "arcs"
+        return None if rectangular(runs) else "arcs"
 
     found = cover_by_cycles(M, cut, cfg.seconds, leave=cfg.leave * cost.median_best)
     if found is None:
@@ -108,7 +108,7 @@ def cluster_frames(pieces: list[int], frame_ids: list[int], corners: set[int], c
             fr = assemble_frame(ids, corners & set(ids), cost, frame)
         except ValueError:
             continue
-        if fr.runs[0] == fr.runs[2] and fr.runs[1] == fr.runs[3]:
+        if rectangular(fr.runs):
             frames.append(list(fr.cycle))
     used = {p for f in frames for p in f}
     return frames, [p for p in frame_ids if p not in used]
@@ -173,8 +173,8 @@ def assign_interior(interior: list[int], frames: list[list[int]], corners: set[i
                 break
             label.update(new)
             left -= set(new)
-    room = [corner_runs(fr, corners)[0] for fr in frames]
-    free = [runs[0] * runs[1] - sum(label.get(p) == k for p in interior) for k, runs in enumerate(room)]
+    room = [(R - 2) * (C - 2) for R, C in (frame_grid(fr, corners) for fr in frames)]
+    free = [cells - sum(label.get(p) == k for p in interior) for k, cells in enumerate(room)]
     for p in (p for p in interior if p not in label):   # reached by no frame: where there is room
         k = max(range(len(frames)), key=lambda k: free[k])
         if free[k] > 0:

@@ -13,7 +13,7 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_breakpoints
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import puzzle_confidence
-from .frame import Frame, FrameConfig, assemble_frame, corner_runs, grid_from_counts
+from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
                        neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
@@ -195,7 +195,7 @@ def _grid_from_longer_runs(runs: tuple[int, ...], n_pieces: int) -> tuple[int, i
     a grid of exactly ``n_pieces`` cells: the frame is short of pieces that vision took for interior ones
     (a straight side with a bump, feather-300), and they will fill its gaps by elimination."""
     a, b = max(runs[0], runs[2]) + 2, max(runs[1], runs[3]) + 2
-    if (runs[0], runs[1]) == (runs[2], runs[3]) or a * b != n_pieces:
+    if rectangular(runs) or a * b != n_pieces:
         return None
     return min(a, b), max(a, b)
 
@@ -211,7 +211,7 @@ def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "
     for _ in range(3):
         runs = frame.runs
         counts_fit = grid_from_counts(len(frame_ids), n_pieces - len(unplaced)) is not None
-        if cfg.rows or counts_fit or (runs[0] == runs[2] and runs[1] == runs[3]):
+        if cfg.rows or counts_fit or rectangular(runs):
             break  # a frame whose size fits the piece count is kept whole
         doubt = _doubtful_frame_piece(frame, corners, cost)
         if doubt is None:
@@ -572,14 +572,15 @@ def finish_stage(st: AssemblyState) -> Assembly:
         pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
         st.messages.append(f"{len(dear)} placed matings cost over {st.cfg.doubt:g} times a typical one (pieces "
                            f"{pairs}): the solution is doubtful there")
-    complete = not st.unplaced and not empty and not impossible and not st.doubtful and believable
+    filled = not empty and not impossible and not st.doubtful and believable   # whatever was left over
+    complete = filled and not st.unplaced
     cand = st.cand
     info = {"rows": R, "cols": C, "pitch_px": round(pitch, 2), "frame_exact": frame.exact if frame else None,
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
             "interior_cost": round(st.beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
             "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
-            "seeded": st.seeded, "believable": believable,
+            "seeded": st.seeded, "grid_complete": filled,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
             "breakpoints_repaired": st.repaired, "doubtful": st.doubtful, "dear_matings": dear,
             "pairs_total": cand.pairs_total, "pairs_scored": cand.pairs_scored,
@@ -690,28 +691,16 @@ def puzzle_state(st: AssemblyState, ids: list[int], rows: int, cols: int) -> Ass
     return sub
 
 
-def frame_grid(frame: list[int], corners: set) -> tuple[int, int]:
-    """rows <= cols of a frame cycle, from its runs."""
-    runs, _ = corner_runs(frame, corners)
-    R, C = sorted((runs[0] + 2, runs[1] + 2))
-    return R, C
-
-
 def _without(asm: Assembly, taken: set) -> Assembly:
     """The assembly without the unplaced pieces another puzzle took."""
-    if not any(u["piece"] in taken for u in asm.solution.unplaced):
-        return asm
     sol = replace(asm.solution, unplaced=tuple(u for u in asm.solution.unplaced if u["piece"] not in taken))
-    return replace(asm, solution=sol, complete=asm.complete or (not sol.unplaced and _grid_complete(asm)))
+    return replace(asm, solution=sol)
 
 
 def _grid_complete(asm: Assembly) -> bool:
-    """Every cell of the assembly's grid filled and believable, whatever pieces it left over (a mixed puzzle's
-    leftovers may be another puzzle's)."""
-    info = asm.solution.stats.get("assembly", {})
-    pz = asm.solution.puzzles[0] if asm.solution.puzzles else None
-    return bool(pz and len(pz.placements) == pz.rows * pz.cols and not info.get("impossible_matings")
-                and not info.get("doubtful") and info.get("believable", True))
+    """Every cell of the assembly's grid filled and believable (:func:`finish_stage`), whatever pieces it left
+    over (a mixed puzzle's leftovers may be another puzzle's)."""
+    return bool(asm.solution.puzzles and asm.solution.stats.get("assembly", {}).get("grid_complete"))
 
 
 def _mixed_solution(st: AssemblyState, asms: list[Assembly], unplaced: list[dict], frames: list) -> Solution:

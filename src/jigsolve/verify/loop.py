@@ -147,9 +147,8 @@ def _verify_round(k: int, asm, grids: list[dict], verifier: Verifier, cost: Pair
     pitch = float(asm.solution.stats.get("assembly", {}).get("pitch_px") or 1.0)
     matings = [m for cells in grids for m in solution_matings(cells)]
     verify_group = getattr(verifier, "verify_group", None)   # a piece with all its neighbours at once
-    grouped = verify_group is not None
     new = [m for m in matings if _key(m[0], m[1]) not in verdicts
-           or (grouped and verdicts[_key(m[0], m[1])] == Verdict.UNDECIDABLE)]
+           or (verify_group is not None and verdicts[_key(m[0], m[1])] == Verdict.UNDECIDABLE)]
     total = sum(total_cost(cells, cost) for cells in grids)   # as solved, before this round's verdicts
     counts = {v: 0 for v in Verdict}
     checked = []
@@ -157,17 +156,16 @@ def _verify_round(k: int, asm, grids: list[dict], verifier: Verifier, cost: Pair
     def mating(a, b):
         return Mating(a[0], b[0], a[1], b[1], poses[a[0]], poses[b[0]], loop.cell_mm / pitch)
 
+    results = []
     if verify_group is not None:   # each piece with its left and upper neighbours at once
         pieces = list(dict.fromkeys(b[0] for _, b, _ in new))
         groups = [[(a, b) for a, b, _ in matings if b[0] == p] for p in pieces]
-        results = []
         for i, group in enumerate(groups):
             found, together = verify_group([mating(a, b) for a, b in group])
             results += [(a, b, v, together) for (a, b), v in zip(group, found)]
             if progress:
                 progress(k, i + 1, len(groups))
     else:
-        results = []
         for i, (a, b, _) in enumerate(new):
             results.append((a, b, verifier.verify(mating(a, b)), True))
             if progress:

@@ -461,13 +461,10 @@ def photo_scales(pieces: list[Piece], tolerance: float, min_pieces: int = 5) -> 
     if tolerance <= 0 or not pieces:
         return {}
     sizes = [(p.source, piece_size(p)) for p in pieces]
-    folders: dict[str, list[float]] = {}
-    for src, v in sizes:
-        folders.setdefault(str(Path(src).parent), []).append(v)
-    common = {f: float(np.median(vs)) for f, vs in folders.items()}
+    common = {f: float(np.median(vs)) for f, vs in _grouped(sizes, _folder).items()}
     out = {}
     for src, own in own_medians(sizes, min_pieces).items():
-        ref = common[str(Path(src).parent)]
+        ref = common[_folder(src)]
         if own > 0 and abs(own / ref - 1.0) > tolerance:
             out[src] = ref / own
     return out
@@ -608,17 +605,25 @@ def typical_by_source(values: list[tuple[str, float]], far: float, min_count: in
     return common, {src: m for src, m in own.items() if common > 0 and not 1 / far <= m / common <= far}
 
 
+def _folder(src: str) -> str:
+    return str(Path(src).parent)
+
+
+def _grouped(values: list[tuple[str, float]], key: Callable[[str], str]) -> dict[str, list[float]]:
+    """The values (source, value) grouped by ``key`` of their source."""
+    out: dict[str, list[float]] = {}
+    for src, v in values:
+        out.setdefault(key(src), []).append(v)
+    return out
+
+
 def own_medians(values: list[tuple[str, float]], min_count: int) -> dict[str, float]:
     """Each source's median of ``values`` (source, value): its own with at least ``min_count`` values, else
     its folder's (scans of one puzzle share a folder and a resolution), else none."""
-    by: dict[str, list[float]] = {}
-    folders: dict[str, list[float]] = {}
-    for src, v in values:
-        by.setdefault(src, []).append(v)
-        folders.setdefault(str(Path(src).parent), []).append(v)
+    folders = _grouped(values, _folder)
     out = {}
-    for src, vs in by.items():
-        of_folder = folders[str(Path(src).parent)]
+    for src, vs in _grouped(values, str).items():
+        of_folder = folders[_folder(src)]
         if len(vs) >= min_count or len(of_folder) >= min_count:
             out[src] = float(np.median(vs if len(vs) >= min_count else of_folder))
     return out
