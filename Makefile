@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DEVSTAMP := $(VENV)/.installed-dev
 
-.PHONY: demo test test-fast lint types check install clean
+.PHONY: demo test test-fast lint types check install clean browser
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,7 +27,7 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/jigsolve demo --out demo
 
-test: lint types
+test: lint types browser
 	$(BIN)/python -m pytest -q
 
 test-fast: $(DEVSTAMP)
@@ -41,5 +41,14 @@ types: $(DEVSTAMP)
 
 check: test
 
+# The guide's browser test drives Debian's chromium and chromium-driver: installed when missing where this runs as
+# root with apt-get (CI); elsewhere the test is skipped and says why.
+browser:
+	@command -v chromedriver >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
+	  echo "make: installing chromium and chromium-driver for the browser test" && \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; } \
+	  >/dev/null 2>&1; } || \
+	  echo "make: chromium-driver is missing and could not be installed: the browser test will be skipped"
+
 clean:
-	rm -rf demo bench-out .pytest_cache
+	rm -rf demo bench-out test-output .pytest_cache

@@ -469,7 +469,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(f"warning: {m.replace('rows and cols', '--rows and --cols')}", file=sys.stderr)
     if sol.unplaced:
         print(f"warning: {len(sol.unplaced)} pieces unplaced (see solution.json)", file=sys.stderr)
-    print(f"wrote {out}/solution.json, solution.png, assembly maps and report.html")
+    print(f"wrote {out}/solution.json, solution.png, guide.html (where each piece goes), assembly maps and report.html")
     return 0 if result.complete and not result.errors else 1
 
 
@@ -497,7 +497,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     timings = run_solve([str(scans)], solved, SolveConfig(), None, None, workers, args.quiet).timings
     sc = score(read_solution(solved / "solution.json"), read_solution(scans / "ground_truth.json"),
                truth_dir=scans)
-    print(f"demo: solved into {solved}/ (solution.json, solution.png, assembly maps, report.html); timings {timings}")
+    print(f"demo: solved into {solved}/ (solution.json, solution.png, guide.html, assembly maps, report.html); "
+          f"timings {timings}")
     print("demo: against the ground truth:")
     print("  " + format_score(sc).replace("\n", "\n  "))
     return 0 if sc.perfect else 1
@@ -719,8 +720,9 @@ def _add_solve(sub) -> None:
                        description="Find the pieces (as inspect), score every pair of sides, assemble the frame "
                        "(asymmetric TSP) and the interior (beam search), and write DIR/solution.json, "
                        "solution.png (the assembled puzzle), assembly_map_*.png (each scan with every piece's "
-                       "target row, column and turn) and report.html. Exit code 0 for a complete solution, 1 for "
-                       "a partial one, 2 for unusable input.")
+                       "target row, column and turn), guide.html (a page to open in a browser: tap a piece on a "
+                       "scan to see its cell and turn, or walk through the assembly piece by piece) and report.html. "
+                       "Exit code 0 for a complete solution, 1 for a partial one, 2 for unusable input.")
     v.add_argument("inputs", nargs="+", metavar="INPUT", help="image files (png, jpg, tiff, bmp) or folders")
     _add_vision_options(v, "solved", "processes/threads (default: all cores)")
     v.add_argument("--rows", type=int_in(2, MAX_GRID), default=None,

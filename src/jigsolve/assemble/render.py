@@ -31,16 +31,8 @@ def render_assembled(pieces: dict[int, Piece], placements: list[Placement], imag
     ndarray (H, W, 3) uint8
         RGB on white.
     """
-    # The canvas spans every placed outline (pieces need not be square, a wrong frame may stick out).
-    pts = [p.outline @ pl.transform[:, :2].T + pl.transform[:, 2] for pl in placements
-           if (p := pieces[pl.piece]).outline is not None]
-    allp = np.concatenate(pts) if pts else np.zeros((1, 2))
-    lo = allp.min(axis=0) - 0.05 * pitch
-    hi = allp.max(axis=0) + 0.05 * pitch
-    scale = min(1.0, max_side / float(max(hi - lo)))
-    W, H = (int(np.ceil(v * scale)) for v in (hi - lo))
+    S, (W, H) = canvas_transform(pieces, placements, pitch, max_side)
     canvas = np.full((H, W, 3), 255, np.uint8)
-    S = np.array([[scale, 0, -lo[0] * scale], [0, scale, -lo[1] * scale]])
     for pl in placements:
         p = pieces[pl.piece]
         img = images.get(p.source)
@@ -70,6 +62,38 @@ def render_assembled(pieces: dict[int, Piece], placements: list[Placement], imag
         region = canvas[v0:v1, u0:u1]
         region[:] = (region * (1 - a) + warped * a).astype(np.uint8)
     return canvas
+
+
+def canvas_transform(pieces: dict[int, Piece], placements: list[Placement], pitch: float,
+                     max_side: int = 3000) -> tuple[np.ndarray, tuple[int, int]]:
+    """Where :func:`render_assembled` draws: the map from the placements' frame to its canvas, and its size.
+
+    Parameters
+    ----------
+    pieces : dict
+        piece id -> Piece.
+    placements : list of Placement
+    pitch : float
+        A grid cell's side, px of the transforms (the canvas has a margin of 5 % of it).
+    max_side : int
+        The canvas's longer side at most, px.
+
+    Returns
+    -------
+    S : ndarray (2, 3)
+        Affine map from the transforms' picture to canvas pixels (a scale and a shift).
+    size : (int, int)
+        The canvas's width and height, px.
+    """
+    # The canvas spans every placed outline (pieces need not be square, a wrong frame may stick out).
+    pts = [p.outline @ pl.transform[:, :2].T + pl.transform[:, 2] for pl in placements
+           if (p := pieces[pl.piece]).outline is not None]
+    allp = np.concatenate(pts) if pts else np.zeros((1, 2))
+    lo = allp.min(axis=0) - 0.05 * pitch
+    hi = allp.max(axis=0) + 0.05 * pitch
+    scale = min(1.0, max_side / float(max(hi - lo)))
+    W, H = (int(np.ceil(v * scale)) for v in (hi - lo))
+    return np.array([[scale, 0, -lo[0] * scale], [0, scale, -lo[1] * scale]]), (W, H)
 
 
 def draw_assembly_map(image: np.ndarray, labels: list[tuple], max_side: int = 2000) -> np.ndarray:

@@ -13,13 +13,14 @@ from pathlib import Path
 from typing import Callable
 
 from ..files import OutputError, is_staging, safe_stem, staged_folder, write_image, write_text_atomic
+from .guide import GuideConfig, guide_data, guide_html
 from .report import report_html
 
 __all__ = ["EarlierResults", "is_solve_output", "is_inspect_output", "is_match_output", "is_generated",
            "check_folder", "output_name", "write_overlays", "write_solve", "write_pictures", "save_solve",
-           "save_inspect"]
+           "save_inspect", "write_guide", "GuideConfig"]
 
-SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "pieces.json")
+SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "guide.html", "pieces.json")
 # Each mixed puzzle's outlines on the assembly maps (RGB): told apart at a glance, none the default magenta.
 PUZZLE_COLOURS = ((0, 200, 255), (255, 140, 0), (0, 220, 90), (255, 60, 60), (150, 90, 255), (255, 220, 0))
 INSPECT_OUTPUTS = ("pieces.json",)
@@ -209,9 +210,34 @@ def write_solve(result, out: Path) -> list[str]:
     images = {src: read_image(src) for src in result.sources}
     names = ["solution.json"] + (write_pictures(result, out, images) if sol.puzzles else [])
     overlays = write_overlays(result.vision, out, images, list(sol.pieces))   # mended breakpoints shown
+    names += [p.name for p in overlays] + [write_guide(result, out, images)]
     result.timings["write"] = round(time.perf_counter() - t0, 3)
     write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays]))
-    return names + [p.name for p in overlays] + ["report.html"]
+    return names + ["report.html"]
+
+
+def write_guide(result, out: Path, images: dict | None = None, cfg: GuideConfig = GuideConfig()) -> str:
+    """guide.html of a Result into ``out``: where each piece goes and how it turns (:mod:`.guide`).
+
+    Parameters
+    ----------
+    result : jigsolve.api.Result
+    out : Path
+        An existing folder.
+    images : dict of str to ndarray, optional
+        Source -> RGB image of every input; read when not given.
+    cfg : GuideConfig
+
+    Returns
+    -------
+    str
+        The name written.
+    """
+    from ..vision import read_image
+
+    images = images if images is not None else {src: read_image(src) for src in result.sources}
+    write_text_atomic(out / "guide.html", guide_html(guide_data(result, images, cfg)))
+    return "guide.html"
 
 
 def write_pictures(result, out: Path, images: dict) -> list[str]:
