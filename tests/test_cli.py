@@ -208,3 +208,10 @@ def test_robot_assemble_a_solution_and_bad_inputs(capsys, tmp_path):
     assert code == 2 and "nope.json" in err
     code, _, err = _run(capsys, "robot", "assemble", str(tmp_path / "ground_truth.json"), "--out", "x.jpg")
     assert code == 2 and ".png" in err
+    (tmp_path / "old.mp4").write_bytes(b"a video made before")
+    for bad, why in (("v.avi", ".mp4 or .gif"), (str(tmp_path / "old.mp4"), "pass --force"),
+                     (str(tmp_path / "no" / "v.mp4"), "does not")):
+        code, _, err = _run(capsys, "robot", "assemble", str(tmp_path / "ground_truth.json"), "--out",
+                            str(tmp_path / "new.png"), "--video", bad)
+        assert code == 2 and why in err and len(err.strip().splitlines()) == 1
+    assert (tmp_path / "old.mp4").read_bytes() == b"a video made before" and not (tmp_path / "new.png").exists()

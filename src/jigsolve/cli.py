@@ -553,29 +553,22 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
 
     if args.pieces is not None and args.pieces < 1:
         raise UsageError(f"--pieces must be at least 1, got {args.pieces}")
-    out = Path(args.out)
-    if out.suffix.lower() != ".png":
-        raise UsageError(f"--out must name a .png file, got {out}")
-    if out.exists() and not args.force:
-        raise UsageError(f"{out} exists; pass --force to replace it")
-    if out.is_dir():
-        raise UsageError(f"--out {out} is a folder; name a .png file")
-    if not out.parent.is_dir():
-        raise UsageError(f"--out {out}: the folder {out.parent} does not exist")
-    if not os.access(out.parent, os.W_OK):
-        raise UsageError(f"--out {out}: the folder {out.parent} is not writable")
+    out = _new_file(args.out, "--out", (".png",), args.force)
+    video = _new_file(args.video, "--video", (".mp4", ".gif"), args.force) if args.video else None
     try:
         sol = read_solution(args.solution)
     except (OSError, ValueError) as e:
         raise UsageError(str(e)) from None
     cfg = SweepConfig(strategy=args.strategy, cell_mm=args.cell_mm)
+    record = video is not None
     try:
         if args.quiet:
-            results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed)
+            results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed, record=record)
         else:
             update, bar = _progress("matings")
             with bar:
-                results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed, progress=update)
+                results, outlines = assemble_in_simulation(sol, cfg, args.pieces, seed=args.seed, progress=update,
+                                                           record=record)
     except ValueError as e:
         raise UsageError(f"{args.solution}: {e}") from None
     counts: dict[str, int] = {}
@@ -598,7 +591,45 @@ def cmd_robot_assemble(args: argparse.Namespace) -> int:
     write_image(out, img)
     print(f"{len(results)} pieces, verdicts {counts}; wrote {out} ({how}: green correct, red incorrect, yellow "
           "undecidable, grey not mated)")
+    if video is not None:
+        _write_video(results, outlines, video, cfg, args.quiet)
     return 0 if all(r.verdict in (None,) or r.verdict.value == "correct" for r in results) else 1
+
+
+def _new_file(name: str, option: str, suffixes: tuple[str, ...], force: bool) -> Path:
+    """A file the command is to write: of one of ``suffixes``, in a writable folder, replaced only with --force."""
+    path = Path(name)
+    if path.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} must name a {' or '.join(suffixes)} file, got {path}")
+    if path.is_dir():
+        raise UsageError(f"{option} {path} is a folder; name a {suffixes[0]} file")
+    if path.exists() and not force:
+        raise UsageError(f"{path} exists; pass --force to replace it")
+    if not path.parent.is_dir():
+        raise UsageError(f"{option} {path}: the folder {path.parent} does not exist")
+    if not os.access(path.parent, os.W_OK):
+        raise UsageError(f"{option} {path}: the folder {path.parent} is not writable")
+    return path
+
+
+def _write_video(results, outlines, video: Path, cfg, quiet: bool) -> None:
+    """``robot assemble --video``: the assembly rendered frame by frame (:func:`jigsolve.robot.video.render_video`)."""
+    import time
+
+    from .robot.video import render_video
+
+    t = time.perf_counter()
+    try:
+        if quiet:
+            info = render_video(results, outlines, video, cfg.scene)
+        else:
+            update, bar = _progress("video frames")
+            with bar:
+                info = render_video(results, outlines, video, cfg.scene, progress=update)
+    except (RuntimeError, OSError) as e:
+        raise UsageError(f"--video {video}: {e}") from None
+    print(f"wrote {video}: {info['frames']} frames, {info['seconds']} s of video ({info['codec']}), "
+          f"{info['bytes'] / 1e6:.1f} MB, rendered in {time.perf_counter() - t:.1f} s")
 
 
 # ---------------------------------------------------------------- main -----
@@ -797,7 +828,10 @@ def _add_robot(sub) -> None:
                     help="size of a grid cell in mm (default: %(default)s)")
     _add_strategy_option(ra)
     ra.add_argument("--seed", type=SEED, default=0, help="random seed of the robot errors (default: %(default)s)")
-    ra.add_argument("--force", action="store_true", help="replace an existing picture")
+    ra.add_argument("--video", metavar="FILE", default=None, help="also render the assembly frame by frame with "
+                    "MuJoCo's offscreen renderer (MUJOCO_GL=egl), the finger force plotted beside it, into FILE "
+                    "(.mp4 or .gif)")
+    ra.add_argument("--force", action="store_true", help="replace an existing picture or video")
     ra.add_argument("--drawing", action="store_true", help="draw the pieces instead of rendering with MuJoCo "
                     "(the default falls back to the drawing where OpenGL is missing)")
     ra.add_argument("--quiet", action="store_true", help="no progress bar, summary only")

@@ -10,7 +10,7 @@ small and leaves out contacts with a third piece.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -33,6 +33,8 @@ class MatingResult:
     slides: int = 0
     note: str = ""             # why there is no verdict (e.g. the simulation was unstable)
     motion: tuple = (0.0, 0.0, 0.0)   # where the simulation left the piece, from its proposed pose (for pictures)
+    path: np.ndarray | None = field(default=None, repr=False)    # its pose over the simulation (record=True)
+    force: np.ndarray | None = field(default=None, repr=False)   # t (s), finger force z (N) (record=True)
 
 
 def assembled_outlines_mm(solution: Solution, cell_mm: float) -> dict[int, np.ndarray]:
@@ -57,8 +59,12 @@ def assembled_outlines_mm(solution: Solution, cell_mm: float) -> dict[int, np.nd
 
 def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(), max_pieces: int | None = None,
                            error_mm: float = 0.2, error_deg: float = 0.5, seed: int = 0,
-                           progress=None) -> tuple[list[MatingResult], dict[int, np.ndarray]]:
-    """Mate the solution's pieces one by one in row-major order; returns the results and the outlines (mm)."""
+                           progress=None, record: bool = False) -> tuple[list[MatingResult], dict[int, np.ndarray]]:
+    """Mate the solution's pieces one by one in row-major order; returns the results and the outlines (mm).
+
+    With ``record`` each result keeps its piece's path and the finger force over its simulation, for
+    :func:`jigsolve.robot.video.render_video`.
+    """
     outlines = assembled_outlines_mm(solution, cfg.cell_mm)
     order = sorted(solution.puzzles[0].placements, key=lambda p: (p.row, p.col))
     if max_pieces is not None:
@@ -77,8 +83,10 @@ def assemble_in_simulation(solution: Solution, cfg: SweepConfig = SweepConfig(),
             except SimulationUnstable as e:
                 results.append(MatingResult(pl.piece, pl.row, pl.col, nb, None, 0, f"simulation unstable: {e}"))
             else:
+                kept = ({"path": att.truth.get("p2_path"), "force": np.c_[att.trace["t"], att.trace["fz_n"]]}
+                        if record else {})
                 results.append(MatingResult(pl.piece, pl.row, pl.col, nb, att.verdict, att.slides,
-                                            motion=att.truth.get("p2_motion", (0.0, 0.0, 0.0))))
+                                            motion=att.truth.get("p2_motion", (0.0, 0.0, 0.0)), **kept))
         at[(pl.row, pl.col)] = pl.piece
         if progress:
             progress(k + 1, len(order))

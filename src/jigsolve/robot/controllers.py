@@ -117,6 +117,8 @@ def simulator_truth(sim: "PairSim") -> dict:
 
     ``p2_motion`` is the rigid motion (dx, dy, dyaw about P2's centroid) from the pose it was proposed at
     to where P2 now is: the world after the attempt, from which the next scene of a chain is built.
+    ``p2_path`` is P2's pose at each trace entry, (n, 8): t (s), shift x, y (mm) from the proposed pose, underside
+    height (mm), orientation quaternion (w, x, y, z); for pictures of the attempt (:mod:`jigsolve.robot.video`).
     """
     data, model = sim.data, sim.model
     b = data.body("p2")
@@ -124,7 +126,8 @@ def simulator_truth(sim: "PairSim") -> dict:
     return {"p2_bottom_mm": float(b.xpos[2] * 1e3), "p1_z_mm": float(data.body("p1").xpos[2] * 1e3),
             "max_penetration_mm": float(max([-c.dist for c in data.contact[: data.ncon]], default=0.0) * 1e3),
             "p2_motion": (float((b.xpos[0] - c2[0]) * 1e3), float((b.xpos[1] - c2[1]) * 1e3),
-                          float(np.arctan2(b.xmat[3], b.xmat[0])))}
+                          float(np.arctan2(b.xmat[3], b.xmat[0]))),
+            "p2_path": np.array(sim.path, float).reshape(-1, 8)}
 
 
 class PairSim:
@@ -165,6 +168,10 @@ class PairSim:
         self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "tz_nmm": [],
                                        "z_enc_mm": []}
         self._tq = self.model.sensor("finger_torque").adr[0]
+        # Simulator truth for pictures only, beside each trace entry: t, P2's shift (mm) from its proposed pose,
+        # its underside's height (mm) and its orientation (quaternion w, x, y, z).
+        self.path: list[tuple] = []
+        self._c2 = self.model.body_pos[self.model.body("rx").id].copy()
 
     def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float, pitch: float = 0.0) -> None:
         """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts.  A positive
@@ -242,6 +249,9 @@ class PairSim:
         tr["fu_n"].append(float(f[:2] @ u) if u is not None else 0.0)
         tr["tz_nmm"].append(self.torque_z())
         tr["z_enc_mm"].append(float(self.data.sensordata[self._enc[2]] * 1e3))
+        b = self.data.body("p2")
+        self.path.append((self.data.time, (b.xpos[0] - self._c2[0]) * 1e3, (b.xpos[1] - self._c2[1]) * 1e3,
+                          b.xpos[2] * 1e3, *b.xquat))
 
     def guarded_down(self, z_end_mm: float, speed_mm_s: float, force_n: float) -> float | None:
         """Lower until the vertical finger force changes by ``force_n``: the z encoder there (mm), or None."""
