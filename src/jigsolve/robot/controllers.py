@@ -127,7 +127,19 @@ def simulator_truth(sim: "PairSim") -> dict:
             "max_penetration_mm": float(max([-c.dist for c in data.contact[: data.ncon]], default=0.0) * 1e3),
             "p2_motion": (float((b.xpos[0] - c2[0]) * 1e3), float((b.xpos[1] - c2[1]) * 1e3),
                           float(np.arctan2(b.xmat[3], b.xmat[0]))),
-            "p2_path": np.array(sim.path, float).reshape(-1, 8)}
+            "p2_path": _poses(np.array(sim.path + [(data.time, *sim.encoders())], float), sim._pitch_axis)}
+
+
+def _poses(enc: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """P2's poses from the robot's joints (t, x, y, z mm, yaw, pitch rad): t, shift x, y, height, quaternion.
+
+    P2 hangs from the slides, turned by the wrist's pitch about ``axis`` and then by its yaw (scene._robot_xml).
+    """
+    yaw, pitch = enc[:, 4], enc[:, 5]
+    pw, px, py = np.cos(pitch / 2), axis[0] * np.sin(pitch / 2), axis[1] * np.sin(pitch / 2)
+    yw, yz = np.cos(yaw / 2), np.sin(yaw / 2)
+    quat = np.c_[pw * yw, px * yw + py * yz, py * yw - px * yz, pw * yz]   # (pitch) * (yaw), Hamilton product
+    return np.c_[enc[:, :4], quat]
 
 
 class PairSim:
@@ -168,10 +180,8 @@ class PairSim:
         self.trace: dict[str, list] = {"t": [], "z_cmd_mm": [], "fz_n": [], "fu_n": [], "tz_nmm": [],
                                        "z_enc_mm": []}
         self._tq = self.model.sensor("finger_torque").adr[0]
-        # Simulator truth for pictures only, beside each trace entry: t, P2's shift (mm) from its proposed pose,
-        # its underside's height (mm) and its orientation (quaternion w, x, y, z).
+        # The joint encoders at each trace entry, for pictures of the attempt (simulator_truth's p2_path).
         self.path: list[tuple] = []
-        self._c2 = self.model.body_pos[self.model.body("rx").id].copy()
 
     def place(self, x_mm: float, y_mm: float, z_mm: float, yaw: float, pitch: float = 0.0) -> None:
         """Raw positioning: put P2 (the gripper) at a pose before the fine motion starts.  A positive
@@ -249,9 +259,7 @@ class PairSim:
         tr["fu_n"].append(float(f[:2] @ u) if u is not None else 0.0)
         tr["tz_nmm"].append(self.torque_z())
         tr["z_enc_mm"].append(float(self.data.sensordata[self._enc[2]] * 1e3))
-        b = self.data.body("p2")
-        self.path.append((self.data.time, (b.xpos[0] - self._c2[0]) * 1e3, (b.xpos[1] - self._c2[1]) * 1e3,
-                          b.xpos[2] * 1e3, *b.xquat))
+        self.path.append((self.data.time, *self.encoders()))
 
     def guarded_down(self, z_end_mm: float, speed_mm_s: float, force_n: float) -> float | None:
         """Lower until the vertical finger force changes by ``force_n``: the z encoder there (mm), or None."""

@@ -153,9 +153,9 @@ def _pose(r, when: float | None, centre: np.ndarray, vcfg: VideoConfig) -> tuple
         dx, dy, dyaw = r.motion
         return np.array([centre[0] + dx, -(centre[1] + dy), 0.0]) * 1e-3, _mirror(_yaw_quat(dyaw))
     if when >= 0:
-        i = min(int(np.searchsorted(path[:, 0], when)), len(path) - 1)
-        row = path[i]
-        return np.array([centre[0] + row[1], -(centre[1] + row[2]), row[3]]) * 1e-3, _mirror(row[4:8])
+        row = np.array([np.interp(when, path[:, 0], path[:, j]) for j in range(8)])
+        quat = row[4:8] / np.linalg.norm(row[4:8])
+        return np.array([centre[0] + row[1], -(centre[1] + row[2]), row[3]]) * 1e-3, _mirror(quat)
     start = path[0] if have else np.array([0, 0, 0, 0, 1, 0, 0, 0], float)
     z = start[3] + (vcfg.carry_mm - start[3]) * -when
     return np.array([centre[0] + start[1], -(centre[1] + start[2]), z]) * 1e-3, _mirror(start[4:8])
