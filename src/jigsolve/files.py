@@ -126,6 +126,31 @@ def write_image(path: str | Path, rgb: np.ndarray) -> None:
     write_bytes_atomic(path, encode_image(rgb, path.suffix))
 
 
+def jpeg_data_url(rgb: np.ndarray, max_side: int | None = None, quality: int = 80) -> str:
+    """An RGB image as a ``data:image/jpeg;base64,...`` URL, shrunk first to ``max_side`` px when given, for
+    pages that hold their pictures themselves (guide.html, report.html's thumbnails).
+
+    Parameters
+    ----------
+    rgb : ndarray (h, w, 3) uint8
+    max_side : int, optional
+        The picture's longer side at most, px.
+    quality : int
+        JPEG quality, 1-100.
+
+    Returns
+    -------
+    str
+    """
+    import base64
+
+    import cv2
+
+    if max_side is not None and max(rgb.shape[:2]) > max_side:
+        f = max_side / max(rgb.shape[:2])
+        rgb = cv2.resize(rgb, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
+    return "data:image/jpeg;base64," + base64.b64encode(encode_image(rgb, ".jpg", quality)).decode("ascii")
+
 def safe_stem(name: str, limit: int = MAX_STEM_CHARS) -> str:
     """A file-name stem made from an input's ``name``: word characters, dots and dashes.
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from ..files import OutputError, is_staging, safe_stem, staged_folder, write_image, write_text_atomic
+from ..files import (OutputError, is_staging, jpeg_data_url, safe_stem, staged_folder, write_image,
+                     write_text_atomic)
 from .guide import GuideConfig, guide_data, guide_html
 from .report import report_html
 
@@ -23,6 +24,7 @@ __all__ = ["EarlierResults", "is_solve_output", "is_inspect_output", "is_match_o
 SOLVE_OUTPUTS = ("solution.json", "solution.png", "report.html", "guide.html", "pieces.json")
 # Each mixed puzzle's outlines on the assembly maps (RGB): told apart at a glance, none the default magenta.
 PUZZLE_COLOURS = ((0, 200, 255), (255, 140, 0), (0, 220, 90), (255, 60, 60), (150, 90, 255), (255, 220, 0))
+THUMBNAIL_PX = 360   # the inputs' thumbnails on report.html, px of the longer side
 INSPECT_OUTPUTS = ("pieces.json",)
 MATCH_OUTPUTS = ("pieces.json", "candidates.json")
 GENERATED = ("ground_truth.json", "cut.svg")
@@ -212,7 +214,8 @@ def write_solve(result, out: Path) -> list[str]:
     overlays = write_overlays(result.vision, out, images, list(sol.pieces))   # mended breakpoints shown
     names += [p.name for p in overlays] + [write_guide(result, out, images)]
     result.timings["write"] = round(time.perf_counter() - t0, 3)
-    write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays]))
+    thumbs = {src: jpeg_data_url(images[src], THUMBNAIL_PX) for src in result.sources}
+    write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays], thumbs))
     return names + ["report.html"]
 
 

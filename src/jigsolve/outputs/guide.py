@@ -9,7 +9,6 @@ around it from the top-left corner, then the interior row by row as the beam sea
 
 from __future__ import annotations
 
-import base64
 import html
 import json
 from dataclasses import dataclass
@@ -17,6 +16,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
+from ..files import jpeg_data_url
 
 __all__ = ["GuideConfig", "turn_text", "assembly_order", "guide_data", "guide_html"]
 
@@ -100,13 +101,6 @@ def assembly_order(puzzle) -> list[int]:
     return [at[cell] for cell in cells]
 
 
-def _jpeg_url(rgb: np.ndarray, quality: int) -> str:
-    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise ValueError("could not encode a picture for the guide")
-    return "data:image/jpeg;base64," + base64.b64encode(buf.tobytes()).decode("ascii")
-
-
 def _points(outline: np.ndarray, tolerance: float) -> str:
     """An outline (page px) as the ``points`` of an SVG polygon, simplified to within ``tolerance``."""
     pts = np.asarray(outline, np.float32).reshape(-1, 1, 2)
@@ -125,7 +119,7 @@ def _scan_views(result, images: dict, cfg: GuideConfig) -> list[dict]:
                    "centre": [round(v * s, 1) for v in p.centroid]}
                   for p in result.solution.pieces if p.source == src and p.outline is not None]
         views.append({"index": i, "name": Path(src).name, "width": img.shape[1], "height": img.shape[0],
-                      "image": _jpeg_url(img, cfg.jpeg_quality), "pieces": pieces})
+                      "image": jpeg_data_url(img, quality=cfg.jpeg_quality), "pieces": pieces})
     return views
 
 
@@ -151,7 +145,7 @@ def _solution_view(result, images: dict, k: int, cfg: GuideConfig) -> dict:
         pieces.append({"id": p.id, "points": _points(page, cfg.outline_tolerance_px),
                        "centre": [round(float(v), 1) for v in np.asarray(p.centroid) @ M.T + t]})
     return {"index": k, "rows": pz.rows, "cols": pz.cols, "width": img.shape[1], "height": img.shape[0],
-            "image": _jpeg_url(img, cfg.jpeg_quality), "pieces": pieces}
+            "image": jpeg_data_url(img, quality=cfg.jpeg_quality), "pieces": pieces}
 
 
 def _placements(result) -> dict[int, dict]:
