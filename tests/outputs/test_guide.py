@@ -142,6 +142,14 @@ def test_in_a_real_browser_a_tapped_piece_lights_its_cell_and_a_tapped_cell_its_
         pl = next(p for p in by_cell.values() if p.piece == pid)
         info = browser.find_element("id", "info").text
         assert f"row {pl.row}, column {pl.col}" in info and turn_text(pl.rotation_deg)[0] in info
+        # hovering previews a piece in both views
+        from selenium.webdriver.common.action_chains import ActionChains
+
+        other = browser.find_elements("css selector", "#scan-1 polygon")[0]
+        ActionChains(browser).move_to_element(other).perform()
+        hovered = {e.get_attribute("data-id") for e in browser.find_elements("css selector", "polygon.hover")}
+        assert hovered == {other.get_attribute("data-id")}
+        assert len(browser.find_elements("css selector", "polygon.hover")) == 2
         # a piece in the solution: it lights up on its scan, which is shown
         target = by_cell[(2, 3)]
         browser.find_element("css selector", f'#sol-0 polygon[data-id="{target.piece}"]').click()

@@ -2,9 +2,10 @@
 
 The page holds everything it shows (the scans and the solved picture as JPEG, the outlines as SVG, the
 placements as JSON) and needs no server or network: it opens from the output folder.  Tapping a piece on a
-scan lights its cell in the solution, with an arrow for the turn to make; tapping a piece in the solution
-lights it on its scan.  A "next piece" walk goes through the assembly in the solver's order: the frame first,
-around it from the top-left corner, then the interior row by row as the beam search fills it (II-C).
+scan lights its cell in the solution, with an arrow for the turn to make (hovering previews it); tapping a
+piece in the solution lights it on its scan.  A "next piece" walk goes through the assembly in the solver's
+order: the frame first, around it from the top-left corner, then the interior row by row as the beam search
+fills it (II-C).
 """
 
 from __future__ import annotations
@@ -249,6 +250,7 @@ polygon{fill:transparent;stroke:rgba(255,0,255,.55);stroke-width:1.5;pointer-eve
 polygon.unplaced{stroke:#ff8c00;stroke-width:3;stroke-dasharray:6 4}
 polygon.doubtful{stroke:#e03030;stroke-width:3}
 polygon.done{fill:rgba(0,170,60,.28)}
+polygon.hover{fill:rgba(0,120,255,.3)}
 polygon.lit{fill:rgba(255,225,0,.5);stroke:#d4a000;stroke-width:4}
 line.impossible{stroke:#e00000;stroke-width:5;vector-effect:non-scaling-stroke}
 line.dear{stroke:#ff8c00;stroke-width:4;stroke-dasharray:5 3;vector-effect:non-scaling-stroke}
@@ -308,6 +310,8 @@ function svgView(id, v, kind) {
     const t = document.createElementNS(NS, 'title');
     t.textContent = describe(rec); poly.appendChild(t);
     poly.addEventListener('click', () => choose(p.id, kind));
+    poly.addEventListener('mouseenter', () => hover(p.id, true));
+    poly.addEventListener('mouseleave', () => hover(p.id, false));
     svg.appendChild(poly);
   }
   const arrow = document.createElementNS(NS, 'path'); arrow.classList.add('turn');
@@ -336,6 +340,11 @@ function drawTurn(svg, poly, deg) {
   const hx = x1 - tx * h, hy = y1 - ty * h, nx = -ty * h * 0.6, ny = tx * h * 0.6;
   arrow.setAttribute('d', `M${x0},${y0} A${r},${r} 0 ${big} ${sweep} ${x1},${y1} ` +
                           `M${hx + nx},${hy + ny} L${x1},${y1} L${hx - nx},${hy - ny}`);
+}
+
+function hover(id, on) {
+  // a preview under the pointer: the piece in both views, nothing else changed
+  document.querySelectorAll(`polygon[data-id="${id}"]`).forEach(p => p.classList.toggle('hover', on));
 }
 
 function showScan(i) {
