@@ -98,7 +98,7 @@ def test_inspect_writes_pieces_and_overlays(capsys, tmp_path):
     d = json.loads((out / "pieces.json").read_text())
     assert d["format"] == "jigsolve-solution/1" and len(d["pieces"]) == 6 and d["rejected"] == []
     assert all(len(p["side_points"][0]) == 64 for p in d["pieces"])
-    assert sorted(p.name for p in out.iterdir()) == ["overlay_001_scan_001.png", "pieces.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["overlay_001_scan_001.jpg", "pieces.json"]
     code, _, err = _run(capsys, "inspect", str(scans), "--out", str(out), "--quiet")
     assert code == 2 and "--force" in err
 
@@ -139,8 +139,8 @@ def test_solve_writes_every_output_and_exit_codes(capsys, tmp_path):
     code, text, err = _run(capsys, "solve", str(scans), "--out", str(out), "--quiet")
     assert code == 0 and "complete" in text
     names = sorted(p.name for p in out.iterdir())
-    for want in ("solution.json", "solution.png", "report.html", "assembly_map_001_scan_001.png",
-                 "assembly_map_002_scan_002.png"):
+    for want in ("solution.json", "solution.png", "report.html", "guide.html", "assembly_map_001_scan_001.jpg",
+                 "assembly_map_002_scan_002.jpg"):
         assert want in names
     code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"), "--json")
     assert json.loads(text)["perfect"] is True
@@ -182,7 +182,7 @@ def test_solve_without_a_frame(capsys, tmp_path):
     assert code == 1 and "assembled without a frame (need 4 corner pieces" in err
     assert sol["stats"]["assembly"]["frame_free"]["clusters"] == [len(p["placements"]) for p in sol["puzzles"]]
     assert "assembled without a frame" in (out / "report.html").read_text()
-    assert (out / "solution.png").exists() and (out / "assembly_map_001_scan_001.png").exists()
+    assert (out / "solution.png").exists() and (out / "assembly_map_001_scan_001.jpg").exists()
     code, text, _ = _run(capsys, "score", str(out / "solution.json"), str(scans / "ground_truth.json"), "--json")
     assert json.loads(text)["adjacencies"]["wrong"] == 0
 

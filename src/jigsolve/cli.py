@@ -750,7 +750,7 @@ def _add_solve(sub) -> None:
     v = sub.add_parser("solve", help="the main job: solve the puzzle in the scans",
                        description="Find the pieces (as inspect), score every pair of sides, assemble the frame "
                        "(asymmetric TSP) and the interior (beam search), and write DIR/solution.json, "
-                       "solution.png (the assembled puzzle), assembly_map_*.png (each scan with every piece's "
+                       "solution.png (the assembled puzzle), assembly_map_*.jpg (each scan with every piece's "
                        "target row, column and turn), guide.html (a page to open in a browser: tap a piece on a "
                        "scan to see its cell and turn, or walk through the assembly piece by piece) and report.html. "
                        "Exit code 0 for a complete solution, 1 for a partial one, 2 for unusable input.")

@@ -46,8 +46,11 @@ def is_solve_output(path: Path) -> bool:
     -------
     bool
     """
-    return path.name in SOLVE_OUTPUTS or (path.suffix == ".png" and path.name.startswith(("assembly_map", "overlay_",
-                                                                                          "solution_puzzle_")))
+    if path.name in SOLVE_OUTPUTS:
+        return True
+    # overlays and maps were PNG before they were JPEG: an earlier run's are replaced too
+    return ((path.suffix in (".jpg", ".png") and path.name.startswith(("assembly_map", "overlay_")))
+            or (path.suffix == ".png" and path.name.startswith("solution_puzzle_")))
 
 
 def is_inspect_output(path: Path) -> bool:
@@ -62,7 +65,7 @@ def is_inspect_output(path: Path) -> bool:
     -------
     bool
     """
-    return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix == ".png")
+    return path.name in INSPECT_OUTPUTS or (path.name.startswith("overlay_") and path.suffix in (".jpg", ".png"))
 
 
 def is_match_output(path: Path) -> bool:
@@ -149,13 +152,14 @@ def output_name(kind: str, index: int, source: str) -> str:
     Returns
     -------
     str
-        For example ``overlay_001_scan.png``.
+        For example ``overlay_001_scan.jpg``: JPEG, a tenth of the PNG's size for a scan (solution.png stays
+        lossless).
     """
-    return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.png"
+    return f"{kind}_{index + 1:03d}_{safe_stem(Path(source).name)}.jpg"
 
 
 def write_overlays(vision, out: Path, images: dict | None = None, pieces: list | None = None) -> list[Path]:
-    """One overlay PNG per input image of a vision result into ``out``.
+    """One overlay image per input image of a vision result into ``out``.
 
     Parameters
     ----------
@@ -201,18 +205,26 @@ def write_solve(result, out: Path) -> list[str]:
     list of str
         The names written.  ``result.timings`` gains ``write``, the seconds this took.
     """
+    import os
     import time
+    from concurrent.futures import ThreadPoolExecutor
 
     from ..model import write_solution
     from ..vision import read_image
 
     t0 = time.perf_counter()
     sol = result.solution
-    write_solution(sol, out / "solution.json")
-    images = {src: read_image(src) for src in result.sources}
-    names = ["solution.json"] + (write_pictures(result, out, images) if sol.puzzles else [])
-    overlays = write_overlays(result.vision, out, images, list(sol.pieces))   # mended breakpoints shown
-    names += [p.name for p in overlays] + [write_guide(result, out, images)]
+    # OpenCV's decoding, drawing and encoding let go of the GIL: the outputs are made side by side
+    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        images = dict(zip(result.sources, pool.map(read_image, result.sources)))
+        json_job = pool.submit(write_solution, sol, out / "solution.json")
+        pictures = pool.submit(write_pictures, result, out, images) if sol.puzzles else None
+        overlays_job = pool.submit(write_overlays, result.vision, out, images, list(sol.pieces))  # mended shown
+        guide = pool.submit(write_guide, result, out, images)
+        json_job.result()
+        overlays = overlays_job.result()
+        names = ["solution.json"] + (pictures.result() if pictures else []) + [p.name for p in overlays]
+        names.append(guide.result())
     result.timings["write"] = round(time.perf_counter() - t0, 3)
     thumbs = {src: jpeg_data_url(images[src], THUMBNAIL_PX) for src in result.sources}
     write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays], thumbs))
