@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/guide.py [--cases toystory-48,tart-324,demo-104]
 
 Each case is solved (as `jigsolve solve` does, in process), every output written into bench-out/guide/CASE/
-(git-ignored), and the guide written once more on its own to time it.  The page is then loaded from its file in
+(git-ignored; the time and the folder's size are reported), and the guide written once more on its own to time
+it.  The page is then loaded from its file in
 headless Chromium (Debian's chromium and chromium-driver, with selenium): the time to first contentful paint and
 to the load event, and one tap on a piece of the first scan, which must light its cell.  The goal is a page under
 10 MB for 324 pieces.  Ends with one JSON line.
@@ -83,7 +84,9 @@ def run_case(name: str) -> dict:
     result = api.solve(inputs, **CASES[name][1])
     solve_s = time.perf_counter() - t
     out = OUT / name / "solved"
+    t = time.perf_counter()
     save_solve(result, out, force=True)
+    write_s = time.perf_counter() - t
     images = {src: read_image(src) for src in result.sources}
     t = time.perf_counter()
     write_guide(result, out, images)
@@ -91,7 +94,8 @@ def run_case(name: str) -> dict:
     page = out / "guide.html"
     placed = sum(len(pz.placements) for pz in result.solution.puzzles)
     return {"case": name, "pieces": len(result.solution.pieces), "placed": placed, "complete": result.complete,
-            "scans": len(result.sources), "solve_s": round(solve_s, 2), "guide_s": round(guide_s, 2),
+            "scans": len(result.sources), "solve_s": round(solve_s, 2), "write_s": round(write_s, 2),
+            "folder_mb": round(sum(f.stat().st_size for f in out.iterdir()) / 1e6, 1), "guide_s": round(guide_s, 2),
             "page_mb": round(page.stat().st_size / 1e6, 2), **open_page(page)}
 
 
