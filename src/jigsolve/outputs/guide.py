@@ -247,6 +247,7 @@ main>section{flex:1 1 30em;min-width:0}
 svg{width:100%;height:auto;display:block;background:#fff;border:1px solid #ccc;touch-action:manipulation}
 polygon{fill:transparent;stroke:rgba(255,0,255,.55);stroke-width:1.5;pointer-events:all;cursor:pointer;
         vector-effect:non-scaling-stroke}
+polygon.insol{stroke:rgba(60,60,60,.3);stroke-width:1}
 polygon.unplaced{stroke:#ff8c00;stroke-width:3;stroke-dasharray:6 4}
 polygon.doubtful{stroke:#e03030;stroke-width:3}
 polygon.done{fill:rgba(0,170,60,.28)}
@@ -307,6 +308,7 @@ function svgView(id, v, kind) {
     poly.dataset.cx = p.centre[0]; poly.dataset.cy = p.centre[1];
     const rec = G.pieces[p.id];
     if (rec.status !== 'placed') poly.classList.add(rec.status);
+    if (kind === 'solution') poly.classList.add('insol');   // faint: the picture shows the seams itself
     const t = document.createElementNS(NS, 'title');
     t.textContent = describe(rec); poly.appendChild(t);
     poly.addEventListener('click', () => choose(p.id, kind));
