@@ -215,3 +215,18 @@ def test_robot_assemble_a_solution_and_bad_inputs(capsys, tmp_path):
                             str(tmp_path / "new.png"), "--video", bad)
         assert code == 2 and why in err and len(err.strip().splitlines()) == 1
     assert (tmp_path / "old.mp4").read_bytes() == b"a video made before" and not (tmp_path / "new.png").exists()
+
+
+@pytest.mark.slow
+def test_solve_on_a_dask_cluster_gives_the_local_solution(capsys, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    scans = tmp_path / "set"
+    assert _run(capsys, "generate", "--out", str(scans), "--rows", "3", "--cols", "4", "--px", "130",
+                "--per-sheet", "6", "--quiet")[0] == 0
+    assert _run(capsys, "solve", str(scans), "--out", str(tmp_path / "local"), "--quiet")[0] == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        code, text, _ = _run(capsys, "solve", str(scans), "--out", str(tmp_path / "dask"), "--quiet", "--dask",
+                             cluster.scheduler_address)
+    assert code == 0 and "complete" in text
+    here, there = (json.loads((tmp_path / d / "solution.json").read_text()) for d in ("local", "dask"))
+    assert here["puzzles"] == there["puzzles"] and here["pieces"] == there["pieces"]

@@ -111,7 +111,7 @@ def _sources(inputs: Any) -> tuple[list[str], list[str], list[str]]:
 
 
 def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, workers: int = 1,
-            progress: Progress | None = None):
+            progress: Progress | None = None, dask_address=None):
     """Find the pieces in scans: outlines, breakpoints, sides (Burdea & Wolfson, II-B 1-6).
 
     Parameters
@@ -125,6 +125,8 @@ def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, wor
         Processes segmenting images in parallel; the result is the same.
     progress : callable, optional
         Called as ``progress(stage, done, total)``.
+    dask_address : str or distributed.Client, optional
+        A dask.distributed scheduler to segment the images on (they are sent to it); the result is the same.
 
     Returns
     -------
@@ -143,7 +145,7 @@ def inspect(inputs: Sequence[str] | str, *, back: bool = False, config=None, wor
     sources, errors, skipped = _sources(inputs)
     if not sources:
         raise InputError("; ".join(errors + skipped) if errors or skipped else "no input images")
-    found = extract_pieces(sources, cfg, progress=progress, workers=workers)
+    found = extract_pieces(sources, cfg, progress=progress, workers=workers, dask_address=dask_address)
     result = replace(found, errors=errors + found.errors, warnings=skipped + found.warnings)
     if not result.sources:
         raise InputError("no input image could be read: " + "; ".join(result.errors))
@@ -180,8 +182,8 @@ def match(pieces: Sequence[Piece], *, config=None, workers: int = 1, dask_addres
 
 def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | None = None, back: bool = False,
           puzzles: int | None = None, grids: Sequence[tuple[int, int]] = (), config: SolveConfig | None = None,
-          workers: int = 1,
-          progress: Progress | None = None, verify: Any = None, rounds: int = 6) -> Result:
+          workers: int = 1, progress: Progress | None = None, verify: Any = None, rounds: int = 6,
+          dask_address=None) -> Result:
     """The main job: from scans of the loose pieces to the assembled puzzle (Burdea & Wolfson, Fig. 1).
 
     Parameters
@@ -209,6 +211,9 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
         matings verified, the score matrix updated, solved again; each round in ``stats["verification"]``.
     rounds : int
         The loop's rounds at most.
+    dask_address : str or distributed.Client, optional
+        A dask.distributed scheduler (``"tcp://host:8786"``): each image is segmented and every block of
+        pairs of sides scored on its workers; the result is the same.
 
     Returns
     -------
@@ -226,7 +231,8 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     if (rows is None) != (cols is None):
         raise InputError("give both rows and cols, or neither")
     t0 = time.perf_counter()
-    vis = inspect(inputs, back=back, config=cfg.vision, workers=workers, progress=progress)
+    vis = inspect(inputs, back=back, config=cfg.vision, workers=workers, progress=progress,
+                  dask_address=dask_address)
     t_vision = time.perf_counter() - t0
     pieces = list(vis.solution.pieces)
     if len(pieces) < MIN_PIECES:
@@ -255,7 +261,7 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     try:
         if verify is None:
             asm = assemble(pieces, asm_cfg, workers=workers, rejected=vis.solution.rejected,
-                           stats=vis.solution.stats, progress=cb)
+                           stats=vis.solution.stats, progress=cb, dask_address=dask_address)
         else:
             asm = _verified(pieces, verify, asm_cfg, rounds, workers, vis, progress)
     except PuzzleCountError as e:

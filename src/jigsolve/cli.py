@@ -269,12 +269,32 @@ def _library_call(call):
         raise UsageError(str(e).replace("rows and cols", "--rows and --cols")) from None
 
 
-def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1):
+@contextlib.contextmanager
+def dask_connection(address: str | None):
+    """``--dask``: a client of the scheduler, connected once for the whole command (None without it)."""
+    if address is None:
+        yield None
+        return
+    from .parallel import dask_client
+
+    try:
+        context = dask_client(address, "--dask")
+        client = context.__enter__()
+    except ValueError as e:
+        raise UsageError(f"--dask: {e}") from None
+    try:
+        yield client
+    finally:
+        context.__exit__(None, None, None)
+
+
+def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1, dask=None):
     """The vision stage with progress bars and its warnings printed; (result, input errors)."""
     from . import api
 
     result = _library_call(lambda: _with_progress(
-        quiet, lambda progress: api.inspect(inputs, config=cfg, workers=workers, progress=progress)))
+        quiet, lambda progress: api.inspect(inputs, config=cfg, workers=workers, progress=progress,
+                                            dask_address=dask)))
     for line in result.warnings:   # an image with no pieces, photos at another scale...
         print(f"warning: {line}", file=sys.stderr)
     return result, list(result.errors)
@@ -286,7 +306,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     prepare_folder(out, args.force, is_inspect_output)
-    result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet, _workers(args.workers))
+    with dask_connection(args.dask) as dask:
+        result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet, _workers(args.workers),
+                                    dask)
     for line in errors:
         print(f"error: {line}", file=sys.stderr)
     save_inspect(result, out, force=True)
@@ -319,24 +341,27 @@ def cmd_match(args: argparse.Namespace) -> int:
     out = Path(args.out)
     prepare_folder(out, args.force, is_match_output)
     errors: list[str] = []
-    if len(args.inputs) == 1 and args.inputs[0].endswith(".json"):
+    from_json = len(args.inputs) == 1 and args.inputs[0].endswith(".json")
+    sol = None
+    if from_json:
         try:
             pieces = list(read_solution(args.inputs[0]).pieces)
         except ValueError as e:
             raise UsageError(f"jigsolve match: {e}") from None
-        sol = None
-    else:
-        result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet, _workers(args.workers))
-        for line in errors:
-            print(f"error: {line}", file=sys.stderr)
-        sol = result.solution
-        pieces = list(sol.pieces)
-    try:
-        cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k,
-                      picture=replace(PictureConfig(), mode=args.picture))
-        cand = api.match(pieces, config=cfg, workers=_workers(args.workers), dask_address=args.dask)
-    except ValueError as e:
-        raise UsageError(f"jigsolve match: {e}") from None
+    with dask_connection(args.dask) as dask:
+        if not from_json:
+            result, errors = run_vision(args.inputs, vision_config_from_args(args), args.quiet,
+                                        _workers(args.workers), dask)
+            for line in errors:
+                print(f"error: {line}", file=sys.stderr)
+            sol = result.solution
+            pieces = list(sol.pieces)
+        try:
+            cfg = replace(MatchConfig(), slack=args.slack, top_k=args.top_k or MatchConfig().top_k,
+                          picture=replace(PictureConfig(), mode=args.picture))
+            cand = api.match(pieces, config=cfg, workers=_workers(args.workers), dask_address=dask)
+        except ValueError as e:
+            raise UsageError(f"jigsolve match: {e}") from None
     same_input = sol is None and Path(args.inputs[0]).resolve() == (out / "pieces.json").resolve()
     keep = ("pieces.json",) if same_input else ()
     with staged_folder(out, is_match_output, keep=keep) as stage:   # the input pieces.json is never lost
@@ -382,14 +407,15 @@ def solve_config_from_args(args: argparse.Namespace):
 
 
 def run_solve(inputs: list[str], out: Path, config, rows, cols, workers: int, quiet: bool, puzzles=None,
-              verify=None, rounds: int = 6, grids=()):
+              verify=None, rounds: int = 6, grids=(), dask=None):
     """The main job with progress bars: :func:`jigsolve.solve`, then every output into ``out``; the Result."""
     from . import api
     from .outputs import save_solve
 
-    result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
-        inputs, rows=rows, cols=cols, puzzles=puzzles, grids=grids, config=config, workers=workers,
-        progress=progress, verify=verify, rounds=rounds)))
+    with dask_connection(dask) as client:
+        result = _library_call(lambda: _with_progress(quiet, lambda progress: api.solve(
+            inputs, rows=rows, cols=cols, puzzles=puzzles, grids=grids, config=config, workers=workers,
+            progress=progress, verify=verify, rounds=rounds, dask_address=client)))
     for line in result.warnings:
         print(f"warning: {line}", file=sys.stderr)
     save_solve(result, out, force=True)
@@ -452,7 +478,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     verify = _verifier(args.verify) if args.verify else None
     result = run_solve(args.inputs, out, solve_config_from_args(args), args.rows, args.cols,
                        _workers(args.workers), args.quiet or args.verify == "ask", args.puzzles, verify, args.rounds,
-                       args.grids)
+                       args.grids, args.dask)
     for r in result.solution.stats.get("verification", []):
         print(f"verification round {r['round']}: {r['matings']} matings, {r['verified']} verified ({r['correct']} "
               f"correct, {r['incorrect']} incorrect, {r['undecidable']} undecidable), cost {r['cost']:g}, "
@@ -646,6 +672,9 @@ def _add_strategy_option(p: argparse.ArgumentParser) -> None:
 def _add_vision_options(p: argparse.ArgumentParser, out_default: str, workers_help: str) -> None:
     """Options shared by the commands that run the vision stage (inspect, match, solve)."""
     p.add_argument("--out", default=out_default, help="output folder (default: %(default)s)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS", help="a dask.distributed scheduler, e.g. "
+                   "tcp://host:8786: each image is segmented on its workers (sent to them: they need not see the "
+                   "files) and the pairs of sides scored there; the result is the same (needs the dask extra)")
     p.add_argument("--back", action="store_true", help="the scans show the pieces' backs (mirror images)")
     p.add_argument("--smoothing", default="none", choices=("none", "strip", "gaussian"),
                    help="boundary smoothing for the sides: none (default, measured best), strip (the paper's "
@@ -739,8 +768,6 @@ def _add_match(sub) -> None:
                    "then slide (default: %(default)s, measured best)")
     m.add_argument("--top-k", type=int_in(1, 1000), default=None,
                    help="candidates kept per side (default: as the solver keeps)")
-    m.add_argument("--dask", default=None, metavar="ADDRESS", help="dask.distributed scheduler to run on, "
-                   "e.g. tcp://host:8786")
     _add_picture_option(m)
     m.set_defaults(func=cmd_match)
 

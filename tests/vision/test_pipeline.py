@@ -140,9 +140,37 @@ def test_parallel_segmentation_gives_the_same_pieces(synth_set):
     sources = collect_inputs([str(out)])[0]
     a = extract_pieces(sources, workers=1).solution
     b = extract_pieces(sources, workers=2).solution
-    assert [p.source for p in a.pieces] == [p.source for p in b.pieces]
+    _same_pieces(a, b)
+
+
+def _same_pieces(a, b):
+    assert [(p.id, p.source) for p in a.pieces] == [(p.id, p.source) for p in b.pieces]
+    assert a.rejected == b.rejected
     for p, q in zip(a.pieces, b.pieces):
         np.testing.assert_array_equal(p.corners, q.corners)
+        np.testing.assert_array_equal(p.outline, q.outline)
+        assert [s.kind for s in p.sides] == [s.kind for s in q.sides]
+        for s, t in zip(p.sides, q.sides):
+            np.testing.assert_array_equal(s.points, t.points)
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_local_pieces_from_the_images_bytes(synth_set, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from jigsolve.vision.pipeline import piece_from_blob
+
+    _, out = synth_set
+    sources = collect_inputs([str(out)])[0] + [str(tmp_path / "missing.png")]
+    local = extract_pieces(sources)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = extract_pieces(sources, dask_address=client)
+    _same_pieces(local.solution, remote.solution)
+    assert remote.errors == local.errors and len(remote.errors) == 1 and "missing.png" in remote.errors[0]
+    # the pieces made in each scan's worker are those made from the blobs afterwards
+    blob = next(b for b in remote.blobs if b.made is not None and b.made[0] is not None)
+    made = piece_from_blob(blob, 0, VisionConfig())
+    np.testing.assert_array_equal(made.corners, blob.made[0].corners)
 
 
 def test_photos_of_the_assembled_puzzle_or_the_box_are_left_out_of_a_folder_by_name(tmp_path):

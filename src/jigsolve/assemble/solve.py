@@ -272,14 +272,15 @@ class AssemblyState:
     doubtful: list = field(default_factory=list)    # pieces put by elimination that fit poorly
 
 
-def match_stage(st: AssemblyState, workers: int, matching) -> None:
-    """All pairs of sides scored (II-B 7); pieces whose sides match nothing get their breakpoints repaired."""
+def match_stage(st: AssemblyState, workers: int, matching, dask_address=None) -> None:
+    """All pairs of sides scored (II-B 7), on a dask cluster when ``dask_address`` is given; pieces whose sides
+    match nothing get their breakpoints repaired."""
     cfg = st.cfg
     if matching is None:
-        cand = all_pairs(st.pieces, cfg.match, workers=workers)
+        cand = all_pairs(st.pieces, cfg.match, workers=workers, dask_address=dask_address)
         st.pieces, st.repaired = repair_breakpoints(list(st.pieces), cand, cfg.match, cfg.breakpoints)
         if st.repaired:
-            cand = all_pairs(st.pieces, cfg.match, workers=workers)
+            cand = all_pairs(st.pieces, cfg.match, workers=workers, dask_address=dask_address)
             st.messages.append("breakpoints moved on " + ", ".join(
                 f"piece {r['piece']} (its sides' best matings {r['before']:g} -> {r['after']:g} x the median)"
                 for r in st.repaired))
@@ -811,7 +812,7 @@ def mixed_stage(st: AssemblyState, progress) -> Assembly | None:
 
 def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), workers: int = 1, progress=None,
              rejected: tuple = (), stats: dict | None = None,
-             matching: tuple[Candidates, PairCost] | None = None) -> Assembly:
+             matching: tuple[Candidates, PairCost] | None = None, dask_address=None) -> Assembly:
     """Solve one puzzle from its pieces: match all sides, the frame by ATSP, the interior by beam search, poses.
 
     Parameters
@@ -826,6 +827,8 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         Carried into the solution (the vision stage's).
     matching : (Candidates, PairCost), optional
         From an earlier call, with the verification loop's feedback in the cost, instead of matching again.
+    dask_address : str or distributed.Client, optional
+        Match the sides on this dask.distributed cluster; the result is the same.
 
     Returns
     -------
@@ -835,7 +838,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     """
     st = AssemblyState(list(pieces), cfg, rejected, stats)
     t0 = time.perf_counter()
-    match_stage(st, workers, matching)
+    match_stage(st, workers, matching, dask_address)
     st.timings["match"] = time.perf_counter() - t0
     if cfg.frame_free == "on":
         return frame_free_stage(st, "as asked")

@@ -20,7 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from ..config import check_numbers
-from ..extras import require
+from ..parallel import dask_client
 from ..model import Piece
 from .picture import (PictureConfig, colour_distance, evident_matings, mutual_fraction, pair_colour_distance,
                       picture_informative, seam_compatibility, seam_gradients, table_colours, table_strips)
@@ -434,23 +434,9 @@ def _top_k_per_side(pairs: np.ndarray, score: np.ndarray, k: int) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
-def _connect(address: str, timeout_s: float = 10.0):
-    """A client of the dask.distributed scheduler at ``address``; ValueError naming it when none answers."""
-    from distributed import Client
-
-    try:
-        return Client(address, timeout=f"{timeout_s}s")
-    except (OSError, TimeoutError, ValueError, TypeError) as e:
-        raise ValueError(f"no dask scheduler answered at {address!r} within {timeout_s:g} s "
-                         f"({type(e).__name__})") from None
-
-
 def _run_jobs(jobs, workers: int, dask_address, progress):
     if dask_address is not None:
-        Client = require("distributed", "dask", "matching on a dask cluster").Client
-
-        client = dask_address if isinstance(dask_address, Client) else _connect(dask_address)
-        try:
+        with dask_client(dask_address, "matching on a dask cluster") as client:
             futures = client.map(_chunk_job, jobs, pure=False)
             out = []
             for done, fut in enumerate(futures, 1):
@@ -458,9 +444,6 @@ def _run_jobs(jobs, workers: int, dask_address, progress):
                 if progress:
                     progress(done, len(jobs))
             return out
-        finally:
-            if not isinstance(dask_address, Client):
-                client.close()
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:
             out = []

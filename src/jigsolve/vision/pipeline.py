@@ -18,11 +18,11 @@ import cv2
 import numpy as np
 from scipy.ndimage import find_objects
 
-from ..parallel import process_pool
+from ..parallel import dask_client, process_pool
 from ..model import Piece, Side, Solution
 from .colour import boundary_reading, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
-from .image import DEFAULT_MAX_PIXELS, fit_within, image_digest, read_image
+from .image import DEFAULT_MAX_PIXELS, decode_image, fit_within, image_digest, read_bytes, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, contrast, is_scanner_lid, segment
 from .twosided import TwinConfig, set_aside_backs
@@ -112,6 +112,7 @@ class Blob:
     colours: np.ndarray | None = None   # Lab colour just inside each boundary point (vision.colour)
     strip: np.ndarray | None = None     # (m, depths, 3) Lab colours at each of VisionConfig.strip_depths_px
     border_runs: dict = field(default_factory=dict)   # image side ('top', ...) -> longest contact with it, px
+    made: tuple | None = None   # (Piece, None) or (None, reason): piece_from_blob done in the scan's worker
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -542,19 +543,71 @@ def split_oversized(pieces: list[Piece], ratio: float, min_pieces: int = 5, own_
     return [replace(p, id=k) for k, p in enumerate(keep)], out
 
 
-def _scan_blobs(src: str, index: int, cfg: VisionConfig) -> tuple[list[Blob], int, str | None, str | None, tuple]:
+def _scan_blobs(src: str, index: int, cfg: VisionConfig,
+                data: bytes | None = None) -> tuple[list[Blob], int, str | None, str | None, tuple]:
     """Blobs of one input image, dust specks removed, the error line when it is unreadable, the pixels' digest,
-    the contrast of its pieces against the board (:func:`jigsolve.vision.segment.contrast`)."""
+    the contrast of its pieces against the board (:func:`jigsolve.vision.segment.contrast`).
+
+    Each whole blob's piece is made here too (:func:`piece_from_blob`, in ``Blob.made``), so that it is made
+    in the scan's worker; whether the blob is a piece's size is judged later, against every scan's blobs.
+    ``data``: the file's bytes, read by the caller (a cluster's workers need not see the files).
+    """
     try:
-        rgb = read_image(src, cfg.max_pixels)
+        rgb = decode_image(data, src, cfg.max_pixels) if data is not None else read_image(src, cfg.max_pixels)
     except ValueError as e:
         return [], 0, str(e), None, (0.0, 0.0)
     seg = segment(rgb, cfg.segment)
-    return blobs_of(seg, rgb, src, index, cfg), seg.specks, None, image_digest(rgb), contrast(seg)
+    blobs = [b if b.touches_border else replace(b, made=_make(b, cfg)) for b in blobs_of(seg, rgb, src, index, cfg)]
+    return blobs, seg.specks, None, image_digest(rgb), contrast(seg)
 
 
-def segment_scans(sources: list[str], cfg: VisionConfig, progress=None, workers: int = 1) -> list:
-    """Each scan's blobs, dust specks, error line and pixel digest (:func:`_scan_blobs`), in input order."""
+def _make(blob: Blob, cfg: VisionConfig) -> tuple:
+    try:
+        return piece_from_blob(blob, 0, cfg), None
+    except ValueError as e:
+        return None, str(e)
+
+
+def _made_piece(blob: Blob, pid: int, cfg: VisionConfig) -> Piece:
+    """The blob's piece with id ``pid``: the one its scan's worker made, else made now; ValueError as
+    :func:`piece_from_blob`."""
+    if blob.made is None:
+        return piece_from_blob(blob, pid, cfg)
+    piece, reason = blob.made
+    if piece is None:
+        raise ValueError(reason)
+    return replace(piece, id=pid)
+
+
+def _on_dask(sources: list[str], cfg: VisionConfig, client, progress) -> list:
+    """:func:`_scan_blobs` of each scan on a dask.distributed cluster, the files' bytes sent from here."""
+    from distributed import as_completed as dask_completed
+
+    per_image: list = [None] * len(sources)
+    futures = {}
+    for i, src in enumerate(sources):
+        try:
+            data = read_bytes(src)
+        except ValueError as e:
+            per_image[i] = ([], 0, str(e), None, (0.0, 0.0))
+            continue
+        futures[client.submit(_scan_blobs, src, i, cfg, data, pure=False)] = i
+    done = len(sources) - len(futures)
+    for fut in dask_completed(list(futures)):
+        per_image[futures[fut]] = fut.result()
+        done += 1
+        if progress:
+            progress("segmenting", done, len(sources))
+    return per_image
+
+
+def segment_scans(sources: list[str], cfg: VisionConfig, progress=None, workers: int = 1,
+                  dask_address=None) -> list:
+    """Each scan's blobs, dust specks, error line and pixel digest (:func:`_scan_blobs`), in input order;
+    on a dask.distributed cluster when ``dask_address`` (an address or a ``distributed.Client``) is given."""
+    if dask_address is not None:
+        with dask_client(dask_address, "the vision stage on a dask cluster") as client:
+            return _on_dask(sources, cfg, client, progress)
     per_image: list = [None] * len(sources)
     if workers > 1 and len(sources) > 1:
         with process_pool(workers) as pool:
@@ -644,7 +697,7 @@ def pieces_from_blobs(blobs: list[Blob], cfg: VisionConfig, progress=None) -> tu
             reason = _blob_reason(blob, own.get(blob.source, typical), cfg)
             if reason is None:
                 try:
-                    pieces.append(piece_from_blob(blob, len(pieces), cfg))
+                    pieces.append(_made_piece(blob, len(pieces), cfg))
                 except ValueError as e:
                     reason = str(e)
             if reason is not None:
@@ -712,7 +765,8 @@ def _flat_on_border(piece: Piece, image_side: str, boundary: np.ndarray, side_le
 
 
 def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
-                   progress: Callable[[str, int, int], None] | None = None, workers: int = 1) -> VisionResult:
+                   progress: Callable[[str, int, int], None] | None = None, workers: int = 1,
+                   dask_address=None) -> VisionResult:
     """Run the vision stage over image files (Burdea & Wolfson, II-B 1-6).
 
     Parameters
@@ -723,7 +777,10 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     progress : callable, optional
         Called as ``progress(stage, done, total)``.
     workers : int
-        Processes segmenting images in parallel; the result is the same.
+        Processes segmenting images (and making their pieces) in parallel; the result is the same.
+    dask_address : str or distributed.Client, optional
+        Segment each image on this dask.distributed cluster instead (its bytes are sent: the workers need not
+        see the files); the result is the same.
 
     Returns
     -------
@@ -734,7 +791,8 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
     errors, warnings, blobs, read = [], [], [], []
     specks = 0
     seen: dict[str, str] = {}
-    for src, (found, sp, err, digest, (piece, board)) in zip(sources, segment_scans(sources, cfg, progress, workers)):
+    for src, (found, sp, err, digest, (piece, board)) in zip(sources, segment_scans(sources, cfg, progress, workers,
+                                                                                 dask_address)):
         if err is not None:
             errors.append(err)
             continue
