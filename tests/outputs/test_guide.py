@@ -157,7 +157,7 @@ def test_in_a_real_browser_a_tapped_piece_lights_its_cell_and_a_tapped_cell_its_
         assert [int(e.get_attribute("data-id")) for e in on_scan] == [target.piece] and on_scan[0].is_displayed()
         # the walk starts at the top-left corner; find by row and column
         browser.find_element("id", "next").click()
-        assert browser.find_element("id", "step").text.startswith("step 1 of 12")
+        assert browser.find_element("id", "step").text == "step 1 of 12 (frame)"
         assert f"piece {by_cell[(0, 0)].piece} " in browser.find_element("id", "info").text
         row, col = browser.find_element("id", "find-row"), browser.find_element("id", "find-col")
         row.clear(), row.send_keys("1"), col.clear(), col.send_keys("2")

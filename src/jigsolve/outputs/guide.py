@@ -203,11 +203,15 @@ def guide_data(result, images: dict, cfg: GuideConfig = GuideConfig()) -> dict:
     -------
     dict
         ``scans`` and ``solutions`` (pictures as data URLs, outlines in page px), ``pieces`` (id -> record),
-        ``order`` (the walk), ``matings`` (the flagged ones), ``complete``.
+        ``order`` (the walk), ``matings`` (the flagged ones), ``colours`` (each puzzle's, as on the assembly
+        maps), ``complete``.
     """
+    from . import PUZZLE_COLOURS
+
     sol = result.solution
     order = [pid for pz in sol.puzzles for pid in assembly_order(pz)]
-    return {"scans": _scan_views(result, images, cfg),
+    colours = [f"rgb{PUZZLE_COLOURS[k % len(PUZZLE_COLOURS)]}" for k in range(len(sol.puzzles))]
+    return {"scans": _scan_views(result, images, cfg), "colours": colours,
             "solutions": [_solution_view(result, images, k, cfg) for k in range(len(sol.puzzles))],
             "pieces": {str(k): v for k, v in _placements(result).items()}, "order": order,
             "matings": _flagged_matings(result, cfg), "complete": bool(result.complete)}
@@ -309,6 +313,7 @@ function svgView(id, v, kind) {
     const rec = G.pieces[p.id];
     if (rec.status !== 'placed') poly.classList.add(rec.status);
     if (kind === 'solution') poly.classList.add('insol');   // faint: the picture shows the seams itself
+    else if (G.solutions.length > 1 && rec.status === 'placed') poly.style.stroke = G.colours[rec.puzzle];
     const t = document.createElementNS(NS, 'title');
     t.textContent = describe(rec); poly.appendChild(t);
     poly.addEventListener('click', () => choose(p.id, kind));
@@ -377,17 +382,11 @@ function walk(d) {
   step = Math.max(0, Math.min(G.order.length - 1, step + d));
   G.order.forEach((id, k) => document.querySelectorAll(`polygon[data-id="${id}"]`)
     .forEach(p => p.classList.toggle('done', k < step)));
-  $('#step').textContent = `step ${step + 1} of ${G.order.length}` + (step < frameCount() ? ' (frame)' : '');
+  const r = G.pieces[G.order[step]], s = G.solutions[r.puzzle];
+  const frame = r.row === 0 || r.col === 0 || r.row === s.rows - 1 || r.col === s.cols - 1;
+  $('#step').textContent = `step ${step + 1} of ${G.order.length} (` +
+    (G.solutions.length > 1 ? `puzzle ${r.puzzle + 1}, ` : '') + (frame ? 'frame)' : 'interior)');
   choose(G.order[step], 'walk');
-}
-
-function frameCount() {
-  let n = 0;
-  for (const id of G.order) {
-    const r = G.pieces[id], s = G.solutions[r.puzzle];
-    if (r.row === 0 || r.col === 0 || r.row === s.rows - 1 || r.col === s.cols - 1) n++; else break;
-  }
-  return n;
 }
 
 function find(ev) {
