@@ -6,9 +6,9 @@ Each set's scans go through `extract_pieces` on one worker under cProfile, and e
 read off the profile: decoding, the whole-sheet segmentation (and its parts: the background field, the faint
 print cue, splitting touching pieces, the thresholds), each blob's sub-pixel boundary and its colours (on the
 blob's crop), the breakpoints, the sides.  cProfile slows Python-level code more than OpenCV's, so the shares
-matter more than the seconds; the wall time without the profiler is given too, on one worker and on two.  synthetic-1000 is the 25 x 40
-puzzle of `benchmarks/solve.py --part synthetic` (seed 0, 250 px, 30 pieces a sheet), generated into
-bench-out/profile/ (git-ignored).  Ends with one JSON line.
+matter more than the seconds; the wall time without the profiler is given too, on one worker and on two.
+synthetic-1000 is the 25 x 40 puzzle of `benchmarks/solve.py --part synthetic` (seed 0, 250 px, 30 pieces a
+sheet), generated into bench-out/profile/ (git-ignored).  Ends with one JSON line.
 """
 
 from __future__ import annotations
@@ -81,7 +81,8 @@ def profile_set(name: str) -> dict:
     total = _cumulative(stats, "vision/pipeline.py", "extract_pieces")
     steps = {k: round(_cumulative(stats, *v), 2) for k, v in STEPS.items()}
     return {"set": name, "scans": len(sources), "pieces": len(res.solution.pieces), "decode_s": round(decode, 2),
-            "vision_s": round(wall, 2), "vision_2_workers_s": round(wall2, 2), "ratio_to_decode": round(wall / decode, 1),
+            "vision_s": round(wall, 2), "vision_2_workers_s": round(wall2, 2),
+            "ratio_to_decode": round(wall / decode, 1),
             "profiled_s": round(total, 2), "steps_s": steps,
             "steps_share": {k: round(v / total, 3) for k, v in steps.items()}}
 
