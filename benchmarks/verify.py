@@ -53,6 +53,18 @@ def _similar_set(seed: int, name: str = "similar"):
     return out, synth, res, match_pieces(res.solution, synth.truth, truth_dir=out)
 
 
+def _robot(synth, to_truth: dict, kind: str, clearance_mm: float):
+    """The simulated robot verifier (``kind`` "robot": pair by pair; "chain": between all neighbours) with the
+    true shapes of the solution's pieces."""
+    shapes = {p.id: p for p in synth.truth.pieces}
+    # A tighter clearance needs finer lateral steps in the transition moves (half the clearance).
+    cfg = SweepConfig(scene=replace(SceneConfig(), clearance_mm=clearance_mm),
+                      transition=replace(TransitionConfig(), lateral_step_mm=min(0.1, clearance_mm / 2)))
+    kind_of = ClosedChainVerifier if kind == "chain" else RobotVerifier
+    return kind_of({s: shapes[t].outline for s, t in to_truth.items()}, cfg, error_mm=min(0.2, clearance_mm),
+                   error_deg=min(0.5, 2 * clearance_mm))
+
+
 def _fits(fixed: list, moving, clearance_mm: float, search_mm: float, search_deg: float) -> bool:
     """Whether the moving piece, turned and shifted within the search, overlaps none of the fixed ones (all
     shrunk by half the clearance, as in the robot's scene): then no rigid motion's forces can tell it out."""
@@ -74,10 +86,13 @@ def _fits(fixed: list, moving, clearance_mm: float, search_mm: float, search_deg
     return False
 
 
-def geometry(seed: int, clearance_mm: float = 0.3, search_mm: float = 0.3, search_deg: float = 0.5) -> dict:
+def geometry(seed: int, clearance_mm: float = 0.3, search_mm: float = 0.3, search_deg: float = 0.5,
+             robot: int = 0) -> dict:
     """The plain solver's first solution of a `--similar` set: for each piece with its placed left and upper
     neighbours, whether it is right (the truth) and whether its true shape fits between them where the
-    solution puts it (some small shift and turn leaves no overlap): the limit of any force-sensing verifier."""
+    solution puts it (some small shift and turn leaves no overlap): the limit of any force-sensing verifier.
+    With ``robot`` > 0, up to that many pieces of each class are also put between their neighbours (at their
+    planned poses) by the closed-chain robot verifier, and its verdicts counted."""
     out, synth, res, to_truth = _similar_set(seed, "geometry")
     asm = assemble(list(res.solution.pieces), SOLVERS["plain"], workers=2)
     oracle = OracleVerifier(synth.truth, to_truth)
@@ -90,6 +105,7 @@ def geometry(seed: int, clearance_mm: float = 0.3, search_mm: float = 0.3, searc
         pts = shapes[to_truth[pl.piece]]
         return (pts @ pl.transform[:, :2].T + pl.transform[:, 2]) * mm
     table = {(w, f): 0 for w in ("right", "wrong") for f in ("fits_all", "fits_each_not_all", "fits_none")}
+    robot_verdicts: dict = {}
     for (r, c), pl in at.items():
         nbs = [at[cell] for cell in ((r, c - 1), (r - 1, c)) if cell in at]
         if not nbs or pl.piece not in to_truth or any(nb.piece not in to_truth for nb in nbs):
@@ -98,25 +114,23 @@ def geometry(seed: int, clearance_mm: float = 0.3, search_mm: float = 0.3, searc
                     == Verdict.CORRECT for nb in nbs)
         each = all(_fits([placed(nb)], placed(pl), clearance_mm, search_mm, search_deg) for nb in nbs)
         both = each and _fits([placed(nb) for nb in nbs], placed(pl), clearance_mm, search_mm, search_deg)
-        table[("right" if right else "wrong", "fits_all" if both else "fits_each_not_all" if each
-               else "fits_none")] += 1
+        key = ("right" if right else "wrong", "fits_all" if both else "fits_each_not_all" if each else "fits_none")
+        table[key] += 1
+        if table[key] <= robot:   # the robot's verdict, a fresh table: the neighbours where the solution puts them
+            found, together = _robot(synth, to_truth, "chain", clearance_mm).verify_group(
+                [Mating(nb.piece, pl.piece, 0, 0, nb.transform, pl.transform, mm) for nb in nbs])
+            tally = robot_verdicts.setdefault(" ".join(key), {})
+            name = "in between all" if together else "/".join(sorted({v.value for v in found}))
+            tally[name] = tally.get(name, 0) + 1
     return {"seed": seed, "clearance_mm": clearance_mm, "search_mm": search_mm, "search_deg": search_deg,
             "neighbour_accuracy": round(score(asm.solution, synth.truth, truth_dir=out).neighbour_accuracy, 4),
-            "pieces": {f"{w} {f}": n for (w, f), n in table.items()}}
+            "pieces": {f"{w} {f}": n for (w, f), n in table.items()}, "robot": robot_verdicts}
 
 
 def run(seed: int, kind: str, rounds: int, clearance_mm: float = 0.3, solver: str = "plain") -> dict:
     out, synth, res, to_truth = _similar_set(seed)
-    if kind == "oracle":
-        verifier = OracleVerifier(synth.truth, to_truth)
-    else:
-        shapes = {p.id: p for p in synth.truth.pieces}
-        # A tighter clearance needs finer lateral steps in the transition moves (half the clearance).
-        cfg = SweepConfig(scene=replace(SceneConfig(), clearance_mm=clearance_mm),
-                          transition=replace(TransitionConfig(), lateral_step_mm=min(0.1, clearance_mm / 2)))
-        kind_of = ClosedChainVerifier if kind == "chain" else RobotVerifier
-        verifier = kind_of({s: shapes[t].outline for s, t in to_truth.items()}, cfg,
-                           error_mm=min(0.2, clearance_mm), error_deg=min(0.5, 2 * clearance_mm))
+    verifier = OracleVerifier(synth.truth, to_truth) if kind == "oracle" else _robot(synth, to_truth, kind,
+                                                                                     clearance_mm)
     t0 = time.perf_counter()
     loop = verification_loop(res.solution.pieces, verifier, SOLVERS[solver], loop=LoopConfig(max_rounds=rounds),
                              workers=2)
@@ -148,10 +162,12 @@ def main() -> None:
                     help="plain: the paper's pair scores only (default); full: jigsolve's default solver")
     ap.add_argument("--geometry", type=int, default=0,
                     help="seeds whose first solution is tested for what fits where (no simulation)")
+    ap.add_argument("--geometry-robot", type=int, default=0,
+                    help="with --geometry: up to this many pieces of each class put in by the closed-chain robot")
     args = ap.parse_args()
     runs = []
     for seed in range(args.geometry):
-        runs.append(geometry(seed, args.robot_clearance))
+        runs.append(geometry(seed, args.robot_clearance, robot=args.geometry_robot))
         print(f"similar 8 x 13 seed {seed}, geometry: {runs[-1]['pieces']}", flush=True)
     for kind, n, rounds, first in (("oracle", args.seeds, args.rounds, 0),
                                    ("robot", args.robot_seeds, args.robot_rounds, 0),
