@@ -187,6 +187,7 @@ def test_solve_without_a_frame(capsys, tmp_path):
     assert json.loads(text)["adjacencies"]["wrong"] == 0
 
 
+@pytest.mark.slow
 def test_robot_sweep_json(capsys):
     code, out, err = _run(capsys, "robot", "sweep", "--angles", "0,4", "--trials", "2", "--json")
     assert code == 0

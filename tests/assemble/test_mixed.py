@@ -86,6 +86,7 @@ def test_generator_mixes_grids_of_different_sizes():
     assert synth.config.puzzles == 2 and len(synth.truth.pieces) == 15
 
 
+@pytest.mark.slow
 def test_a_puzzle_short_of_frame_pieces_is_filled_in_the_grid_asked_for(two_puzzles):
     from jigsolve.score import match_pieces
     from jigsolve.model import Solution

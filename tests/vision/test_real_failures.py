@@ -140,6 +140,7 @@ def test_a_rounded_corner_on_a_trapezoid_piece_keeps_both_straight_sides(shared_
     assert max(piece.corners[:, 0]) > piece.outline[:, 0].max() - 3
 
 
+@pytest.mark.slow
 def test_synthetic_fronts_and_backs_pair_piece_by_piece(tmp_path):
     # the same cut, seed and layout rendered as fronts (a picture) and as backs: ground truth for the pairs
     from jigsolve.model import read_solution
@@ -188,6 +189,7 @@ def test_print_in_the_board_colour_stays_in_the_piece(pink_scan):
     assert sorted(s.kind for s in _berry_piece(res).sides) == ["blank", "flat", "tab", "tab"]
 
 
+@pytest.mark.slow
 def test_without_the_faint_print_cue_the_outline_bites_in(pink_scan):
     on = _berry_piece(extract_pieces([pink_scan]))
     off = _berry_piece(extract_pieces([pink_scan], VisionConfig(segment=SegmentConfig(faint_noise=0.0))))
@@ -195,6 +197,7 @@ def test_without_the_faint_print_cue_the_outline_bites_in(pink_scan):
     assert _area(off.outline) < 0.9 * _area(on.outline)   # the berry, about a sixth of the piece
 
 
+@pytest.mark.slow
 def test_plain_scans_are_no_front_and_back(tmp_path):
     # the generator's different pieces, mirrored, look as alike as a photo's twins (84 small scans of a plain
     # 25 x 40 paired 4 scans falsely): a front shows more colour than its back, two plain scans are no pair
