@@ -36,3 +36,11 @@ def test_unusable_input_is_one_input_error(tmp_path):
         jigsolve.solve(tmp_path, rows=3)
     with pytest.raises(jigsolve.InputError, match="no such file"):
         jigsolve.inspect(tmp_path / "nowhere")
+
+
+@pytest.mark.parametrize("kwargs, says", [({"puzzles": 0}, "whole number of at least 1"),
+                                          ({"rows": 4}, "both rows and cols"),
+                                          ({"grids": [(3, 4), (4, 5)], "puzzles": 3}, "2 grids given")])
+def test_grid_arguments_that_cannot_go_together_are_refused_before_any_image_is_read(tmp_path, kwargs, says):
+    with pytest.raises(jigsolve.InputError, match=says):
+        jigsolve.solve([str(tmp_path / "no such scan.png")], **kwargs)   # not "no input images"

@@ -228,8 +228,7 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     from .assemble import PuzzleCountError, assemble
 
     cfg = config or SolveConfig()
-    if (rows is None) != (cols is None):
-        raise InputError("give both rows and cols, or neither")
+    asm_cfg = _assembly_config(cfg.assembly, rows, cols, puzzles, grids)   # bad arguments refused before vision
     t0 = time.perf_counter()
     vis = inspect(inputs, back=back, config=cfg.vision, workers=workers, progress=progress,
                   dask_address=dask_address)
@@ -245,18 +244,6 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     if rows is not None and rows * cols > MAX_CELLS_PER_PIECE * len(pieces):
         raise InputError(f"a {rows} x {cols} grid has {rows * cols} cells for the {len(pieces)} pieces found "
                          f"(at most {MAX_CELLS_PER_PIECE} cells a piece): check the grid")
-    if puzzles is not None and (isinstance(puzzles, bool) or not isinstance(puzzles, int) or puzzles < 1):
-        raise InputError(f"the number of puzzles must be a whole number of at least 1, got {puzzles!r}")
-    if puzzles is not None and puzzles > 1 and rows is not None:
-        raise InputError("a grid (rows and cols) is one puzzle's: give it or several puzzles, not both")
-    grids = tuple((int(r), int(c)) for r, c in grids)
-    if grids and (rows is not None or (puzzles is not None and puzzles != len(grids))):
-        raise InputError(f"{len(grids)} grids given: give no rows and cols, and no other number of puzzles")
-    asm_cfg = replace(cfg.assembly, rows=rows, cols=cols) if rows is not None else cfg.assembly
-    asm_cfg = replace(asm_cfg, puzzles=puzzles) if puzzles is not None else asm_cfg
-    asm_cfg = replace(asm_cfg, grids=grids, puzzles=len(grids)) if len(grids) > 1 else asm_cfg
-    if len(grids) == 1:
-        asm_cfg = replace(asm_cfg, rows=grids[0][0], cols=grids[0][1])
     cb = (lambda d, n: progress("interior (beam search)", d, n)) if progress else None
     try:
         if verify is None:
@@ -271,6 +258,25 @@ def solve(inputs: Sequence[str] | str, *, rows: int | None = None, cols: int | N
     return Result(solution=asm.solution, complete=asm.complete, sources=tuple(vis.sources), vision=vis,
                   frame_cycle=tuple(asm.frame.cycle) if asm.frame else None, messages=tuple(asm.messages),
                   warnings=tuple(vis.warnings), errors=tuple(vis.errors), timings=timings)
+
+
+def _assembly_config(base, rows, cols, puzzles, grids):
+    """The AssemblyConfig of :func:`solve`'s grid arguments; InputError when they cannot go together."""
+    if (rows is None) != (cols is None):
+        raise InputError("give both rows and cols, or neither")
+    if puzzles is not None and (isinstance(puzzles, bool) or not isinstance(puzzles, int) or puzzles < 1):
+        raise InputError(f"the number of puzzles must be a whole number of at least 1, got {puzzles!r}")
+    if puzzles is not None and puzzles > 1 and rows is not None:
+        raise InputError("a grid (rows and cols) is one puzzle's: give it or several puzzles, not both")
+    grids = tuple((int(r), int(c)) for r, c in grids)
+    if grids and (rows is not None or (puzzles is not None and puzzles != len(grids))):
+        raise InputError(f"{len(grids)} grids given: give no rows and cols, and no other number of puzzles")
+    asm_cfg = replace(base, rows=rows, cols=cols) if rows is not None else base
+    asm_cfg = replace(asm_cfg, puzzles=puzzles) if puzzles is not None else asm_cfg
+    asm_cfg = replace(asm_cfg, grids=grids, puzzles=len(grids)) if len(grids) > 1 else asm_cfg
+    if len(grids) == 1:
+        asm_cfg = replace(asm_cfg, rows=grids[0][0], cols=grids[0][1])
+    return asm_cfg
 
 
 def _verified(pieces: list, verify: Any, cfg, rounds: int, workers: int, vis, progress):
