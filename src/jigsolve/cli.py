@@ -277,15 +277,12 @@ def dask_connection(address: str | None):
         return
     from .parallel import dask_client
 
-    try:
-        context = dask_client(address, "--dask")
-        client = context.__enter__()
-    except ValueError as e:
-        raise UsageError(f"--dask: {e}") from None
-    try:
+    with contextlib.ExitStack() as stack:
+        try:
+            client = stack.enter_context(dask_client(address, "--dask"))
+        except ValueError as e:
+            raise UsageError(f"--dask: {e}") from None
         yield client
-    finally:
-        context.__exit__(None, None, None)
 
 
 def run_vision(inputs: list[str], cfg, quiet: bool, workers: int = 1, dask=None):

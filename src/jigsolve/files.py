@@ -126,15 +126,13 @@ def write_image(path: str | Path, rgb: np.ndarray) -> None:
     write_bytes_atomic(path, encode_image(rgb, path.suffix))
 
 
-def jpeg_data_url(rgb: np.ndarray, max_side: int | None = None, quality: int = 80) -> str:
-    """An RGB image as a ``data:image/jpeg;base64,...`` URL, shrunk first to ``max_side`` px when given, for
-    pages that hold their pictures themselves (guide.html, report.html's thumbnails).
+def jpeg_data_url(rgb: np.ndarray, quality: int = 80) -> str:
+    """An RGB image as a ``data:image/jpeg;base64,...`` URL, for pages that hold their pictures themselves
+    (guide.html, report.html's thumbnails).
 
     Parameters
     ----------
     rgb : ndarray (h, w, 3) uint8
-    max_side : int, optional
-        The picture's longer side at most, px.
     quality : int
         JPEG quality, 1-100.
 
@@ -144,11 +142,6 @@ def jpeg_data_url(rgb: np.ndarray, max_side: int | None = None, quality: int = 8
     """
     import base64
 
-    import cv2
-
-    if max_side is not None and max(rgb.shape[:2]) > max_side:
-        f = max_side / max(rgb.shape[:2])
-        rgb = cv2.resize(rgb, None, fx=f, fy=f, interpolation=cv2.INTER_AREA)
     return "data:image/jpeg;base64," + base64.b64encode(encode_image(rgb, ".jpg", quality)).decode("ascii")
 
 def safe_stem(name: str, limit: int = MAX_STEM_CHARS) -> str:

@@ -211,6 +211,7 @@ def write_solve(result, out: Path) -> list[str]:
 
     from ..model import write_solution
     from ..vision import read_image
+    from ..vision.image import fit_within
 
     t0 = time.perf_counter()
     sol = result.solution
@@ -226,7 +227,7 @@ def write_solve(result, out: Path) -> list[str]:
         names = ["solution.json"] + (pictures.result() if pictures else []) + [p.name for p in overlays]
         names.append(guide.result())
     result.timings["write"] = round(time.perf_counter() - t0, 3)
-    thumbs = {src: jpeg_data_url(images[src], THUMBNAIL_PX) for src in result.sources}
+    thumbs = {src: jpeg_data_url(fit_within(images[src], THUMBNAIL_PX)[0]) for src in result.sources}
     write_text_atomic(out / "report.html", report_html(result, names, [p.name for p in overlays], thumbs))
     return names + ["report.html"]
 

@@ -82,8 +82,9 @@ def _inputs(result, outputs: list[str], overlays: list[str], thumbs: dict) -> st
 
 def _statistics(info: dict) -> str:
     """The assembly's statistics: numbers and words in a table, the structured ones folded away as JSON."""
-    plain = [(k, v) for k, v in info.items() if k not in ("timings", "confidence") and not isinstance(v, (dict, list))]
-    nested = [(k, v) for k, v in info.items() if k not in ("timings", "confidence") and isinstance(v, (dict, list))]
+    shown = [(k, v) for k, v in info.items() if k not in ("timings", "confidence")]
+    plain = [(k, v) for k, v in shown if not isinstance(v, (dict, list))]
+    nested = [(k, v) for k, v in shown if isinstance(v, (dict, list))]
     return _table(plain) + "".join(f"<details><summary>{_esc(k)}</summary><pre>{_esc(json.dumps(v, indent=1))}"
                                    "</pre></details>" for k, v in nested)
 

@@ -136,9 +136,8 @@ def frame_schedule(results: list, vcfg: VideoConfig = VideoConfig()) -> list[tup
     frames: list[tuple[int, float | None]] = []
     for k, r in enumerate(results):
         frames += [(k, -(1.0 - i / vcfg.carry_frames)) for i in range(vcfg.carry_frames)]
-        path = getattr(r, "path", None)
-        if path is not None and len(path):
-            t0, t1 = float(path[0, 0]), float(path[-1, 0])
+        if r.path is not None and len(r.path):
+            t0, t1 = float(r.path[0, 0]), float(r.path[-1, 0])
             n = max(1, int(np.ceil((t1 - t0) / vcfg.speed * vcfg.fps)))
             frames += [(k, t0 + (t1 - t0) * i / n) for i in range(n + 1)]
         frames += [(k, None)] * vcfg.hold_frames
@@ -147,7 +146,7 @@ def frame_schedule(results: list, vcfg: VideoConfig = VideoConfig()) -> list[tup
 
 def _pose(r, when: float | None, centre: np.ndarray, vcfg: VideoConfig) -> tuple[np.ndarray, np.ndarray]:
     """Position (m, world) and quaternion of the piece of mating ``r`` at ``when`` (see :func:`frame_schedule`)."""
-    path = getattr(r, "path", None)
+    path = r.path
     have = path is not None and len(path)
     if when is None or (when >= 0 and not have):
         dx, dy, dyaw = r.motion
@@ -186,7 +185,7 @@ def force_panel(r, when: float | None, vcfg: VideoConfig) -> np.ndarray:
     cv2.rectangle(img, (x0, y0), (x1, y1), (180, 180, 180), 1)
     put("finger force, vertical (N)", y0 - 8, 0.45, (80, 80, 80))
     put("time (s)", y1 + 22, 0.45, (80, 80, 80), (x0 + x1) // 2 - 30)
-    force = getattr(r, "force", None)
+    force = r.force
     if force is not None and len(force) > 1:
         t, f = force[:, 0], force[:, 1]
         lo, hi = min(float(f.min()), -0.5), max(float(f.max()), 0.5)
@@ -202,7 +201,7 @@ def force_panel(r, when: float | None, vcfg: VideoConfig) -> np.ndarray:
         put(f"{t[-1] - t[0]:.2f}", y1 + 22, 0.4, (80, 80, 80), x1 - 30)
     if when is None:
         v = r.verdict.value if r.verdict is not None else (r.note or "no mating")
-        rgb = tuple(int(255 * c) for c in RGBA.get(v if r.verdict is not None else None, RGBA[None])[:3])
+        rgb = tuple(int(255 * c) for c in RGBA[r.verdict.value if r.verdict is not None else None][:3])
         put(f"verdict: {v}", H - 22, 0.65, rgb)
     return img
 

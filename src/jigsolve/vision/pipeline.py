@@ -555,10 +555,15 @@ def _scan_blobs(src: str, index: int, cfg: VisionConfig,
     try:
         rgb = decode_image(data, src, cfg.max_pixels) if data is not None else read_image(src, cfg.max_pixels)
     except ValueError as e:
-        return [], 0, str(e), None, (0.0, 0.0)
+        return _unreadable(e)
     seg = segment(rgb, cfg.segment)
     blobs = [b if b.touches_border else replace(b, made=_make(b, cfg)) for b in blobs_of(seg, rgb, src, index, cfg)]
     return blobs, seg.specks, None, image_digest(rgb), contrast(seg)
+
+
+def _unreadable(e: ValueError) -> tuple:
+    """:func:`_scan_blobs`'s answer for an input that cannot be read: no blobs, its error line."""
+    return [], 0, str(e), None, (0.0, 0.0)
 
 
 def _make(blob: Blob, cfg: VisionConfig) -> tuple:
@@ -589,7 +594,7 @@ def _on_dask(sources: list[str], cfg: VisionConfig, client, progress) -> list:
         try:
             data = read_bytes(src)
         except ValueError as e:
-            per_image[i] = ([], 0, str(e), None, (0.0, 0.0))
+            per_image[i] = _unreadable(e)
             continue
         futures[client.submit(_scan_blobs, src, i, cfg, data, pure=False)] = i
     done = len(sources) - len(futures)
