@@ -213,3 +213,39 @@ def test_plain_scans_are_no_front_and_back(tmp_path):
     # without the colour test the shapes and layouts alone pair them
     no_gate = VisionConfig(twins=TwinConfig(front_contrast=1e-9))
     assert len(extract_pieces(inputs, no_gate).solution.stats["vision"]["two_sided"]) == 4
+
+
+@pytest.fixture
+def wavy_crop(shared_data, tmp_path):
+    # shining-500 02.jpg: a wavy piece whose left blank's lower mouth turns as sharply as a corner; the true
+    # corner below it is blunter.  Before, the corners were put at the mouth (its left side was the blank alone)
+    return _crop(shared_data / "shining-500" / "02.jpg", 1874, 245, 200, 200, tmp_path / "wavy.png")
+
+
+def _nearest_corner(piece, x, y):
+    return float(np.min(np.hypot(piece.corners[:, 0] - x, piece.corners[:, 1] - y)))
+
+
+def test_a_blank_mouth_is_no_corner(wavy_crop):
+    piece = _centre_piece(extract_pieces([wavy_crop]), 200, 200)
+    assert _nearest_corner(piece, 102, 313) < 12      # the piece's true lower-left corner (crop px)
+    assert _nearest_corner(piece, 97, 240) > 40       # the blank's mouth
+
+
+def test_without_the_sides_ends_the_blank_mouth_is_taken(wavy_crop):
+    cfg = VisionConfig(corners=CornerConfig(weight_ends=0.0))
+    piece = _centre_piece(extract_pieces([wavy_crop], cfg), 200, 200)
+    assert _nearest_corner(piece, 97, 240) < 12
+
+
+def test_the_drop_shadow_of_a_phone_photo_is_measured_and_taken_off(owl_scan):
+    from jigsolve.vision.shadow import ShadowConfig
+
+    res = extract_pieces([owl_scan])
+    dx, dy = res.blobs[0].shadow
+    assert -9 <= dx <= -5 and abs(dy) <= 2     # the band on the pieces' left sides is 6-8 px wide on this photo
+    off = extract_pieces([owl_scan], VisionConfig(shadow=ShadowConfig(enabled=False)))
+    assert off.blobs[0].shadow == (0.0, 0.0)
+    lost = [_area(a.outline) / _area(b.outline) for a, b in zip(res.solution.pieces, off.solution.pieces)]
+    assert 0.93 < float(np.median(lost)) < 0.98   # a band of about 7 px off a piece about 250 px wide, and
+    #                                                the tabs' heads along their backs

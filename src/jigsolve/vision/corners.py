@@ -3,8 +3,10 @@
 Candidates are the sharp convex turns of the boundary (the turning angle over
 an arc of a few percent of the piece size); every choice of four candidates
 in boundary order is scored by how well it forms a rectangle that spans the
-piece (right angles, equal opposite sides, large area) and how close each
-turn is to a right angle; the best is refined by intersecting straight-line
+piece (right angles, equal opposite sides, large area), how close each
+turn is to a right angle and how closely each side's ends run along its
+chord (a corner put on a blank's mouth, which turns as sharply as a true
+corner on wavy pieces, starts the next side across the piece); the best is refined by intersecting straight-line
 fits to the boundary on either side of each corner, which also finds the
 corner of a rounded, worn one.
 """
@@ -42,6 +44,10 @@ class CornerConfig:
     round_fit_from: float = 0.25   # ... placed where the lines fitted from this arc distance ...
     round_fit_to: float = 0.45     # ... to this one meet; such pieces are frame pieces with a puzzle's corner,
     round_weight_straight: float = 0.6  # ... so their straight sides weigh more (they may be trapezoids)
+    weight_ends: float = 30.0      # weight of each side's ends straying from its chord (squared, in chords):
+    end_fraction: float = 0.08     # ... its first and last this fraction of boundary run along the chord
+    end_free: float = 0.04         # ... within this fraction of the chord for free; a corner on a blank's mouth
+    #                                or a tab's shoulder starts its sides across it (shining-500, owl-300)
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_candidates",), positive=("arm", "max_aspect"))
@@ -179,6 +185,26 @@ def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float, min_chord: 
     return out
 
 
+def _end_deviation(p: np.ndarray, cand: np.ndarray, trim: np.ndarray, fraction: float, count: int = 6) -> np.ndarray:
+    """(k, k): how far the first and last ``fraction`` of the boundary from candidate a to candidate b (in
+    boundary order) strays from the chord a-b, in chords; inf for a pair that spans nothing."""
+    n = len(p)
+    i = (cand + trim) % n
+    j = (cand - trim) % n
+    span = (j[None, :] - i[:, None]) % n                       # (k, k) samples from a to b
+    f = np.linspace(0.0, fraction, count)
+    steps = np.round(span[..., None] * f).astype(int)          # (k, k, count)
+    idx = np.concatenate([i[:, None, None] + steps, j[None, :, None] - steps], axis=2) % n
+    a, b = p[i][:, None, :], p[j][None, :, :]
+    chord = b - a
+    length = np.linalg.norm(chord, axis=2)
+    normal = np.stack([-chord[..., 1], chord[..., 0]], axis=2) / np.maximum(length, 1e-9)[..., None]
+    dev = np.abs(((p[idx] - a[:, :, None, :]) * normal[:, :, None, :]).sum(axis=3)).max(axis=2)
+    out = dev / np.maximum(length, 1e-9)
+    out[(span < 8) | (length < 1e-9)] = np.inf
+    return out
+
+
 def find_breakpoints(points: np.ndarray, cfg: CornerConfig = CornerConfig()) -> Breakpoints:
     """The four corners of a piece boundary.
 
@@ -270,8 +296,12 @@ def _quad_scores(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, trim: np.ndar
     straight = _straight_pairs(p, cand, cfg.straight_deviation, min_chord=0.4 * size, trim=trim)
     n_straight = sum(straight[combos[:, k], combos[:, (k + 1) % 4]] for k in range(4))
     w_straight = cfg.round_weight_straight if trim.any() else cfg.weight_straight
+    ends = np.zeros(len(combos))
+    if cfg.weight_ends > 0:
+        e = np.maximum(_end_deviation(p, cand, trim, cfg.end_fraction) - cfg.end_free, 0.0) ** 2
+        ends = np.sum([e[combos[:, k], combos[:, (k + 1) % 4]] for k in range(4)], axis=0)
     score = (area / size ** 2 - cfg.weight_rect * rect_err - cfg.weight_turn * turn_err
-             - cfg.weight_sides * (2 - opp1 - opp2) + w_straight * n_straight)
+             - cfg.weight_sides * (2 - opp1 - opp2) + w_straight * n_straight - cfg.weight_ends * ends)
     score[(aspect > cfg.max_aspect) | (aspect < 1 / cfg.max_aspect)] = -np.inf
     return combos, score, np.degrees(np.abs(angles - np.pi / 2).max(axis=1))
 

@@ -25,6 +25,7 @@ from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, decode_image, fit_within, image_digest, read_bytes, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
 from .segment import SegmentConfig, contrast, is_scanner_lid, segment
+from .shadow import ShadowConfig, scan_shadow, without_shadow
 from .twosided import TwinConfig, set_aside_backs
 from .sides import SideConfig, classify_side, resample_side, side_arclength, split_sides
 from .smooth import gaussian_smooth, polyline_length, shortest_path_in_strip
@@ -64,6 +65,8 @@ class VisionConfig:
         (:func:`jigsolve.vision.segment.contrast`) is named in a warning with both numbers.
     twins : TwinConfig
         Scans of both sides of the same pieces (:mod:`jigsolve.vision.twosided`): the backs are set aside.
+    shadow : ShadowConfig
+        A photo's drop shadow (:mod:`jigsolve.vision.shadow`), taken off every outline.
     """
 
     segment: SegmentConfig = field(default_factory=SegmentConfig)
@@ -88,6 +91,7 @@ class VisionConfig:
     min_contrast: float = 3.0         # pieces standing less than this many times the board's own variation
     #                                   from it cannot be found: the image is named with both numbers
     twins: TwinConfig = field(default_factory=TwinConfig)
+    shadow: ShadowConfig = field(default_factory=ShadowConfig)
     border_tolerance: float = 0.15    # a blob on the image border is a whole frame piece when its contact with
     #                                   the border is a frame side's length within this fraction (border_piece)
 
@@ -113,6 +117,7 @@ class Blob:
     strip: np.ndarray | None = None     # (m, depths, 3) Lab colours at each of VisionConfig.strip_depths_px
     border_runs: dict = field(default_factory=dict)   # image side ('top', ...) -> longest contact with it, px
     made: tuple | None = None   # (Piece, None) or (None, reason): piece_from_blob done in the scan's worker
+    shadow: tuple = (0.0, 0.0)  # the scan's drop shadow taken off the boundary (vision.shadow), px
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -269,6 +274,7 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
     blobs = []
     pad = 6
     lid = is_scanner_lid(seg.background)
+    shadow = scan_shadow(seg, cfg.shadow) if not lid else (0.0, 0.0)
     for lab in range(1, n + 1):
         sl = objects[lab - 1]
         if sl is None:
@@ -288,9 +294,10 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         if boundary is None:
             cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
             boundary = max(cs, key=len)[:, 0, :].astype(float) + (X0, Y0)
+        boundary = without_shadow(boundary, shadow)
         colours, strip = boundary_reading(rgb, boundary, cfg.colour_offsets_px, cfg.strip_depths_px)
         runs = border_runs(seg.labels, lab, (y0, y1, x0, x1)) if touches else {}
-        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs))
+        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs, shadow=shadow))
     return blobs
 
 
