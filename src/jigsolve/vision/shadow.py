@@ -43,6 +43,7 @@ class ShadowConfig:
     hue: float = 8.0             # shadow-coloured: within this a*b* distance of the board (or half its chroma)
     darkest: float = 0.25        # ... and its lightness between these fractions of the board's: black print
     palest: float = 0.85         # is darker, the board's own shading paler
+    min_board_lightness: float = 40.0  # no shadow shows on a darker board (on black, dark print looked like one)
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("max_length", "min_length"), positive=("probe",))
@@ -173,8 +174,8 @@ def without_shadow(boundary: np.ndarray, v: tuple[float, float]) -> np.ndarray:
 
 def scan_shadow(seg, cfg: ShadowConfig = ShadowConfig()) -> tuple[float, float]:
     """:func:`shadow_vector` of a segmented scan (:class:`jigsolve.vision.segment.Segmentation`); (0, 0) when
-    ``cfg.enabled`` is off or no piece was found."""
-    if not cfg.enabled or not seg.labels.any():
+    ``cfg.enabled`` is off, no piece was found or the board is too dark to show a shadow."""
+    if not cfg.enabled or not seg.labels.any() or seg.background[0] < cfg.min_board_lightness:
         return 0.0, 0.0
     ys, xs = np.nonzero(seg.labels)
     pad = cfg.max_length + 2
