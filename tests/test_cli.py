@@ -59,6 +59,12 @@ def test_generate_never_overwrites_silently(capsys, tmp_path):
     assert (out / "notes.txt").read_text() == "mine"
 
 
+def test_generate_refuses_a_shadow_longer_than_a_quarter_piece(capsys, tmp_path):
+    code, _, err = _run(capsys, "generate", "--out", str(tmp_path / "s"), "--px", "100", "--shadow", "30")
+    assert code == 2 and "shadow must be 0 to a quarter of a piece (25 px)" in err
+    assert not (tmp_path / "s").exists()
+
+
 def test_generate_then_score_json(capsys, tmp_path):
     out = tmp_path / "set"
     code, text, _ = _run(capsys, "generate", "--out", str(out), "--per-sheet", "4", *SMALL)

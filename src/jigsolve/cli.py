@@ -147,7 +147,7 @@ def synth_config_from_args(args: argparse.Namespace):
         return SynthConfig(
             cut=CutConfig(rows=args.rows, cols=args.cols, similar=args.similar, template=args.template),
             scan=ScanConfig(px=args.px, per_sheet=args.per_sheet, background=args.background, picture=args.picture,
-                            back=args.back, noise=args.noise),
+                            back=args.back, noise=args.noise, shadow=args.shadow),
             puzzles=args.puzzles,
             seed=args.seed,
             cell_mm=args.cell_mm,
@@ -717,6 +717,9 @@ def _add_generate(sub) -> None:
     g.add_argument("--noise", type=float_in(0, 10), default=1.0,
                    help="scale of blur, sensor noise, uneven lighting and JPEG "
                    "artefacts; 0 = clean (default: %(default)s)")
+    g.add_argument("--shadow", type=float_in(0, 500), default=0.0, metavar="PX",
+                   help="a drop shadow this many pixels long to the left of each piece, as in a phone photo lit "
+                   "from the right (shows on pale boards); 0 = none (default: %(default)s)")
     g.add_argument("--puzzles", type=int_in(1, 50), default=1,
                    help="mix this many different puzzles (default: %(default)s)")
     g.add_argument("--grids", type=grid_list, default=(), metavar="RxC,...",

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from jigsolve.synth.scan import ScanConfig, coverage, degrade, invert_pose, parse_colour, rigid_pose, shelf_layout
+from jigsolve.synth.scan import (ScanConfig, cast_shadow, coverage, degrade, invert_pose, parse_colour, rigid_pose,
+                                 shelf_layout)
 
 
 def test_coverage_integrates_to_the_area():
@@ -49,3 +50,23 @@ def test_degrade_is_exact_without_noise_and_noisy_with_it():
     assert clean.dtype == np.uint8 and (clean == 100).all()
     noisy = degrade(sheet, ScanConfig(), np.random.default_rng(0))
     assert 1.0 < noisy.astype(float).std() < 10.0
+
+
+def test_the_shadow_falls_beside_the_piece_along_its_angle():
+    square = np.array([[30.0, 20.0], [60.0, 20.0], [60.0, 50.0], [30.0, 50.0]])
+    sheet = np.full((70, 90, 3), 200.0, np.float32)
+    cast_shadow(sheet, square, ScanConfig(shadow=8.0, shadow_darkness=0.5))   # cast along -x (180 degrees)
+    grey = sheet[..., 0]
+    assert grey[35, 26] == pytest.approx(100.0, abs=2)          # 4 px left of the piece: in the shadow
+    assert grey[35, 16] == pytest.approx(200.0, abs=0.5)        # 14 px left: past it
+    assert grey[35, 64] == pytest.approx(200.0, abs=0.5)        # right of the piece: none
+    flat = np.full((70, 90, 3), 200.0, np.float32)
+    cast_shadow(flat, square, ScanConfig())                     # no shadow by default
+    assert (flat == 200.0).all()
+
+
+def test_the_shadow_is_checked():
+    with pytest.raises(ValueError, match="shadow must be"):
+        ScanConfig(px=100, shadow=30)
+    with pytest.raises(ValueError, match="shadow darkness"):
+        ScanConfig(shadow_darkness=1.5)

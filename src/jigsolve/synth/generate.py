@@ -24,8 +24,8 @@ from ..files import write_image, write_text_atomic
 from ..parallel import process_pool
 from ..model import Piece, Placement, PuzzleSolution, Side, Solution, write_solution
 from .cut import Cut, CutConfig
-from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, degrade, invert_pose, load_picture, parse_colour,
-                   picture_map, render_piece, rigid_pose, shelf_layout)
+from .scan import (FRONT_CARD, BACK_CARD, ScanConfig, apply_pose, cast_shadow, degrade, invert_pose, load_picture,
+                   parse_colour, picture_map, render_piece, rigid_pose, shelf_layout)
 
 TRUTH_NAME = "ground_truth.json"
 SVG_NAME = "cut.svg"
@@ -138,6 +138,8 @@ class SynthSet:
             img += grain[..., None] * 3.0 * cfg.noise
         picture = None if cfg.back else load_picture(cfg.picture)
         base = np.array(BACK_CARD if cfg.back else FRONT_CARD, np.float32)
+        for p in sheet.pieces:
+            cast_shadow(img, apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col)), cfg)
         for p in sheet.pieces:
             outline_src = apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col))
             pic_map = None

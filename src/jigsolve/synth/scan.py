@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from shapely.geometry import Polygon
+from shapely.ops import unary_union
 
 # Background colours (RGB) as measured on the real scans in ../shared/data (median of the image margins).
 BACKGROUNDS = {
@@ -66,6 +67,9 @@ class ScanConfig:
     jpeg_quality: int = 88         # JPEG round trip; 0 disables
     rim_darkening: float = 0.25    # darker cut edge of the card (fraction of its brightness)
     gap: float = 0.12              # least gap between pieces, in cells
+    shadow: float = 0.0            # a drop shadow this long beside each piece, px (a phone photo lit from one
+    shadow_angle: float = 180.0    # ... side), cast this way (degrees on screen, 0 = +x, 90 = down)
+    shadow_darkness: float = 0.45  # ... taking this fraction of the board's brightness
     supersample: int = 4
 
     def __post_init__(self) -> None:
@@ -75,6 +79,10 @@ class ScanConfig:
             raise ValueError(f"per-sheet must be at least 1, got {self.per_sheet}")
         if not 0 <= self.noise <= 10:   # NaN too
             raise ValueError(f"noise must be 0 to 10, got {self.noise:g}")
+        if not 0 <= self.shadow <= 0.25 * self.px:
+            raise ValueError(f"shadow must be 0 to a quarter of a piece ({0.25 * self.px:g} px), got {self.shadow:g}")
+        if not 0 <= self.shadow_darkness <= 1:
+            raise ValueError(f"shadow darkness must be 0 to 1, got {self.shadow_darkness:g}")
         if self.picture not in PICTURES:
             raise ValueError(f"unknown picture {self.picture!r}: use one of {', '.join(PICTURES)}")
         parse_colour(self.background)
@@ -161,6 +169,25 @@ def _smooth_field(rng: np.random.Generator, shape: tuple[int, int], cells: int =
     """A smooth random field in [-1, 1] (low-order variation across the sheet)."""
     coarse = rng.uniform(-1, 1, (cells, cells)).astype(np.float32)
     return cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC).clip(-1, 1)
+
+
+def cast_shadow(sheet: np.ndarray, outline_src: np.ndarray, cfg: ScanConfig) -> None:
+    """Darken ``sheet`` (float32 RGB, in place) where the piece's silhouette swept along the shadow falls; the
+    piece is painted over it afterwards, so that only the band beside it shows (vision.shadow's model)."""
+    if cfg.shadow <= 0 or cfg.shadow_darkness <= 0:
+        return
+    a = np.radians(cfg.shadow_angle)
+    v = cfg.shadow * np.array([np.cos(a), np.sin(a)])
+    steps = max(1, int(np.ceil(cfg.shadow)))
+    swept = unary_union([Polygon(outline_src + v * t / steps).buffer(0) for t in range(steps + 1)])
+    if swept.geom_type != "Polygon":
+        swept = max(swept.geoms, key=lambda g: g.area)
+    x0, y0 = np.maximum(np.floor(np.asarray(swept.bounds[:2])).astype(int) - 4, 0)
+    x1 = min(int(np.ceil(swept.bounds[2])) + 5, sheet.shape[1])
+    y1 = min(int(np.ceil(swept.bounds[3])) + 5, sheet.shape[0])
+    alpha = coverage(np.asarray(swept.exterior.coords)[:-1] - (x0, y0), (y1 - y0, x1 - x0), cfg.supersample)
+    alpha = cv2.GaussianBlur(alpha, (0, 0), 1.0)   # a soft edge, as a real shadow's
+    sheet[y0:y1, x0:x1] *= (1.0 - cfg.shadow_darkness * alpha)[..., None]
 
 
 def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarray, colour: np.ndarray | None,
