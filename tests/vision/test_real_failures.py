@@ -244,6 +244,7 @@ def test_the_drop_shadow_of_a_phone_photo_is_measured_and_taken_off(owl_scan):
     res = extract_pieces([owl_scan])
     dx, dy = res.blobs[0].shadow
     assert -9 <= dx <= -5 and abs(dy) <= 2     # the band on the pieces' left sides is 6-8 px wide on this photo
+    assert res.solution.stats["vision"]["shadows_px"] == {owl_scan: [dx, dy]}
     off = extract_pieces([owl_scan], VisionConfig(shadow=ShadowConfig(enabled=False)))
     assert off.blobs[0].shadow == (0.0, 0.0)
     lost = [_area(a.outline) / _area(b.outline) for a, b in zip(res.solution.pieces, off.solution.pieces)]

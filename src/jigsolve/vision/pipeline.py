@@ -840,6 +840,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
                         "dust_specks_removed": specks, "typical_piece_area_px": round(typical, 1),
                         "back": cfg.back, "smoothing": cfg.smoothing,
                         "photo_scales": {src: round(f, 4) for src, f in scales.items()},
+                        "shadows_px": {b.source: list(b.shadow) for b in blobs if b.shadow != (0.0, 0.0)},
                         "two_sided": [{"front": f, "back": b, "pieces": n} for f, b, n in twins], **checks}}
     sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
     return VisionResult(sol, blobs, errors, warnings, read)
