@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import cv2
 import numpy as np
 import pytest
 
 from jigsolve.vision.contour import signed_area
-from jigsolve.vision.shadow import ShadowConfig, shadow_coloured, shadow_vector, stripped, without_shadow
+from jigsolve.vision.shadow import (ShadowConfig, scan_shadow, shadow_coloured, shadow_vector, stripped,
+                                   without_shadow)
 
 BOARD = np.array([88.0, -12.0, 2.0])   # a pale mint board, CIELAB
 
@@ -76,3 +79,12 @@ def test_the_config_checks_itself():
         ShadowConfig(darkest=0.9, palest=0.5)
     with pytest.raises(ValueError, match="max_length"):
         ShadowConfig(max_length=0)
+
+
+def test_a_scan_on_a_dark_board_has_no_shadow():
+    lab, mask = _photo((-7, 0))
+    seg = SimpleNamespace(labels=mask.astype(np.int32), lab=lab, background=BOARD)
+    assert scan_shadow(seg) == pytest.approx((-7.0, 0.0), abs=1.0)
+    dark = SimpleNamespace(labels=seg.labels, lab=lab * np.float32([0.3, 1, 1]), background=BOARD * [0.3, 1, 1])
+    assert scan_shadow(dark) == (0.0, 0.0)        # L 26: dark print would pass for a shadow there
+    assert scan_shadow(seg, ShadowConfig(enabled=False)) == (0.0, 0.0)
