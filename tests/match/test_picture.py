@@ -180,3 +180,25 @@ def test_the_picture_weight_is_raised_only_when_it_mates_more_sides():
     assert _weight_step(results, chunks, 1.0, PictureConfig(weight_steps=(1.0,)))[0] == 1.0
     with pytest.raises(ValueError, match="weight_steps"):
         PictureConfig(weight_steps=())
+
+
+def test_the_gate_opens_when_the_colours_add_mutual_best_matings():
+    from jigsolve.match.candidates import _adds_mutual
+
+    rng = np.random.default_rng(7)
+    n = 30
+    mates = rng.permutation(n)
+    shape = rng.uniform(0.5, 1.5, (n, n))
+    shape[np.arange(15), mates[:15]] = 0.1                       # the shapes know half the mates
+    colour = rng.uniform(0.6, 1.4, (n, n))
+    colour[np.arange(n), mates] = 0.3                            # the colours agree, and know the rest too
+    results = [(0, shape[:15], None, None), (15, shape[15:], None, None)]
+    info: dict = {}
+    assert _adds_mutual(results, [colour[:15], colour[15:]], 1.0, PictureConfig(), info)
+    assert info["mutual_with_colour"] >= info["mutual_shapes_alone"] + 0.1
+    noise = rng.uniform(0.6, 1.4, (n, n))                        # a plain card's colours: noise
+    info = {}
+    assert not _adds_mutual(results, [noise[:15], noise[15:]], 1.0, PictureConfig(), info)
+    assert info["mutual_with_colour"] < info["mutual_shapes_alone"]
+    with pytest.raises(ValueError, match="added_mutual"):
+        PictureConfig(added_mutual=0)

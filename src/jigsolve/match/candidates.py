@@ -335,14 +335,18 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     sides = min(len(shape_cand.tab_ids), len(shape_cand.blank_ids))
     info["evident_matings"] = evident
     informative |= evident >= max(pc.min_confident, pc.evident_fraction * sides)
-    if not (informative or pc.mode == "on"):
-        return without(reason="the colours do not tell the surest matings from the rest, nor mate sides by "
-                       "themselves", **info)
     tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
     s_unit = float(np.median(np.concatenate([sc[np.isfinite(sc)] for _, sc, _, _ in results])))
     c_unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(colour, results)])))
     if not (s_unit > 0 and c_unit > 0):
-        return without(reason="no spread in the scores to weigh the cue by", **info)
+        if pc.mode == "on" or informative:
+            return without(reason="no spread in the scores to weigh the cue by", **info)
+        return without(reason="the colours do not tell the surest matings from the rest, nor mate sides by "
+                       "themselves", **info)
+    informative |= _adds_mutual(results, colour, pc.weight * pc.weight_steps[0] * s_unit / c_unit, pc, info)
+    if not (informative or pc.mode == "on"):
+        return without(reason="the colours do not tell the surest matings from the rest, mate sides by "
+                       "themselves nor add mutual best matings", **info)
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
     step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
     w = pc.weight * step * s_unit / c_unit
@@ -350,6 +354,15 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
                    {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
                     "weight": pc.weight * step})
+
+
+def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig, info: dict) -> bool:
+    """Whether the colours at weight ``w`` give ``pc.added_mutual`` more of the sides a mutual best mate than
+    the shapes alone (both fractions kept in ``info``)."""
+    alone = mutual_fraction([sc for _, sc, _, _ in results])
+    added = mutual_fraction([sc + w * c for c, (_, sc, _, _) in zip(colour, results)])
+    info["mutual_shapes_alone"], info["mutual_with_colour"] = round(alone, 4), round(added, 4)
+    return added >= alone + pc.added_mutual
 
 
 def _weight_step(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig) -> tuple[float, dict]:

@@ -47,6 +47,9 @@ class PictureConfig:
     # ... or when the colours are sure of themselves: at least evident_fraction of the sides (and
     # min_confident) have a mutual best by colour under confident_ratio x either side's second best.
     evident_fraction: float = 0.1
+    # ... or when adding the colours (at the first weight step) gives at least added_mutual more of the sides a
+    # mutual best mate than the shapes alone: the colours then agree with the shapes where either is sure
+    added_mutual: float = 0.1
     gradient: bool = True               # add the seam's gradient compatibility (needs Side.strip)
     gradient_eps: float = 10.0          # added to each gradient covariance's diagonal, Lab units squared
     strip_depths_px: tuple[float, ...] = (4.0, 8.0, 16.0)   # the depths of Side.strip (as the vision's), px
@@ -62,6 +65,8 @@ class PictureConfig:
             raise ValueError(f"picture weight must be >= 0, got {self.weight}")
         if not 0 <= self.trim < 0.5:
             raise ValueError(f"picture trim must be in [0, 0.5), got {self.trim}")
+        if not 0 < self.added_mutual <= 1:
+            raise ValueError(f"picture added_mutual must be in (0, 1], got {self.added_mutual}")
         if not 0 < self.evident_fraction <= 1:
             raise ValueError(f"picture evident_fraction must be in (0, 1], got {self.evident_fraction}")
         if not self.weight_steps or min(self.weight_steps) <= 0:
