@@ -379,8 +379,8 @@ def _add_picture_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--picture", default="auto", choices=("auto", "on", "off"),
                    help="add the colour difference across each pair of sides (read from the scans just inside "
                    "the pieces) to its shape score, for pieces whose fronts show a picture; auto: when the "
-                   "colours tell the matings the shapes are surest of from the rest, never for backs (default: "
-                   "%(default)s)")
+                   "colours tell the matings the shapes are surest of from the rest, mate sides by themselves or "
+                   "add mutual best matings to the shapes'; never for backs (default: %(default)s)")
 
 
 # --------------------------------------------------------------- solve -----
