@@ -338,15 +338,15 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
     s_unit = float(np.median(np.concatenate([sc[np.isfinite(sc)] for _, sc, _, _ in results])))
     c_unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(colour, results)])))
-    if not (s_unit > 0 and c_unit > 0):
-        if pc.mode == "on" or informative:
-            return without(reason="no spread in the scores to weigh the cue by", **info)
-        return without(reason="the colours do not tell the surest matings from the rest, nor mate sides by "
-                       "themselves", **info)
-    informative |= _adds_mutual(results, colour, pc.weight * pc.weight_steps[0] * s_unit / c_unit, pc, info)
+    spread = s_unit > 0 and c_unit > 0
+    if spread:
+        informative |= _adds_mutual(results, colour, pc.weight * pc.weight_steps[0] * s_unit / c_unit, pc, info)
     if not (informative or pc.mode == "on"):
-        return without(reason="the colours do not tell the surest matings from the rest, mate sides by "
-                       "themselves nor add mutual best matings", **info)
+        return without(reason="the colours do not tell the surest matings from the rest, "
+                       + ("mate sides by themselves nor add mutual best matings" if spread
+                          else "nor mate sides by themselves"), **info)
+    if not spread:
+        return without(reason="no spread in the scores to weigh the cue by", **info)
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
     step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
     w = pc.weight * step * s_unit / c_unit

@@ -138,10 +138,10 @@ class SynthSet:
             img += grain[..., None] * 3.0 * cfg.noise
         picture = None if cfg.back else load_picture(cfg.picture)
         base = np.array(BACK_CARD if cfg.back else FRONT_CARD, np.float32)
-        for p in sheet.pieces:
-            cast_shadow(img, apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col)), cfg)
-        for p in sheet.pieces:
-            outline_src = apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col))
+        outlines = [apply_pose(p.pose, self.outline_px(p.puzzle, p.row, p.col)) for p in sheet.pieces]
+        for outline_src in outlines:   # every shadow first: a piece is painted over its neighbour's shadow
+            cast_shadow(img, outline_src, cfg)
+        for p, outline_src in zip(sheet.pieces, outlines):
             pic_map = None
             if picture is not None:
                 cut = self.cuts[p.puzzle].cfg

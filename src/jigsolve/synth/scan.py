@@ -149,6 +149,11 @@ def shelf_layout(sizes: np.ndarray, gap: float, rng: np.random.Generator,
     return pos, (int(np.ceil(width + gap)), int(np.ceil(y + gap)))
 
 
+def _largest(geom):
+    """The largest polygon of a shapely (multi)polygon."""
+    return max(getattr(geom, "geoms", [geom]), key=lambda g: g.area)
+
+
 def coverage(outline: np.ndarray, shape: tuple[int, int], supersample: int) -> np.ndarray:
     """Fraction of each pixel covered by the polygon ``outline`` (pixel coordinates), in [0, 1]."""
     h, w = shape
@@ -159,7 +164,7 @@ def coverage(outline: np.ndarray, shape: tuple[int, int], supersample: int) -> n
     # piece by half a sub-pixel all round: draw the outline moved inward by that much.
     shrunk = Polygon(sub).buffer(-0.5, join_style="mitre")
     if not shrunk.is_empty:
-        sub = np.asarray(max(getattr(shrunk, "geoms", [shrunk]), key=lambda g: g.area).exterior.coords)
+        sub = np.asarray(_largest(shrunk).exterior.coords)
     big = np.zeros((h * S, w * S), np.uint8)
     cv2.fillPoly(big, [np.round(sub * 16).astype(np.int32)], 255, lineType=cv2.LINE_8, shift=4)
     return cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
@@ -180,8 +185,7 @@ def cast_shadow(sheet: np.ndarray, outline_src: np.ndarray, cfg: ScanConfig) -> 
     v = cfg.shadow * np.array([np.cos(a), np.sin(a)])
     steps = max(1, int(np.ceil(cfg.shadow)))
     swept = unary_union([Polygon(outline_src + v * t / steps).buffer(0) for t in range(steps + 1)])
-    if swept.geom_type != "Polygon":
-        swept = max(swept.geoms, key=lambda g: g.area)
+    swept = _largest(swept)
     x0, y0 = np.maximum(np.floor(np.asarray(swept.bounds[:2])).astype(int) - 4, 0)
     x1 = min(int(np.ceil(swept.bounds[2])) + 5, sheet.shape[1])
     y1 = min(int(np.ceil(swept.bounds[3])) + 5, sheet.shape[0])

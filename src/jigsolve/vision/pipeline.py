@@ -274,7 +274,7 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
     blobs = []
     pad = 6
     lid = is_scanner_lid(seg.background)
-    shadow = scan_shadow(seg, cfg.shadow) if not lid else (0.0, 0.0)
+    shadow = scan_shadow(seg, cfg.shadow)
     for lab in range(1, n + 1):
         sl = objects[lab - 1]
         if sl is None:

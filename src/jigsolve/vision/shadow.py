@@ -28,6 +28,7 @@ from shapely.geometry import Polygon
 
 from ..config import check_numbers
 from .contour import signed_area
+from .segment import is_scanner_lid
 
 
 @dataclass(frozen=True)
@@ -174,12 +175,15 @@ def without_shadow(boundary: np.ndarray, v: tuple[float, float]) -> np.ndarray:
 
 def scan_shadow(seg, cfg: ShadowConfig = ShadowConfig()) -> tuple[float, float]:
     """:func:`shadow_vector` of a segmented scan (:class:`jigsolve.vision.segment.Segmentation`); (0, 0) when
-    ``cfg.enabled`` is off, no piece was found or the board is too dark to show a shadow."""
-    if not cfg.enabled or not seg.labels.any() or seg.background[0] < cfg.min_board_lightness:
+    ``cfg.enabled`` is off, no piece was found, or the board is a scanner lid (whose shadow the segmentation
+    already leaves out) or too dark to show a shadow."""
+    if not cfg.enabled or seg.background[0] < cfg.min_board_lightness or is_scanner_lid(seg.background):
         return 0.0, 0.0
-    ys, xs = np.nonzero(seg.labels)
+    rows, cols = np.flatnonzero(seg.labels.any(axis=1)), np.flatnonzero(seg.labels.any(axis=0))
+    if not len(rows):
+        return 0.0, 0.0
     pad = cfg.max_length + 2
-    y0, x0 = max(0, ys.min() - pad), max(0, xs.min() - pad)
-    y1, x1 = ys.max() + pad + 1, xs.max() + pad + 1
+    y0, x0 = max(0, rows[0] - pad), max(0, cols[0] - pad)
+    y1, x1 = rows[-1] + pad + 1, cols[-1] + pad + 1
     mask = seg.labels[y0:y1, x0:x1] > 0
     return shadow_vector(mask, shadow_coloured(seg.lab[y0:y1, x0:x1], seg.background, cfg), cfg)
