@@ -24,6 +24,7 @@ from .colour import boundary_reading, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, decode_image, fit_within, image_digest, read_bytes, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
+from .cut_edge import CutEdgeConfig, with_cut_edges
 from .segment import SegmentConfig, contrast, is_scanner_lid, segment
 from .shadow import ShadowConfig, scan_shadow, without_shadow
 from .twosided import TwinConfig, set_aside_backs
@@ -67,6 +68,8 @@ class VisionConfig:
         Scans of both sides of the same pieces (:mod:`jigsolve.vision.twosided`): the backs are set aside.
     shadow : ShadowConfig
         A photo's drop shadow (:mod:`jigsolve.vision.shadow`), taken off every outline.
+    cut_edge : CutEdgeConfig
+        The pieces' cut edges on a pale board (:mod:`jigsolve.vision.cut_edge`), a second cue beside colour.
     """
 
     segment: SegmentConfig = field(default_factory=SegmentConfig)
@@ -92,6 +95,7 @@ class VisionConfig:
     #                                   from it cannot be found: the image is named with both numbers
     twins: TwinConfig = field(default_factory=TwinConfig)
     shadow: ShadowConfig = field(default_factory=ShadowConfig)
+    cut_edge: CutEdgeConfig = field(default_factory=CutEdgeConfig)
     border_tolerance: float = 0.15    # a blob on the image border is a whole frame piece when its contact with
     #                                   the border is a frame side's length within this fraction (border_piece)
 
@@ -245,7 +249,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
     -------
     (blobs, specks) : (list of Blob, int)
     """
-    seg = segment(rgb, cfg.segment)
+    seg = with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge)
     return blobs_of(seg, rgb, source, image_index, cfg), seg.specks
 
 
@@ -563,7 +567,7 @@ def _scan_blobs(src: str, index: int, cfg: VisionConfig,
         rgb = decode_image(data, src, cfg.max_pixels) if data is not None else read_image(src, cfg.max_pixels)
     except ValueError as e:
         return _unreadable(e)
-    seg = segment(rgb, cfg.segment)
+    seg = with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge)
     blobs = [b if b.touches_border else replace(b, made=_make(b, cfg)) for b in blobs_of(seg, rgb, src, index, cfg)]
     return blobs, seg.specks, None, image_digest(rgb), contrast(seg)
 

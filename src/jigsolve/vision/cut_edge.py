@@ -1,0 +1,273 @@
+"""The cut edge as a second segmentation cue (Burdea & Wolfson, II-B 1).
+
+On a pale board a piece's cut edge shows as a thin dark line: the scanner's
+light falls on the cut at a slant. The colour distance does not see a white
+piece on a white lid, or pale print on a pale board, and where the board is
+unevenly lit it can leak into the board and join pieces. The lines do not
+depend on the print: the board is flooded from the image border through the
+gaps between them, and whatever the flood cannot reach is piece.
+:func:`with_cut_edges` uses that to cut leaks from the colour blobs and to add
+the pieces (or the parts of them) the colour missed, leaving every blob that
+already agrees with its cut edge as it was.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from ..config import check_numbers
+from .segment import Segmentation, hysteresis_mask, is_scanner_lid, typical_area
+
+
+@dataclass(frozen=True)
+class CutEdgeConfig:
+    """Parameters of the cut-edge cue; lengths in pixels.
+
+    Attributes
+    ----------
+    enabled : bool
+        Use the cue at all.
+    radius : int
+        Lines up to about twice this wide are found (a black top-hat with a disk of this radius).
+    blur : float
+        Gaussian sigma applied to the lightness first, px.
+    strength, weak : float
+        Hysteresis on the top-hat: lines reach ``strength`` times the board's own top-hat (its 99.5th
+        percentile away from the pieces) and are followed down to ``weak`` times it.
+    seal : int
+        Gaps in a line narrower than ``2 seal + 1`` do not let the board's flood through.
+    min_extent : int
+        Line fragments shorter than this (their box's longer side) are specks of the board's texture.
+    clear : int
+        Pixels farther than this from the colour blobs sample the board's top-hat.
+    low, high : float
+        A region the flood cannot reach is a piece when its area is this many typical blobs.
+    inside : float
+        A colour blob lying this fraction or more inside one such piece region is part of it.
+    agree : float
+        ... and the region replaces the blobs only when they cover less than this fraction of it.
+    leak, thick : float, int
+        A colour blob with more than ``leak`` of its area in the board's flood, in parts at least
+        ``2 thick + 1`` px thick and ``low`` typical blobs large, beside a piece region, has leaked into the
+        board: those parts are cut off.
+    leak_seal : int
+        ... the board flooded for that test through gaps wider than ``2 leak_seal + 1`` only,
+    faint : float
+        ... and only where the colour distance is under this many times the Otsu threshold.
+    min_part : int
+        Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
+    """
+
+    enabled: bool = True
+    radius: int = 5
+    blur: float = 1.5
+    strength: float = 2.0
+    weak: float = 1.0
+    seal: int = 3
+    min_extent: int = 25
+    clear: int = 7
+    low: float = 0.3
+    high: float = 2.5
+    inside: float = 0.9
+    agree: float = 0.7
+    leak: float = 0.15
+    thick: int = 8
+    leak_seal: int = 7
+    faint: float = 2.0
+    min_part: int = 400
+
+    def __post_init__(self) -> None:
+        check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal"), whole=("clear",),
+                      positive=("strength", "weak", "high"))
+        if not (0 < self.inside <= 1 and 0 < self.agree <= 1 and 0 < self.leak <= 1):
+            raise ValueError(f"CutEdgeConfig.inside, agree and leak must be over 0 and at most 1, got "
+                             f"{self.inside}, {self.agree}, {self.leak}")
+
+
+def _disk(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+
+
+def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
+                   ) -> np.ndarray | None:
+    """The thin dark lines of a scan: the pieces' cut edges on a pale board.
+
+    Parameters
+    ----------
+    lightness : ndarray (h, w), float32
+        CIELAB L of the scan.
+    pieces : ndarray (h, w) of bool
+        What the colour found; pixels farther than ``cfg.clear`` from it sample the board's own texture.
+    cfg : CutEdgeConfig
+
+    Returns
+    -------
+    ndarray (h, w) of bool, or None
+        The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
+    """
+    img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
+    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, _disk(cfg.radius))
+    board = cv2.dilate(pieces.astype(np.uint8), _disk(cfg.clear)) == 0
+    if board.sum() < 1000:
+        return None
+    sample = tophat[board][::7]   # a percentile of a seventh of the board: the same to 0.01, 7 times faster
+    noise = max(float(np.percentile(sample, 99.5)), 0.5)
+    lines = hysteresis_mask(tophat, cfg.weak * noise, cfg.strength * noise).astype(np.uint8)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(lines, connectivity=8)
+    long_ = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= cfg.min_extent
+    long_[0] = False
+    return long_[np.asarray(lab, np.int32)]
+
+
+def board_flood(lines: np.ndarray, typical: float, seal: int = 3, high: float = 2.5) -> np.ndarray:
+    """The board: flooded from the image border through the gaps between ``lines`` wider than ``2 seal + 1``.
+
+    Parameters
+    ----------
+    lines : ndarray (h, w) of bool
+        From :func:`cut_edge_lines`.
+    typical : float
+        The typical blob's area, px^2: a closed region larger than ``high`` of them is board too.
+    seal : int
+        Half-width of the gaps that do not let the flood through, px.
+    high : float
+
+    Returns
+    -------
+    ndarray (h, w) of bool
+    """
+    free = cv2.erode((~lines).astype(np.uint8), _disk(seal))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(free, connectivity=4)
+    seeds = stats[:, cv2.CC_STAT_AREA] > high * typical
+    seeds[np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))] = True
+    seeds[0] = False
+    return cv2.dilate(seeds[np.asarray(lab, np.int32)].astype(np.uint8), _disk(seal)).astype(bool) & ~lines
+
+
+def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Segmentation:
+    """The segmentation mended by the cut edges (see the module's text); unchanged on dark boards.
+
+    Parameters
+    ----------
+    seg : Segmentation
+        From :func:`jigsolve.vision.segment.segment`.
+    cfg : CutEdgeConfig
+
+    Returns
+    -------
+    Segmentation
+        With new ``labels`` where the cue changed anything.
+    """
+    if not cfg.enabled or not is_scanner_lid(seg.background) or seg.labels.max() == 0:
+        return seg
+    typical = typical_area(np.bincount(seg.labels.ravel())[1:])
+    lines = cut_edge_lines(seg.lab[..., 0], seg.labels > 0, cfg)
+    if lines is None or typical <= 0:
+        return seg
+    board = board_flood(lines, typical, cfg.seal, cfg.high)
+    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & (seg.distance < cfg.faint * seg.threshold)
+    labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg)
+    return seg if labels is seg.labels else replace(seg, labels=relabelled(labels, cfg.min_part))
+
+
+def relabelled(labels: np.ndarray, min_part: int = 0) -> np.ndarray:
+    """Each connected part of each label its own label, 1 up, parts under ``min_part`` px dropped; touching
+    blobs of two labels stay apart."""
+    _, parts = cv2.connectedComponents((labels > 0).astype(np.uint8), connectivity=8)
+    key = np.asarray(parts, np.int64) * (int(labels.max()) + 1) + labels
+    count = np.bincount(key.ravel())
+    return _compact(np.where(count[key] >= min_part, key, 0))
+
+
+def _compact(key: np.ndarray) -> np.ndarray:
+    """Keys renumbered 0, 1, 2 ... in their order (key 0, the board, stays 0), by counting, not sorting."""
+    used = np.bincount(key.ravel()) > 0
+    used[0] = False
+    return np.cumsum(used).astype(np.int32)[key]
+
+
+def _overlaps(labels: np.ndarray, regions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(blob, region, pixels) of every blob-region pair that share pixels."""
+    both = (labels > 0) & (regions > 0)
+    width = int(regions.max()) + 1
+    count = np.bincount(labels[both].astype(np.int64) * width + regions[both])
+    pairs = np.flatnonzero(count)
+    return pairs // width, pairs % width, count[pairs]
+
+
+def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typical: float,
+           cfg: CutEdgeConfig = CutEdgeConfig()) -> np.ndarray:
+    """The colour blobs mended by the regions the board's flood cannot reach.
+
+    A region is a piece when its area is ``cfg.low`` to ``cfg.high`` typical blobs. A blob beside a piece
+    region with over ``cfg.leak`` of itself in the open board loses that part (and its parts become blobs
+    of their own). Then a piece region that no blob covers, or whose blobs all lie inside it (``cfg.inside``)
+    and cover less than ``cfg.agree`` of it, becomes one blob. Every other blob is left as it was.
+
+    Parameters
+    ----------
+    labels : ndarray (h, w) int
+        The colour blobs, 0 the board.
+    regions : ndarray (h, w) int
+        The connected parts of what the board's flood (:func:`board_flood`) cannot reach, 0 the board.
+    open_board : ndarray (h, w) of bool
+        The board flooded through wide gaps only (``cfg.leak_seal``), where the colour is faint
+        (``cfg.faint``): the flood does not enter a plain piece through a gap in its cut edge, nor a dark
+        piece, whose edge shows no darker line.
+    typical : float
+        The typical blob's area, px^2.
+    cfg : CutEdgeConfig
+
+    Returns
+    -------
+    ndarray (h, w) int
+        ``labels`` itself when nothing changed, else a new array (blobs need relabelling).
+    """
+    area = np.bincount(regions.ravel())
+    piece = (area >= cfg.low * typical) & (area <= cfg.high * typical)
+    piece[0] = False
+    out = _without_leaks(labels, regions, open_board, piece, typical, cfg)
+    blob_area = np.bincount(out.ravel())
+    blob, region, count = _overlaps(out, regions)
+    fill = [r for r in np.flatnonzero(piece)
+            if not (mine := region == r).any() or (np.all(count[mine] >= cfg.inside * blob_area[blob[mine]])
+                                                   and count[mine].sum() < cfg.agree * area[r])]
+    if not fill:
+        return out
+    new = np.zeros(len(area), np.int32)
+    new[fill] = int(out.max()) + 1 + np.arange(len(fill))
+    return np.where(new[regions] > 0, new[regions], out)
+
+
+def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, piece: np.ndarray,
+                   typical: float, cfg: CutEdgeConfig) -> np.ndarray:
+    """``labels`` less the board's part of every blob that has leaked into it, each blob's remaining parts
+    relabelled apart; ``labels`` itself if none.
+
+    A blob beside a piece region has leaked when over ``cfg.leak`` of its area lies in thick parts of the
+    board (an opening of radius ``cfg.thick``, each part at least ``cfg.low`` typical blobs), or when its
+    board part reaches the image border. A thin band along the edge alone is a shadow or a halo, which the
+    outline leaves out later; small pockets are the flood entering a printed piece's texture."""
+    blob_area = np.bincount(labels.ravel())
+    blob, region, _ = _overlaps(labels, regions)
+    beside = np.zeros(len(blob_area), bool)
+    beside[blob[piece[region]]] = True
+    outside = (labels > 0) & board
+    thick = cv2.morphologyEx(outside.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.thick))
+    n, parts, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
+    big = stats[:, cv2.CC_STAT_AREA] >= cfg.low * typical
+    big[0] = False
+    in_thick = labels[big[np.asarray(parts, np.int32)]]
+    thick_share = np.bincount(in_thick, minlength=len(blob_area)) / np.maximum(blob_area, 1)
+    rim = np.concatenate([labels[0][outside[0]], labels[-1][outside[-1]], labels[:, 0][outside[:, 0]],
+                          labels[:, -1][outside[:, -1]]])
+    at_border = np.bincount(rim, minlength=len(blob_area)) > 0
+    leaked = beside & ((thick_share > cfg.leak) | at_border)
+    leaked[0] = False
+    if not leaked.any():
+        return labels
+    return relabelled(np.where(leaked[labels] & outside, 0, labels), cfg.min_part)
