@@ -5,6 +5,7 @@
     .venv/bin/python benchmarks/solve.py --part missing    # synthetic sets with pieces missing, grid given
     .venv/bin/python benchmarks/solve.py --part strips     # 1 x N and 2 x N, N = 2..10, 3 seeds each
     .venv/bin/python benchmarks/solve.py --part picture    # template-cut and --similar pictured puzzles
+    .venv/bin/python benchmarks/solve.py --part lid        # plain white pieces on a white scanner lid
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
 """
@@ -78,7 +79,8 @@ def exit_against_truth(runs: list[dict]) -> dict:
 
 def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False, template: bool = False,
               picture: str = "plain", background: str = "black") -> dict:
-    out = OUT / (f"synth_{rows}x{cols}_{int(px)}_{int(similar)}_{seed}" if not (template or picture != "plain")
+    board = "" if background == "black" else f"_{background}"
+    out = OUT / (f"synth_{rows}x{cols}_{int(px)}_{int(similar)}{board}_{seed}" if not (template or picture != "plain")
                  else f"picture_{rows}x{cols}_{'template' if template else 'similar' if similar else 'free'}_"
                  f"{picture}_{background}_{seed}")
     shutil.rmtree(out, ignore_errors=True)
@@ -197,9 +199,24 @@ def picture_part(seeds: int) -> dict:
             "details": runs}
 
 
+def lid_part(seeds: int) -> dict:
+    """Plain white 8 x 13 puzzles on a white scanner lid (the pieces told from the lid by their cut edges),
+    at 150 and 250 px, ``seeds`` seeds each."""
+    runs = []
+    for px in (150.0, 250.0):
+        for seed in range(seeds):
+            r = synthetic(8, 13, seed, px=px, background="white")
+            runs.append(r)
+            print(f"lid 8x13 {int(px)} px seed {seed}: found {r['found']} of 104, perfect {r['perfect']}, complete "
+                  f"{r['complete']}, neighbour {r['neighbour_accuracy']}, {r['seconds_total']} s", flush=True)
+    return {"perfect": sum(r["perfect"] for r in runs), "runs": len(runs),
+            "all_found": sum(r["found"] == 104 for r in runs), "exit_against_truth": exit_against_truth(runs),
+            "details": runs}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips", "picture"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips", "picture", "lid"], default="all")
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
@@ -248,6 +265,10 @@ def main() -> None:
               f"{report['strips']['exit_0']} complete", flush=True)
     if args.part in ("all", "picture"):
         report["picture"] = picture_part(args.picture_seeds)
+    if args.part in ("all", "lid"):
+        report["lid"] = lid_part(args.extras)
+        print(f"lid: {report['lid']['perfect']} of {report['lid']['runs']} perfect, all pieces found in "
+              f"{report['lid']['all_found']}", flush=True)
     if args.part in ("all", "real"):
         report["real"] = {}
         if not DATA.is_dir():
