@@ -1,0 +1,117 @@
+"""The cut edge as a second segmentation cue (vision.cut_edge), on drawn scans and one generated sheet."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision import collect_inputs, extract_pieces
+from jigsolve.vision.cut_edge import CutEdgeConfig, board_flood, cut_edge_lines, mended, with_cut_edges
+from jigsolve.vision.pipeline import VisionConfig
+from jigsolve.vision.segment import segment
+
+
+def _pieces(shape: tuple[int, int] = (360, 560)) -> np.ndarray:
+    """Two piece-like shapes (a square with a round tab), labelled 1 and 2."""
+    truth = np.zeros(shape, np.uint8)
+    for k, x in enumerate((150, 400)):
+        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
+        cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
+    return truth
+
+
+def _white_on_lid(truth: np.ndarray, rim: float = 10.0, seed: int = 0) -> np.ndarray:
+    """White pieces on a white scanner lid: the piece 1 L darker than the lid, its cut edge a dark line
+    ``rim`` L deep fading over 1.5 px inwards, sensor noise; an RGB scan."""
+    rng = np.random.default_rng(seed)
+    inside = cv2.distanceTransform((truth > 0).astype(np.uint8), cv2.DIST_L2, 3)
+    light = np.where(truth > 0, 95.0 - rim * np.exp(-inside / 1.5), 96.0) + rng.normal(0, 0.6, truth.shape)
+    lab = np.stack([light, np.zeros_like(light), np.zeros_like(light)], axis=-1).astype(np.float32)
+    rgb = cv2.cvtColor(lab, cv2.COLOR_Lab2RGB)
+    return np.clip(cv2.GaussianBlur(rgb, (0, 0), 0.8) * 255, 0, 255).astype(np.uint8)
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+def test_config_checks_its_values():
+    with pytest.raises(ValueError, match="CutEdgeConfig.radius"):
+        CutEdgeConfig(radius=0)
+    with pytest.raises(ValueError, match="inside, agree and leak"):
+        CutEdgeConfig(leak=1.5)
+
+
+def test_white_pieces_that_the_colour_finds_are_left_as_they_were():
+    truth = _pieces()
+    seg = segment(_white_on_lid(truth))
+    assert with_cut_edges(seg) is seg
+
+
+def test_lines_follow_the_cut_edge_not_the_noise():
+    truth = _pieces()
+    seg = segment(_white_on_lid(truth))
+    lines = cut_edge_lines(seg.lab[..., 0], truth > 0)
+    assert lines is not None
+    edge = (truth > 0) & ~cv2.erode((truth > 0).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    near = cv2.dilate(lines.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+    far = cv2.dilate((truth > 0).astype(np.uint8), np.ones((21, 21), np.uint8)) == 0
+    assert near[edge].mean() > 0.98         # the whole cut edge lies within 3 px of a line
+    assert lines[far].mean() < 0.001        # the lid's own noise is no line
+
+
+def test_without_a_cut_edge_nothing_is_added():
+    # The same pieces with no darker edge: the lines are the noise alone and the cue must not invent pieces.
+    truth = _pieces()
+    seg = segment(_white_on_lid(truth, rim=0.0))
+    assert with_cut_edges(seg).labels.max() <= max(2, seg.labels.max())
+
+
+def test_a_leak_into_the_board_is_cut_off_and_a_missed_piece_added():
+    truth = _pieces()
+    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    typical = float((truth == 1).sum())
+    board = board_flood(lines, typical)
+    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    colour = np.zeros_like(truth, np.int32)
+    colour[truth == 1] = 1
+    colour[0:120, 0:90] = 1                  # the first piece's blob leaked into the board, up to the border
+    # the second piece: the colour found nothing of it
+    out = mended(colour, np.asarray(regions, np.int32), board, typical)
+    first = out == out[180, 150]
+    assert _iou(first, truth == 1) > 0.97
+    second = out == out[180, 400]
+    assert out[180, 400] > 0 and out[180, 400] != out[180, 150]
+    assert _iou(second, truth == 2) > 0.97
+
+
+def test_a_blob_that_agrees_with_its_cut_edge_is_left_as_it_was():
+    truth = _pieces()
+    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    board = board_flood(lines, float((truth == 1).sum()))
+    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    colour = truth.astype(np.int32)
+    colour[cv2.erode(truth, np.ones((5, 5), np.uint8)) == 0] = 0   # the colour a little inside the edge
+    assert mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum())) is colour
+
+
+def test_dark_boards_and_the_switch_leave_the_segmentation_alone():
+    truth = _pieces()
+    rgb = np.repeat(np.where(truth[..., None] > 0, 200, 20), 3, axis=2).astype(np.uint8)
+    seg = segment(rgb)
+    assert with_cut_edges(seg) is seg                       # a dark board: no darker edge can show
+    lid = segment(_white_on_lid(truth))
+    assert with_cut_edges(lid, CutEdgeConfig(enabled=False)) is lid
+
+
+def test_a_generated_sheet_of_white_pieces_on_a_white_lid(tmp_path):
+    synth = make_synth(SynthConfig(cut=CutConfig(3, 4), scan=ScanConfig(px=150, per_sheet=12, background="white"),
+                                   seed=3))
+    synth.write(tmp_path, workers=1)
+    sources = collect_inputs([str(tmp_path)])[0]
+    on = extract_pieces(sources, VisionConfig())
+    off = extract_pieces(sources, VisionConfig(cut_edge=CutEdgeConfig(enabled=False)))
+    assert len(on.solution.pieces) == 12
+    assert len(off.solution.pieces) == 10      # the colour alone: two pieces lost to the lid's uneven light
