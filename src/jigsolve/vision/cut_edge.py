@@ -35,8 +35,8 @@ class CutEdgeConfig:
     blur : float
         Gaussian sigma applied to the lightness first, px.
     strength, weak : float
-        Hysteresis on the top-hat: lines reach ``strength`` times the board's own top-hat (its 99.5th
-        percentile away from the pieces) and are followed down to ``weak`` times it.
+        Hysteresis on the top-hat and Canny's on the gradient: lines reach ``strength`` times the board's
+        own (about its 99.5th percentile away from the pieces) and are followed down to ``weak`` times it.
     seal : int
         Gaps in a line narrower than ``2 seal + 1`` do not let the board's flood through.
     min_extent : int
@@ -93,7 +93,11 @@ def _disk(radius: int) -> np.ndarray:
 
 def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
                    ) -> np.ndarray | None:
-    """The thin dark lines of a scan: the pieces' cut edges on a pale board.
+    """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness.
+
+    A white piece's cut edge is a darker line (a black top-hat finds it); where the print is darker than
+    the board, the edge is a step (Canny's edges, one pixel thin, on the lightness). Each is measured
+    against the board's own texture.
 
     Parameters
     ----------
@@ -109,17 +113,28 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
         The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
     """
     img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
-    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, _disk(cfg.radius))
     board = cv2.dilate(pieces.astype(np.uint8), _disk(cfg.clear)) == 0
     if board.sum() < 1000:
         return None
-    sample = tophat[board][::7]   # a percentile of a seventh of the board: the same to 0.01, 7 times faster
-    noise = max(float(np.percentile(sample, 99.5)), 0.5)
-    lines = hysteresis_mask(tophat, cfg.weak * noise, cfg.strength * noise).astype(np.uint8)
+    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, _disk(cfg.radius))
+    lines = hysteresis_mask(tophat, cfg.weak * _board_level(tophat, board, 0.5),
+                            cfg.strength * _board_level(tophat, board, 0.5))
+    grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
+    level = _board_level(cv2.magnitude(cv2.Sobel(grey, cv2.CV_32F, 1, 0), cv2.Sobel(grey, cv2.CV_32F, 0, 1)),
+                         board, 1.0)
+    lines |= cv2.Canny(grey, cfg.weak * level, cfg.strength * level, L2gradient=True) > 0   # steps, 1 px thin
+    lines = lines.astype(np.uint8)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(lines, connectivity=8)
     long_ = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= cfg.min_extent
     long_[0] = False
     return long_[np.asarray(lab, np.int32)]
+
+
+def _board_level(response: np.ndarray, board: np.ndarray, floor: float) -> float:
+    """The board's own level of ``response``: 1.8 times its 90th percentile (over a seventh of the board,
+    7 times faster) is the 99.5th of the board's texture, even where a tenth of the "board" is pieces the
+    colour missed; at least ``floor``."""
+    return max(1.8 * float(np.percentile(response[board][::7], 90)), floor)
 
 
 def board_flood(lines: np.ndarray, typical: float, seal: int = 3, high: float = 2.5) -> np.ndarray:
@@ -167,9 +182,10 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     lines = cut_edge_lines(seg.lab[..., 0], seg.labels > 0, cfg)
     if lines is None or typical <= 0:
         return seg
-    board = board_flood(lines, typical, cfg.seal, cfg.high)
+    faint = seg.distance < cfg.faint * seg.threshold
+    board = board_flood(lines | ~faint, typical, cfg.seal, cfg.high)   # nor through print the colour is sure of
     _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
-    open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & (seg.distance < cfg.faint * seg.threshold)
+    open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & faint
     labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg)
     return seg if labels is seg.labels else replace(seg, labels=relabelled(labels, cfg.min_part))
 
@@ -203,10 +219,12 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
            cfg: CutEdgeConfig = CutEdgeConfig()) -> np.ndarray:
     """The colour blobs mended by the regions the board's flood cannot reach.
 
-    A region is a piece when its area is ``cfg.low`` to ``cfg.high`` typical blobs. A blob beside a piece
+    A region is a piece when its area is ``cfg.low`` to ``cfg.high`` typical blobs and it does not reach the
+    image border (a dark strip at a scan's edge). A blob beside a piece
     region with over ``cfg.leak`` of itself in the open board loses that part (and its parts become blobs
     of their own). Then a piece region that no blob covers, or whose blobs all lie inside it (``cfg.inside``)
-    and cover less than ``cfg.agree`` of it, becomes one blob. Every other blob is left as it was.
+    and cover less than ``cfg.agree`` of it or are one blob and fragments, becomes one blob (:func:`_fills`).
+    Every other blob is left as it was.
 
     Parameters
     ----------
@@ -229,18 +247,32 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     """
     area = np.bincount(regions.ravel())
     piece = (area >= cfg.low * typical) & (area <= cfg.high * typical)
+    piece[np.concatenate([regions[0], regions[-1], regions[:, 0], regions[:, -1]])] = False   # the scan's edge
     piece[0] = False
     out = _without_leaks(labels, regions, open_board, piece, typical, cfg)
     blob_area = np.bincount(out.ravel())
     blob, region, count = _overlaps(out, regions)
-    fill = [r for r in np.flatnonzero(piece)
-            if not (mine := region == r).any() or (np.all(count[mine] >= cfg.inside * blob_area[blob[mine]])
-                                                   and count[mine].sum() < cfg.agree * area[r])]
+    fill = [r for r in np.flatnonzero(piece) if _fills(count[region == r], blob_area[blob[region == r]], area[r],
+                                                       typical, cfg)]
     if not fill:
         return out
     new = np.zeros(len(area), np.int32)
     new[fill] = int(out.max()) + 1 + np.arange(len(fill))
     return np.where(new[regions] > 0, new[regions], out)
+
+
+def _fills(inside: np.ndarray, blob_area: np.ndarray, region_area: float, typical: float,
+           cfg: CutEdgeConfig) -> bool:
+    """Whether a piece region becomes one blob, from the pixels each overlapping blob has ``inside`` it and
+    their areas: when no blob covers it, or when every blob lies inside it and together they cover less
+    than ``cfg.agree`` of it or are one blob with fragments (each under ``cfg.low`` typical blobs) beside
+    it: a piece whose pale print the colour missed, or that the print cut apart."""
+    if not len(inside):
+        return True
+    if not np.all(inside >= cfg.inside * blob_area):
+        return False
+    fragments = np.sort(blob_area)[:-1]
+    return bool(inside.sum() < cfg.agree * region_area or (len(fragments) and fragments.max() < cfg.low * typical))
 
 
 def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, piece: np.ndarray,
