@@ -281,13 +281,16 @@ def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, p
     relabelled apart; ``labels`` itself if none.
 
     A blob beside a piece region has leaked when over ``cfg.leak`` of its area lies in thick parts of the
-    board (an opening of radius ``cfg.thick``, each part at least ``cfg.low`` typical blobs), or when its
-    board part reaches the image border. A thin band along the edge alone is a shadow or a halo, which the
-    outline leaves out later; small pockets are the flood entering a printed piece's texture."""
+    board (an opening of radius ``cfg.thick``, each part at least ``cfg.low`` typical blobs), when its
+    board part reaches the image border, or when it covers most of two piece regions. A thin band along the
+    edge alone is a shadow or a halo, which the outline leaves out later; small pockets are the flood
+    entering a printed piece's texture."""
     blob_area = np.bincount(labels.ravel())
-    blob, region, _ = _overlaps(labels, regions)
+    blob, region, count = _overlaps(labels, regions)
     beside = np.zeros(len(blob_area), bool)
     beside[blob[piece[region]]] = True
+    most = piece[region] & (count > 0.5 * np.bincount(regions.ravel())[region])
+    spans = np.bincount(blob[most], minlength=len(blob_area)) >= 2    # over most of two piece regions
     outside = (labels > 0) & board
     thick = cv2.morphologyEx(outside.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.thick))
     n, parts, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
@@ -298,7 +301,7 @@ def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, p
     rim = np.concatenate([labels[0][outside[0]], labels[-1][outside[-1]], labels[:, 0][outside[:, 0]],
                           labels[:, -1][outside[:, -1]]])
     at_border = np.bincount(rim, minlength=len(blob_area)) > 0
-    leaked = beside & ((thick_share > cfg.leak) | at_border)
+    leaked = beside & ((thick_share > cfg.leak) | at_border | spans)
     leaked[0] = False
     if not leaked.any():
         return labels
