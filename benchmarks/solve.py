@@ -216,7 +216,8 @@ def lid_part(seeds: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "missing", "real", "strips", "picture", "lid"], default="all")
+    ap.add_argument("--part", default="all",
+                    choices=["all", "synthetic", "missing", "real", "strips", "picture", "lid"])
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
