@@ -57,6 +57,9 @@ class CutEdgeConfig:
         ... the board flooded for that test through gaps wider than ``2 leak_seal + 1`` only,
     faint : float
         ... and only where the colour distance is under this many times the Otsu threshold.
+    step : float
+        A part of a piece region the colour missed is pale print where it is this much darker than the
+        board (CIELAB L).
     min_part : int
         Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
     """
@@ -77,6 +80,7 @@ class CutEdgeConfig:
     thick: int = 8
     leak_seal: int = 7
     faint: float = 2.0
+    step: float = 3.0
     min_part: int = 400
 
     def __post_init__(self) -> None:
@@ -186,7 +190,8 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     board = board_flood(lines | ~faint, typical, cfg.seal, cfg.high)   # nor through print the colour is sure of
     _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
     open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & faint
-    labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg)
+    print_like = seg.lab[..., 0] < seg.background[0] - cfg.step
+    labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg, print_like)
     return seg if labels is seg.labels else replace(seg, labels=relabelled(labels, cfg.min_part))
 
 
@@ -216,7 +221,7 @@ def _overlaps(labels: np.ndarray, regions: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typical: float,
-           cfg: CutEdgeConfig = CutEdgeConfig()) -> np.ndarray:
+           cfg: CutEdgeConfig = CutEdgeConfig(), print_like: np.ndarray | None = None) -> np.ndarray:
     """The colour blobs mended by the regions the board's flood cannot reach.
 
     A region is a piece when its area is ``cfg.low`` to ``cfg.high`` typical blobs and it does not reach the
@@ -239,6 +244,10 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     typical : float
         The typical blob's area, px^2.
     cfg : CutEdgeConfig
+    print_like : ndarray (h, w) of bool, optional
+        Pixels that may be pale print: darker than the board by ``cfg.step``. A region's part the blobs
+        leave uncovered counts as a missed part of the piece only on them (not a pocket of the board); by
+        default everywhere.
 
     Returns
     -------
@@ -252,8 +261,9 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     out = _without_leaks(labels, regions, open_board, piece, typical, cfg)
     blob_area = np.bincount(out.ravel())
     blob, region, count = _overlaps(out, regions)
+    missed = _thick_missed(out, regions, piece, cfg, print_like)
     fill = [r for r in np.flatnonzero(piece) if _fills(count[region == r], blob_area[blob[region == r]], area[r],
-                                                       typical, cfg)]
+                                                       typical, cfg, bool(missed[r]))]
     if not fill:
         return out
     new = np.zeros(len(area), np.int32)
@@ -261,18 +271,30 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     return np.where(new[regions] > 0, new[regions], out)
 
 
+def _thick_missed(labels: np.ndarray, regions: np.ndarray, piece: np.ndarray, cfg: CutEdgeConfig,
+                  print_like: np.ndarray | None = None) -> np.ndarray:
+    """Per region, whether the blobs leave a thick part of it uncovered (an opening of radius ``cfg.thick``
+    keeps at least ``cfg.min_part`` px) where it is ``print_like``: a pale tab, not the rim or halo round a
+    blob, nor a pocket of the board."""
+    missed = (labels == 0) & piece[regions] & (True if print_like is None else print_like)
+    thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.thick)) > 0
+    return np.bincount(regions[thick], minlength=len(piece)) >= cfg.min_part
+
+
 def _fills(inside: np.ndarray, blob_area: np.ndarray, region_area: float, typical: float,
-           cfg: CutEdgeConfig) -> bool:
+           cfg: CutEdgeConfig, missed: bool = False) -> bool:
     """Whether a piece region becomes one blob, from the pixels each overlapping blob has ``inside`` it and
     their areas: when no blob covers it, or when every blob lies inside it and together they cover less
-    than ``cfg.agree`` of it or are one blob with fragments (each under ``cfg.low`` typical blobs) beside
-    it: a piece whose pale print the colour missed, or that the print cut apart."""
+    than ``cfg.agree`` of it, leave a thick part of it uncovered (``missed``) or are one blob with fragments
+    (each under ``cfg.low`` typical blobs) beside it: a piece whose pale print the colour missed, or that
+    the print cut apart."""
     if not len(inside):
         return True
     if not np.all(inside >= cfg.inside * blob_area):
         return False
     fragments = np.sort(blob_area)[:-1]
-    return bool(inside.sum() < cfg.agree * region_area or (len(fragments) and fragments.max() < cfg.low * typical))
+    return bool(inside.sum() < cfg.agree * region_area or missed
+                or (len(fragments) and fragments.max() < cfg.low * typical))
 
 
 def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, piece: np.ndarray,
