@@ -8,7 +8,8 @@ import pytest
 
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
-from jigsolve.vision.cut_edge import CutEdgeConfig, board_flood, cut_edge_lines, mended, with_cut_edges
+from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, mended,
+                                     with_cut_edges)
 from jigsolve.vision.pipeline import VisionConfig
 from jigsolve.vision.segment import segment
 
@@ -115,3 +116,15 @@ def test_a_generated_sheet_of_white_pieces_on_a_white_lid(tmp_path):
     off = extract_pieces(sources, VisionConfig(cut_edge=CutEdgeConfig(enabled=False)))
     assert len(on.solution.pieces) == 12
     assert len(off.solution.pieces) == 10      # the colour alone: two pieces lost to the lid's uneven light
+    mended_blobs = on.solution.stats["vision"]["cut_edge_blobs"]
+    assert list(mended_blobs) == [sources[0]] and mended_blobs[sources[0]] >= 2
+    assert off.solution.stats["vision"]["cut_edge_blobs"] == {}
+
+
+def test_changed_blobs_marks_what_gained_or_lost_pixels():
+    before = np.zeros((10, 30), np.int32)
+    before[2:8, 2:8], before[2:8, 12:18] = 1, 2
+    after = before.copy()
+    after[2:8, 22:28] = 3          # added
+    after[2:4, 12:18] = 0          # blob 2 lost a part
+    assert changed_blobs(before, after).tolist() == [False, False, True, True]

@@ -178,7 +178,8 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     Returns
     -------
     Segmentation
-        With new ``labels`` where the cue changed anything.
+        With new ``labels`` where the cue changed anything, and ``mended`` marking the blobs it made or
+        changed.
     """
     if not cfg.enabled or not is_scanner_lid(seg.background) or seg.labels.max() == 0:
         return seg
@@ -192,7 +193,22 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & faint
     print_like = seg.lab[..., 0] < seg.background[0] - cfg.step
     labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg, print_like)
-    return seg if labels is seg.labels else replace(seg, labels=relabelled(labels, cfg.min_part))
+    if labels is seg.labels:
+        return seg
+    labels = relabelled(labels, cfg.min_part)
+    return replace(seg, labels=labels, mended=changed_blobs(seg.labels, labels))
+
+
+def changed_blobs(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """(after.max() + 1,) bool: the blobs of ``after`` that gained pixels or come from a blob of ``before``
+    that lost some."""
+    changed = (before > 0) != (after > 0)
+    lost = np.zeros(int(before.max()) + 1, bool)
+    lost[before[changed & (before > 0)]] = True
+    lost[0] = False
+    out = np.zeros(int(after.max()) + 1, bool)
+    out[after[(changed | lost[before]) & (after > 0)]] = True
+    return out
 
 
 def relabelled(labels: np.ndarray, min_part: int = 0) -> np.ndarray:

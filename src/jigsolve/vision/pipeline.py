@@ -9,6 +9,8 @@ and classify the sides.  Every blob ends up either as a piece or in
 
 from __future__ import annotations
 
+from collections import Counter
+
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -122,6 +124,7 @@ class Blob:
     border_runs: dict = field(default_factory=dict)   # image side ('top', ...) -> longest contact with it, px
     made: tuple | None = None   # (Piece, None) or (None, reason): piece_from_blob done in the scan's worker
     shadow: tuple = (0.0, 0.0)  # the scan's drop shadow taken off the boundary (vision.shadow), px
+    cut_edge: bool = False      # made or changed by the pieces' cut edges (vision.cut_edge)
 
     @property
     def centroid(self) -> tuple[float, float]:
@@ -301,7 +304,9 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         boundary = without_shadow(boundary, shadow)
         colours, strip = boundary_reading(rgb, boundary, cfg.colour_offsets_px, cfg.strip_depths_px)
         runs = border_runs(seg.labels, lab, (y0, y1, x0, x1)) if touches else {}
-        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs, shadow=shadow))
+        mended = seg.mended is not None and bool(seg.mended[lab])
+        blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs, shadow=shadow,
+                          cut_edge=mended))
     return blobs
 
 
@@ -845,6 +850,7 @@ def extract_pieces(sources: list[str], cfg: VisionConfig = VisionConfig(),
                         "back": cfg.back, "smoothing": cfg.smoothing,
                         "photo_scales": {src: round(f, 4) for src, f in scales.items()},
                         "shadows_px": {b.source: list(b.shadow) for b in blobs if b.shadow != (0.0, 0.0)},
+                        "cut_edge_blobs": dict(Counter(b.source for b in blobs if b.cut_edge)),
                         "two_sided": [{"front": f, "back": b, "pieces": n} for f, b, n in twins], **checks}}
     sol = Solution(puzzles=(), pieces=tuple(pieces), rejected=tuple(rejected), stats=stats)
     return VisionResult(sol, blobs, errors, warnings, read)

@@ -444,6 +444,7 @@ class Segmentation:
     lab: np.ndarray        # (h, w, 3) float32, the (denoised) image in CIELAB
     background: np.ndarray  # (3,) Lab, the margins' median
     specks: int            # blobs removed as dust
+    mended: np.ndarray | None = None   # (labels.max() + 1,) bool: blobs the cut edges made or changed
 
 
 def contrast(seg: Segmentation) -> tuple[float, float]:
