@@ -1,11 +1,12 @@
 """The cut edge as a second segmentation cue (Burdea & Wolfson, II-B 1).
 
-On a pale board a piece's cut edge shows as a thin dark line: the scanner's
+On a scanner lid a piece's cut edge shows as a thin dark line: the scanner's
 light falls on the cut at a slant. The colour distance does not see a white
-piece on a white lid, or pale print on a pale board, and where the board is
-unevenly lit it can leak into the board and join pieces. The lines do not
-depend on the print: the board is flooded from the image border through the
-gaps between them, and whatever the flood cannot reach is piece.
+piece on a white lid, or pale print on it, and where the lid is unevenly lit
+it can leak into the lid and join pieces. (On a phone photo's board, the
+board's texture and shadows draw lines everywhere: the cue is for lids.) The
+lines do not depend on the print: the lid is flooded from the image border
+through the gaps between them, and whatever the flood cannot reach is piece.
 :func:`with_cut_edges` uses that to cut leaks from the colour blobs and to add
 the pieces (or the parts of them) the colour missed, leaving every blob that
 already agrees with its cut edge as it was.
@@ -121,8 +122,8 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
     if board.sum() < 1000:
         return None
     tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, _disk(cfg.radius))
-    lines = hysteresis_mask(tophat, cfg.weak * _board_level(tophat, board, 0.5),
-                            cfg.strength * _board_level(tophat, board, 0.5))
+    level = _board_level(tophat, board, 0.5)
+    lines = hysteresis_mask(tophat, cfg.weak * level, cfg.strength * level)
     grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
     level = _board_level(cv2.magnitude(cv2.Sobel(grey, cv2.CV_32F, 1, 0), cv2.Sobel(grey, cv2.CV_32F, 0, 1)),
                          board, 1.0)
@@ -167,7 +168,7 @@ def board_flood(lines: np.ndarray, typical: float, seal: int = 3, high: float = 
 
 
 def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Segmentation:
-    """The segmentation mended by the cut edges (see the module's text); unchanged on dark boards.
+    """The segmentation mended by the cut edges (see the module's text); unchanged off a scanner lid.
 
     Parameters
     ----------
