@@ -11,7 +11,6 @@ from jigsolve.vision import collect_inputs, extract_pieces
 from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, mended,
                                      with_cut_edges)
 from jigsolve.vision.pipeline import VisionConfig
-from jigsolve.vision.contour import piece_boundary
 from jigsolve.vision.segment import segment
 
 
@@ -130,14 +129,3 @@ def test_changed_blobs_marks_what_gained_or_lost_pixels():
     after[2:4, 12:18] = 0          # blob 2 lost a part
     assert changed_blobs(before, after).tolist() == [False, False, True, True]
 
-
-@pytest.mark.parametrize("rim", [10.0, 0.0])
-def test_a_white_piece_on_a_lid_is_outlined_on_its_cut_edge(rim):
-    # The dark line inside the edge, blurred, reaches half the piece's level outside it: the outline must
-    # follow the line (1.3 px too far out before), and a piece without the line is outlined as before.
-    truth = np.zeros((300, 300), np.uint8)
-    cv2.circle(truth, (150, 150), 80, 1, -1)        # its pixels' edge at 80.5 px from the centre
-    seg = segment(_white_on_lid(truth, rim=rim))
-    boundary = piece_boundary(seg.distance, seg.labels == seg.labels[150, 150], seg.lab, on_lid=True)
-    radius = np.hypot(boundary[:, 0] - 150, boundary[:, 1] - 150)
-    assert abs(float(np.median(radius)) - 80.5) < 0.6

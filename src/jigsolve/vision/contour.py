@@ -112,9 +112,9 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
     deep = cv2.erode(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * depth + 1,) * 2)).astype(bool)
     if lab is not None and deep.sum() > 50 and ring_out.any():
-        axis_image = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
-        if axis_image is not None:
-            return _finish(axis_image[0], outer, axis_image[1], 0.0)
+        img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
+        if img is not None:
+            return _finish(img, outer, 0.5, 0.0)
     # A printed piece: halfway in colour distance between the background and the piece.
     inner = cv2.erode(m, k).astype(bool)
     bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
@@ -126,15 +126,9 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
 
 
 def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: np.ndarray, ring_out: np.ndarray,
-                       deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float,
-                       dominant: float = 1.5) -> tuple[np.ndarray, float] | None:
+                       deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float) -> np.ndarray | None:
     """For a plain piece, each pixel's place along the colour axis from background (0) to piece (1), all but
-    the band round the edge forced to the piece, and the level of its edge; None for a printed piece (its
-    colours spread too much).
-
-    The level is 0.5, but on a lid where the cut edge's dark line stands out more than the piece (its 95th
-    percentile just inside the blob over ``dominant``: a white piece on a white lid), halfway to the line:
-    blurred, the line reaches half the piece's level outside the edge (1.3 px on the generated lid)."""
+    the band round the edge forced to the piece; None for a printed piece (its colours spread too much)."""
     piece = np.median(lab[deep], axis=0)
     spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
     bg = np.median(lab[ring_out], axis=0)
@@ -142,11 +136,7 @@ def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: 
     if not (spread < plain_spread and float(axis @ axis) > 1e-6):
         return None
     img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
-    top = 1.0
     if on_lid:
-        rim = m.astype(bool) & ~cv2.erode(m, k).astype(bool)
-        peak = float(np.percentile(img[rim], 95)) if rim.any() else 1.0
-        top = peak if peak > dominant else 1.0
         # A white scanner lid: pieces cast wide shadows (the background darkened,
         # same hue) that the blob includes, even across the mouth of a blank.
         # Leave shadow to the colour axis; other colours clearly off the
@@ -155,14 +145,14 @@ def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: 
         delta = lab - bg
         shadow = (delta[..., 0] < 0) & (np.hypot(delta[..., 1], delta[..., 2]) < shadow_chroma)
         mid = 0.5 * (float(np.median(distance[ring_out])) + float(np.median(distance[deep])))
-        clearly_piece = cv2.erode(m, k).astype(bool) & ((~shadow & (distance > mid)) | (top > 1.0))
-        img[clearly_piece] = np.maximum(img[clearly_piece], top)
+        clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
+        img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)
     else:
         # Shadows are faint off a lid: force all but the band, as for a printed piece, so
         # that dark print at the edge of a mostly plain piece cannot cut in (toystory-48).
         inner = cv2.erode(m, k).astype(bool)
         img[inner] = np.maximum(img[inner], 1.0)
-    return img, 0.5 * top
+    return img
 
 
 def _finish(img: np.ndarray, outer: np.ndarray, level: float, lo: float) -> np.ndarray:
