@@ -11,6 +11,7 @@ from jigsolve.vision import collect_inputs, extract_pieces
 from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, mended,
                                      with_cut_edges)
 from jigsolve.vision.pipeline import VisionConfig
+from jigsolve.vision.contour import piece_boundary
 from jigsolve.vision.segment import segment
 
 
@@ -129,3 +130,20 @@ def test_changed_blobs_marks_what_gained_or_lost_pixels():
     after[2:4, 12:18] = 0          # blob 2 lost a part
     assert changed_blobs(before, after).tolist() == [False, False, True, True]
 
+
+
+def test_a_pale_tab_beside_dark_print_keeps_its_edge():
+    # Dark print (colour distance 70) on the left half, pale print (8) on the right: halfway to the piece's
+    # median distance lies above the pale half, so its edge came 3 px in (the band); halfway to the print
+    # just inside keeps it, as for the blobs the cut edges mend.
+    rng = np.random.default_rng(1)
+    blob = np.zeros((160, 200), bool)
+    blob[50:110, 50:150] = True
+    distance = np.where(blob, np.where(np.arange(200) < 100, 70.0, 8.0), 0.0) + rng.normal(0, 0.3, blob.shape)
+    distance = cv2.GaussianBlur(distance.astype(np.float32), (0, 0), 1.0)
+    for local, near in ((0.0, False), (3.0, True)):
+        boundary = piece_boundary(distance, blob, local=local)
+        right = boundary[boundary[:, 0] > 120]          # the pale half's top and bottom edges and its end
+        off = np.minimum(np.abs(right[:, 1] - 49.5), np.abs(right[:, 1] - 109.5))
+        off = np.minimum(off, np.abs(right[:, 0] - 149.5))
+        assert (float(np.median(off)) < 1.0) == near

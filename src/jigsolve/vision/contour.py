@@ -73,7 +73,8 @@ def resample_open(points: np.ndarray, n: int) -> np.ndarray:
 
 
 def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | None = None, band: int = 3,
-                   plain_spread: float = 6.0, on_lid: bool = False, shadow_chroma: float = 6.0) -> np.ndarray:
+                   plain_spread: float = 6.0, on_lid: bool = False, shadow_chroma: float = 6.0,
+                   local: float = 0.0) -> np.ndarray:
     """Closed sub-pixel boundary of one blob, counter-clockwise on screen.
 
     Parameters
@@ -99,6 +100,11 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
         The scan's background is a white scanner lid (see
         :func:`jigsolve.vision.segment.is_scanner_lid`), where pieces cast
         wide shadows.
+    local : float
+        For a printed piece, over 0: the iso-line halfway to the print just
+        inside (a Gaussian-weighted mean over this many px) instead of to the
+        piece's median, so that a pale tab beside dark print keeps its edge
+        (blobs the cut edges made or mended, :mod:`jigsolve.vision.cut_edge`).
 
     Returns
     -------
@@ -119,6 +125,8 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     inner = cv2.erode(m, k).astype(bool)
     bg_level = float(np.median(distance[ring_out])) if ring_out.any() else 0.0
     fg_level = float(np.median(distance[inner])) if inner.any() else float(distance[blob].max())
+    if local > 0 and inner.any():
+        return _finish(_to_local_print(distance, inner, bg_level, fg_level, local), outer, 0.5, 0.0)
     level = 0.5 * (bg_level + fg_level)
     img = distance.astype(float).copy()
     img[inner] = max(fg_level, level + 1.0)
@@ -152,6 +160,19 @@ def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: 
         # that dark print at the edge of a mostly plain piece cannot cut in (toystory-48).
         inner = cv2.erode(m, k).astype(bool)
         img[inner] = np.maximum(img[inner], 1.0)
+    return img
+
+
+def _to_local_print(distance: np.ndarray, inner: np.ndarray, bg_level: float, fg_level: float,
+                    sigma: float) -> np.ndarray:
+    """The colour distance as a fraction of the way from the background to the print just inside (a
+    Gaussian-weighted mean of the blob's inside, ``sigma`` px), the inside forced to 1: the edge of a pale
+    tab beside dark print lies halfway to the tab's own colour, not to the piece's median."""
+    weight = cv2.GaussianBlur(inner.astype(np.float32), (0, 0), sigma)
+    near = cv2.GaussianBlur(np.where(inner, distance, 0).astype(np.float32), (0, 0), sigma)
+    fg = np.where(weight > 1e-3, near / np.maximum(weight, 1e-6), fg_level)
+    img = ((distance - bg_level) / np.maximum(fg - bg_level, 1e-3)).astype(float)
+    img[inner] = np.maximum(img[inner], 1.0)
     return img
 
 

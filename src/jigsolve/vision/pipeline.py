@@ -291,11 +291,12 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         Y0, Y1, X0, X1 = max(0, y0 - pad), min(h, y1 + pad), max(0, x0 - pad), min(w, x1 + pad)
         mask = seg.labels[Y0:Y1, X0:X1] == lab
         area = float(mask.sum())
+        mended = seg.mended is not None and bool(seg.mended[lab])   # by the cut edges: its print may be pale
         boundary = None
         if not touches:
             try:
-                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1],
-                                          on_lid=lid) + (X0, Y0)
+                boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1], on_lid=lid,
+                                          local=3.0 if mended else 0.0) + (X0, Y0)
             except ValueError:
                 boundary = None
         if boundary is None:
@@ -304,7 +305,6 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         boundary = without_shadow(boundary, shadow)
         colours, strip = boundary_reading(rgb, boundary, cfg.colour_offsets_px, cfg.strip_depths_px)
         runs = border_runs(seg.labels, lab, (y0, y1, x0, x1)) if touches else {}
-        mended = seg.mended is not None and bool(seg.mended[lab])
         blobs.append(Blob(source, image_index, area, boundary, touches, colours, strip, runs, shadow=shadow,
                           cut_edge=mended))
     return blobs
