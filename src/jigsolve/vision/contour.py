@@ -12,6 +12,8 @@ import cv2
 import numpy as np
 from skimage import measure
 
+from .segment import disk
+
 
 def signed_area(points: np.ndarray) -> float:
     """Shoelace area in image axes (y down): negative for counter-clockwise on screen.
@@ -111,12 +113,12 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     ndarray of shape (n, 2)
         (x, y) in crop pixels, first point not repeated.
     """
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band + 1,) * 2)
+    k = disk(band)
     m = blob.astype(np.uint8)
     outer = cv2.dilate(m, k).astype(bool)
     ring_out = outer & ~blob
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
-    deep = cv2.erode(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * depth + 1,) * 2)).astype(bool)
+    deep = cv2.erode(m, disk(depth)).astype(bool)
     if lab is not None and deep.sum() > 50 and ring_out.any():
         img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
         if img is not None:

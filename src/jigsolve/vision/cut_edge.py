@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from ..config import check_numbers
-from .segment import Segmentation, hysteresis_mask, is_scanner_lid, typical_area
+from .segment import Segmentation, border_values, disk, hysteresis_mask, is_scanner_lid, typical_area
 
 
 @dataclass(frozen=True)
@@ -92,10 +92,6 @@ class CutEdgeConfig:
                              f"{self.inside}, {self.agree}, {self.leak}")
 
 
-def _disk(radius: int) -> np.ndarray:
-    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-
-
 def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
                    ) -> np.ndarray | None:
     """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness.
@@ -118,10 +114,10 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
         The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
     """
     img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
-    board = cv2.dilate(pieces.astype(np.uint8), _disk(cfg.clear)) == 0
+    board = cv2.dilate(pieces.astype(np.uint8), disk(cfg.clear)) == 0
     if board.sum() < 1000:
         return None
-    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, _disk(cfg.radius))
+    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, disk(cfg.radius))
     level = _board_level(tophat, board, 0.5)
     lines = hysteresis_mask(tophat, cfg.weak * level, cfg.strength * level)
     grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
@@ -159,12 +155,12 @@ def board_flood(lines: np.ndarray, typical: float, seal: int = 3, high: float = 
     -------
     ndarray (h, w) of bool
     """
-    free = cv2.erode((~lines).astype(np.uint8), _disk(seal))
+    free = cv2.erode((~lines).astype(np.uint8), disk(seal))
     n, lab, stats, _ = cv2.connectedComponentsWithStats(free, connectivity=4)
     seeds = stats[:, cv2.CC_STAT_AREA] > high * typical
-    seeds[np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))] = True
+    seeds[np.unique(border_values(lab))] = True
     seeds[0] = False
-    return cv2.dilate(seeds[np.asarray(lab, np.int32)].astype(np.uint8), _disk(seal)).astype(bool) & ~lines
+    return cv2.dilate(seeds[np.asarray(lab, np.int32)].astype(np.uint8), disk(seal)).astype(bool) & ~lines
 
 
 def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Segmentation:
@@ -273,14 +269,14 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     """
     area = np.bincount(regions.ravel())
     piece = (area >= cfg.low * typical) & (area <= cfg.high * typical)
-    piece[np.concatenate([regions[0], regions[-1], regions[:, 0], regions[:, -1]])] = False   # the scan's edge
+    piece[border_values(regions)] = False   # the scan's edge
     piece[0] = False
     out = _without_leaks(labels, regions, open_board, piece, typical, cfg)
     blob_area = np.bincount(out.ravel())
     blob, region, count = _overlaps(out, regions)
     missed = _thick_missed(out, regions, piece, cfg, print_like)
-    fill = [r for r in np.flatnonzero(piece) if _fills(count[region == r], blob_area[blob[region == r]], area[r],
-                                                       typical, cfg, bool(missed[r]))]
+    fill = [r for r in np.flatnonzero(piece)
+            if _fills(count[mine := region == r], blob_area[blob[mine]], area[r], typical, cfg, bool(missed[r]))]
     if not fill:
         return out
     new = np.zeros(len(area), np.int32)
@@ -294,7 +290,7 @@ def _thick_missed(labels: np.ndarray, regions: np.ndarray, piece: np.ndarray, cf
     keeps at least ``cfg.min_part`` px) where it is ``print_like``: a pale tab, not the rim or halo round a
     blob, nor a pocket of the board."""
     missed = (labels == 0) & piece[regions] & (True if print_like is None else print_like)
-    thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.thick)) > 0
+    thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.thick)) > 0
     return np.bincount(regions[thick], minlength=len(piece)) >= cfg.min_part
 
 
@@ -331,15 +327,13 @@ def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, p
     most = piece[region] & (count > 0.5 * np.bincount(regions.ravel())[region])
     spans = np.bincount(blob[most], minlength=len(blob_area)) >= 2    # over most of two piece regions
     outside = (labels > 0) & board
-    thick = cv2.morphologyEx(outside.astype(np.uint8), cv2.MORPH_OPEN, _disk(cfg.thick))
+    thick = cv2.morphologyEx(outside.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.thick))
     n, parts, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
     big = stats[:, cv2.CC_STAT_AREA] >= cfg.low * typical
     big[0] = False
     in_thick = labels[big[np.asarray(parts, np.int32)]]
     thick_share = np.bincount(in_thick, minlength=len(blob_area)) / np.maximum(blob_area, 1)
-    rim = np.concatenate([labels[0][outside[0]], labels[-1][outside[-1]], labels[:, 0][outside[:, 0]],
-                          labels[:, -1][outside[:, -1]]])
-    at_border = np.bincount(rim, minlength=len(blob_area)) > 0
+    at_border = np.bincount(border_values(labels)[border_values(outside)], minlength=len(blob_area)) > 0
     leaked = beside & ((thick_share > cfg.leak) | at_border | spans)
     leaked[0] = False
     if not leaked.any():

@@ -48,6 +48,16 @@ class SegmentConfig:
         check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
 
 
+def disk(radius: int) -> np.ndarray:
+    """A disk of ``radius`` px as an OpenCV structuring element ((2 radius + 1) square, uint8)."""
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+
+
+def border_values(image: np.ndarray) -> np.ndarray:
+    """The values along an image's four borders, top, bottom, left, right, as one array."""
+    return np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]])
+
+
 def to_lab(rgb: np.ndarray) -> np.ndarray:
     """CIELAB (L in 0-100) of an RGB uint8 image, float32.
 
@@ -240,7 +250,7 @@ def tinted_mask(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, threshold:
     ndarray (h, w) of bool
     """
     lift = colour_distance(lab, field, darker=False)
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.tint_erode + 1,) * 2)
+    k = disk(cfg.tint_erode)
     noise = board_noise(lift, dist, threshold, cfg.tint_erode)
     mask = hysteresis_mask(lift, max(cfg.tint_floor, cfg.tint_noise * noise), threshold)
     del lift
@@ -282,7 +292,7 @@ def board_noise(lift: np.ndarray, dist: np.ndarray, threshold: float, erode: int
     float
         The 99.9th percentile of ``lift`` there (CIELAB units); 0 without such pixels.
     """
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * erode + 1,) * 2)
+    k = disk(erode)
     far = cv2.erode((dist < 0.25 * threshold).astype(np.uint8), k, iterations=4).astype(bool)
     return float(np.percentile(lift[far], 99.9)) if far.any() else 0.0
 
@@ -325,7 +335,7 @@ def faint_print(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, mask: np.n
         return add
     faint = (lift > level) & ~mask
     del lift
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.faint_width + 1,) * 2)
+    k = disk(cfg.faint_width)
     thick = cv2.morphologyEx(faint.astype(np.uint8), cv2.MORPH_OPEN, k)
     n, cc, stats, _ = cv2.connectedComponentsWithStats(thick, connectivity=8)
     if n <= 1:
@@ -369,7 +379,7 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     n, found, hole_stats, _ = cv2.connectedComponentsWithStats((~mask).astype(np.uint8), connectivity=4)
     outside = np.asarray(found, np.int32)   # OpenCV's stubs type it as Mat, of any number
     reaches = np.zeros(n, bool)
-    reaches[np.unique(np.r_[outside[0], outside[-1], outside[:, 0], outside[:, -1]])] = True
+    reaches[np.unique(border_values(outside))] = True
     reaches[0] = True   # label 0 is the mask itself
     holes = ~reaches[outside]
     filled = mask | holes
@@ -414,7 +424,7 @@ def split_touching(labels: np.ndarray, max_radius: int, min_part: float) -> np.n
         area = mask.sum()
         parts = None
         for r in range(2, max_radius + 1, 2):
-            k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2)
+            k = disk(r)
             n, cc, st, _ = cv2.connectedComponentsWithStats(cv2.erode(mask.astype(np.uint8), k), connectivity=8)
             big = [i for i in range(1, n) if st[i, cv2.CC_STAT_AREA] >= min_part * area]
             if len(big) >= 2:
@@ -501,7 +511,7 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     del field
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
     if cfg.open_radius > 0:
-        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * cfg.open_radius + 1,) * 2)
+        k = disk(cfg.open_radius)
         mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k).astype(bool)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < cfg.min_speck_area)
