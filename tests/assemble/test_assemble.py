@@ -481,3 +481,23 @@ def test_every_mating_carries_its_margin_and_loops(tmp_path):
     moved = {swapped[inner[0]][0], swapped[inner[-1]][0]}
     unsure = [m for m in wrong["matings"] if m["margin"] is None or m["margin"] < 1.0]
     assert unsure and all(m["a"][0] in moved or m["b"][0] in moved for m in unsure)
+
+
+def test_the_beams_window_finds_the_same_neighbours_as_walking_back(tmp_path, small_synth, monkeypatch):
+    # Each partial solution keeps its last placements (a row and a bit, row by row) so that the upper
+    # neighbour is found at once; with a window of one every lookup walks back the parents instead.
+    from jigsolve.assemble import interior
+
+    assert interior.lookback([(r, c) for r in range(3) for c in range(4)]) == 6   # the up-right diagonal
+    assert interior.lookback([(0, c) for c in range(50)], most=8) == 2
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+
+    def cells(asm):
+        return [(p.piece, p.row, p.col, p.transform.tolist()) for p in asm.solution.puzzles[0].placements]
+
+    fast = assemble(pieces)
+    monkeypatch.setattr(interior, "lookback", lambda order, most=512: 1)
+    walked = assemble(pieces)
+    assert cells(fast) == cells(walked)
+    assert fast.solution.stats["assembly"]["total_cost"] == walked.solution.stats["assembly"]["total_cost"]

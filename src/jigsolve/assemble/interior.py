@@ -47,12 +47,16 @@ class BeamConfig:
 
 
 class _State:
-    __slots__ = ("cost", "used", "parent", "cell", "pid", "o", "skips", "step")
+    __slots__ = ("cost", "used", "parent", "cell", "pid", "o", "skips", "step", "recent")
 
-    def __init__(self, cost, used, parent, cell, pid, o, skips=0, step=-1):
+    def __init__(self, cost, used, parent, cell, pid, o, skips=0, step=-1, window=0):
         self.cost, self.used, self.parent, self.cell, self.pid, self.o = cost, used, parent, cell, pid, o
         self.skips = skips  # cells left empty so far (pid None)
         self.step = step    # the cell's place in the filling order (-1: the root)
+        # The last ``window`` placements, this one last (None: left empty), so that a neighbour a row back
+        # is found at once, not by walking the parents; only the beam's states keep it (see beam_fill).
+        here = ((pid, o) if pid is not None else None,) if cell is not None else ()
+        self.recent = ((parent.recent or ()) + here)[-window:] if window and parent is not None else here
 
 
 def placed_neighbours(grid_get, cell: tuple[int, int]) -> list[tuple[int, tuple[int, int]]]:
@@ -255,6 +259,7 @@ class _Search:
     in_grid: set
     feedback: bool             # the verification loop has ruled matings in or out
     loop_cache: dict
+    window: int                # placements each partial solution keeps at hand (:func:`lookback`)
 
 
 def _search(fixed, order, allowed, cost: PairCost, cand: Candidates, cfg: BeamConfig) -> _Search:
@@ -281,7 +286,20 @@ def _search(fixed, order, allowed, cost: PairCost, cand: Candidates, cfg: BeamCo
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
     return _Search(fixed, order, allowed, cost, cfg, bit, mates, free_cells, cfg.empty_penalty * cost.median_best,
                    loop_unit(cost) if cfg.loop_weight else 1.0, {cell: k for k, cell in enumerate(order)},
-                   set(order) | set(fixed), bool(cost.overrides or cost.confirmed), {})
+                   set(order) | set(fixed), bool(cost.overrides or cost.confirmed), {}, lookback(order))
+
+
+def lookback(order: list[tuple[int, int]], most: int = 512) -> int:
+    """How many steps back in ``order`` a cell's furthest earlier neighbour (diagonals included) was filled,
+    plus one, at most ``most``: the window of placements a partial solution keeps (row by row, a row)."""
+    rank = {cell: k for k, cell in enumerate(order)}
+    back = 0
+    for k, (r, c) in enumerate(order):
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                j = rank.get((r + dr, c + dc), k)
+                back = max(back, k - j)
+    return min(back + 1, most)
 
 
 def _around(sx: _Search, step: int, cell) -> tuple[list, tuple]:
@@ -298,8 +316,8 @@ def _around(sx: _Search, step: int, cell) -> tuple[list, tuple]:
     return decided, blocks
 
 
-def _candidates(sx: _Search, st: _State, around, ok) -> list[tuple[int, int]]:
-    """(piece, orientation) among the left neighbour's mates, then the upper one's, unused and allowed here."""
+def _candidates(sx: _Search, around, ok) -> list[tuple[int, int]]:
+    """(piece, orientation) among the left neighbour's mates, then the upper one's, allowed here (used or not)."""
     seen = set()
     cands = []
     for direction, facing_side in around:
@@ -307,28 +325,45 @@ def _candidates(sx: _Search, st: _State, around, ok) -> list[tuple[int, int]]:
             continue
         for pid, side in sx.mates(facing_side):
             o = (side - direction) % 4  # that side must face the neighbour
-            if pid in ok and o in ok[pid] and not st.used & sx.bit[pid] and (pid, o) not in seen:
+            if pid in ok and o in ok[pid] and (pid, o) not in seen:
                 seen.add((pid, o))
                 cands.append((pid, o))
     return cands
 
 
-def _expand(sx: _Search, st: _State, cell, ok, decided, blocks, expanded: list) -> None:
-    """Every way ``st`` can go on at ``cell``, with a lower bound of its cost, appended to ``expanded``."""
+def _scored(sx: _Search, st: _State, around, ok, cache: dict) -> list[tuple[float, int, int]]:
+    """(mating cost, piece, orientation) of each candidate :func:`_candidates` gives, unused by ``st``.
+
+    The candidates and their costs depend on the placed neighbours alone, and the beam's partial solutions
+    at one cell share most of them: ``cache`` (one per cell) keeps them by neighbours, and each partial
+    solution only drops the pieces it has used.
+    """
+    key = tuple(around)
+    hit = cache.get(key)
+    if hit is None:
+        hit = [(cost_against(sx.cost, around, pid, o), pid, o, sx.bit[pid]) for pid, o in _candidates(sx, around, ok)]
+        cache[key] = hit
+    used = st.used
+    return [(c, pid, o) for c, pid, o, b in hit if not used & b]
+
+
+def _expand(sx: _Search, st: _State, cell, ok, decided, blocks, expanded: list, cache: dict) -> None:
+    """Every way ``st`` can go on at ``cell``, with a lower bound of its cost, appended to ``expanded``
+    (``cache``: :func:`_scored`'s, one per cell)."""
     placed = _lookup(st, sx.fixed, sx.rank)
     n_empty = sum(placed(nb) is None for nb in decided)
     around = placed_neighbours(placed, cell)
     base = st.cost + sx.empty_cost * n_empty
-    scored = [(cost_against(sx.cost, around, pid, o), pid, o) for pid, o in _candidates(sx, st, around, ok)]
+    scored = _scored(sx, st, around, ok, cache)
     if not scored or (sx.feedback and min(x[0] for x in scored) >= BIG):
         # No candidate among the neighbours' best mates, or (with verification feedback) all of them
         # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
         # (measured on the 104s) for states that are wrong anyway.
         scored = [(cost_against(sx.cost, around, p, o), p, o)
                   for p, turns in ok.items() if not st.used & sx.bit[p] for o in turns]
-    for mating_cost, pid, o in scored:
-        # The loop closure comes later, for the few that may still make the beam (it only adds).
-        expanded.append((base + mating_cost, st, pid, o, placed if blocks and mating_cost < BIG else None))
+    # The loop closure comes later, for the few that may still make the beam (it only adds).
+    closes = placed if blocks else None
+    expanded.extend([(base + c, st, pid, o, closes if c < BIG else None) for c, pid, o in scored])
     if st.skips < sx.free_cells:
         expanded.append((st.cost + sx.empty_cost * (max(1, len(decided)) + sx.cfg.loop_weight * len(blocks)),
                          st, None, None, None))
@@ -356,7 +391,7 @@ def _keep_kbest(sx: _Search, expanded: list, cell, blocks, step: int) -> list[_S
             heapq.heapreplace(kept, item)
     kept.sort(key=lambda e: (-e[0], -e[1]))
     return [_State(-neg, st.used | sx.bit[pid] if pid is not None else st.used, st, cell, pid, o,
-                   st.skips + (pid is None), step) for neg, _, st, pid, o in kept]
+                   st.skips + (pid is None), step, sx.window) for neg, _, st, pid, o in kept]
 
 
 def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
@@ -392,11 +427,14 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
         ok = allowed(cell)
         decided, blocks = _around(sx, step, cell)
         expanded: list = []
+        cache: dict = {}
         for st in beam:
-            _expand(sx, st, cell, ok, decided, blocks, expanded)
+            _expand(sx, st, cell, ok, decided, blocks, expanded, cache)
         if not expanded:
             break
-        beam = _keep_kbest(sx, expanded, cell, blocks, step)
+        old, beam = beam, _keep_kbest(sx, expanded, cell, blocks, step)
+        for st in old:
+            st.recent = None   # the new beam has copied what it needs: the old one's windows go
         if progress:
             progress(step + 1, len(order))
     best = beam[0]
@@ -414,18 +452,24 @@ def _lookup(state: _State, frame_cells: dict, rank: dict):
     ``rank`` gives each cell's place in the filling order."""
     chain: dict = {}
     st = state
-    # Only the last row and a bit are ever looked up; walk back at most that far lazily.
+    recent = state.recent or ()
+
     def get(cell):
         if cell in frame_cells:
             return frame_cells[cell]
-        if cell in chain:
-            return chain[cell]
         k = rank.get(cell)
         if k is None:
             return None
+        back = state.step - k
+        if back < 0:
+            return None   # not filled yet
+        if back < len(recent):
+            return recent[-1 - back]
+        if cell in chain:
+            return chain[cell]
         nonlocal st
-        # The chain holds cells in decreasing filling order: stop once past the one asked for
-        # (cells not yet filled are never in it).
+        # Beyond the window: walk back the parents.  The chain holds cells in decreasing filling order:
+        # stop once past the one asked for.
         while st is not None and st.step >= k:
             chain[st.cell] = (st.pid, st.o) if st.pid is not None else None
             st = st.parent

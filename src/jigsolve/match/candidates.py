@@ -382,25 +382,34 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
     and ``pc.gradient``) each depth pair's gradient compatibility, each over its median on the compatible
     pairs, summed; None when a term has no spread.  Also whether the gradients were used."""
     tab_ids, blank_ids = cand.tab_ids, cand.blank_ids
-    terms = [[colour_distance(colours[tab_ids[s: s + len(sc)]], colours[blank_ids], pc.trim)
-              for s, sc, _, _ in results]]
-    strips = table_strips(pieces, table) if pc.gradient else None
-    depths = pc.strip_depths_px
-    if strips is not None and strips.shape[2] == len(depths) >= 2:
-        for j in range(len(depths) - 1):
-            pair, two = strips[:, :, j: j + 2], (depths[j], depths[j + 1])
-            tabs = seam_gradients(pair[tab_ids], two, pc.trim, pc.gradient_eps)
-            blanks = seam_gradients(pair[blank_ids], two, pc.trim, pc.gradient_eps, backwards=True)
-            terms.append([np.sqrt(np.maximum(seam_compatibility(tabs.rows(slice(s, s + len(sc))), blanks), 0.0))
-                          for s, sc, _, _ in results])
-    out = [np.zeros_like(c) for c in terms[0]]
-    for term in terms:
+    out: list[np.ndarray] = []
+
+    def add(term: list[np.ndarray]) -> bool:
         unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(term, results)])))
         if not unit > 0:
-            return None, False
+            return False
+        if not out:
+            out.extend(np.zeros_like(c) for c in term)
         for acc, c in zip(out, term):
             acc += c / unit
-    return out, len(terms) > 1
+        return True
+
+    # One term at a time, each added and dropped before the next: on 5000 pieces each is 0.8 GB.
+    if not add([colour_distance(colours[tab_ids[s: s + len(sc)]], colours[blank_ids], pc.trim)
+                for s, sc, _, _ in results]):
+        return None, False
+    strips = table_strips(pieces, table) if pc.gradient else None
+    depths = pc.strip_depths_px
+    if strips is None or not strips.shape[2] == len(depths) >= 2:
+        return out, False
+    for j in range(len(depths) - 1):
+        pair, two = strips[:, :, j: j + 2], (depths[j], depths[j + 1])
+        tabs = seam_gradients(pair[tab_ids], two, pc.trim, pc.gradient_eps)
+        blanks = seam_gradients(pair[blank_ids], two, pc.trim, pc.gradient_eps, backwards=True)
+        if not add([np.sqrt(np.maximum(seam_compatibility(tabs.rows(slice(s, s + len(sc))), blanks), 0.0))
+                    for s, sc, _, _ in results]):
+            return None, False
+    return out, True
 
 
 def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, table: SideTable,

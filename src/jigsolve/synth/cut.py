@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.interpolate import splev, splprep
 from shapely.geometry import Point, Polygon
 
 
@@ -196,6 +195,8 @@ class Cut:
             s = np.linspace(0.0, 1.0, max(2, samples // 8))[:, None]
             pts = p0 + s * (p1 - p0)
         else:
+            from scipy.interpolate import splev, splprep   # here: importing it costs every CLI call 0.5 s
+
             cp = tab_control_points(tab)
             tck, _ = splprep([cp[:, 0], cp[:, 1]], s=0, k=3)
             u, v = splev(np.linspace(0, 1, samples), tck)
