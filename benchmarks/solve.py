@@ -6,6 +6,7 @@
     .venv/bin/python benchmarks/solve.py --part strips     # 1 x N and 2 x N, N = 2..10, 3 seeds each
     .venv/bin/python benchmarks/solve.py --part picture    # template-cut and --similar pictured puzzles
     .venv/bin/python benchmarks/solve.py --part lid        # plain white pieces on a white scanner lid
+    .venv/bin/python benchmarks/solve.py --part large      # 50 x 100 = 5000 pieces: perfect, time, peak memory
 
 Outputs go to bench-out/solve/ (git-ignored); judge each real solution.png by eye.  Ends with one JSON line.
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import shutil
 import subprocess
 import sys
@@ -78,7 +80,7 @@ def exit_against_truth(runs: list[dict]) -> dict:
 
 
 def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool = False, template: bool = False,
-              picture: str = "plain", background: str = "black") -> dict:
+              picture: str = "plain", background: str = "black", frame_check: bool = True) -> dict:
     board = "" if background == "black" else f"_{background}"
     out = OUT / (f"synth_{rows}x{cols}_{int(px)}_{int(similar)}{board}_{seed}" if not (template or picture != "plain")
                  else f"picture_{rows}x{cols}_{'template' if template else 'similar' if similar else 'free'}_"
@@ -96,7 +98,7 @@ def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool 
     total = time.perf_counter() - t0
     sc = score(asm.solution, synth.truth, truth_dir=out)
     frame_heuristic_same = None
-    if asm.frame is not None:
+    if asm.frame is not None and frame_check:   # matches again: off where the peak memory is measured
         cost = PairCost(pieces, all_pairs(pieces))
         frame = list(asm.frame.cycle)
         M = frame_costs(frame, cost)
@@ -214,14 +216,30 @@ def lid_part(seeds: int) -> dict:
             "details": runs}
 
 
+def large_part(rows: int, cols: int) -> dict:
+    """One synthetic ``rows`` x ``cols`` puzzle (250 px, seed 0) from its scans to the score: each stage's time
+    and the peak resident memory of this process and of the largest worker (issue 22: 5000 pieces perfect,
+    under 3 minutes, under 4 GB)."""
+    r = synthetic(rows, cols, 0, frame_check=False)
+    peak = {"process_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
+            "largest_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)}
+    goal = {"perfect": True, "seconds_total_under": 180, "peak_mb_under": 4096}
+    met = r["perfect"] and r["seconds_total"] < 180 and max(peak.values()) < 4096
+    print(f"large {rows}x{cols}: perfect {r['perfect']}, complete {r['complete']}, {r['seconds_total']} s "
+          f"{r['seconds']}, peak {peak} MB; goal met: {met}", flush=True)
+    return {**r, "peak_memory": peak, "goal": goal, "goal_met": met}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="solve benchmark")
     ap.add_argument("--part", default="all",
-                    choices=["all", "synthetic", "missing", "real", "strips", "picture", "lid"])
+                    choices=["all", "synthetic", "missing", "real", "strips", "picture", "lid", "large"])
     ap.add_argument("--seeds104", type=int, default=20)
     ap.add_argument("--seeds1000", type=int, default=5)
     ap.add_argument("--extras", type=int, default=3, help="seeds for --similar and 100 px")
     ap.add_argument("--picture-seeds", type=int, default=3, help="seeds per case of --part picture")
+    ap.add_argument("--large-rows", type=int, default=50, help="--part large: rows (default: %(default)s)")
+    ap.add_argument("--large-cols", type=int, default=100, help="--part large: columns (default: %(default)s)")
     ap.add_argument("--sets", choices=["solved", "all"], default="all",
                     help="real sets: those solved before issue 19 (quick), or every folder")
     args = ap.parse_args()
@@ -270,6 +288,8 @@ def main() -> None:
         report["lid"] = lid_part(args.extras)
         print(f"lid: {report['lid']['perfect']} of {report['lid']['runs']} perfect, all pieces found in "
               f"{report['lid']['all_found']}", flush=True)
+    if args.part == "large":   # not in "all": 10 minutes and 1.3 GB of scans
+        report["large"] = large_part(args.large_rows, args.large_cols)
     if args.part in ("all", "real"):
         report["real"] = {}
         if not DATA.is_dir():
