@@ -224,7 +224,8 @@ def large_part(rows: int, cols: int) -> dict:
     peak = {"process_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
             "largest_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)}
     goal = {"perfect": True, "seconds_total_under": 180, "peak_mb_under": 4096}
-    met = r["perfect"] and r["seconds_total"] < 180 and max(peak.values()) < 4096
+    met = (r["perfect"] and r["seconds_total"] < goal["seconds_total_under"]
+           and max(peak.values()) < goal["peak_mb_under"])
     print(f"large {rows}x{cols}: perfect {r['perfect']}, complete {r['complete']}, {r['seconds_total']} s "
           f"{r['seconds']}, peak {peak} MB; goal met: {met}", flush=True)
     return {**r, "peak_memory": peak, "goal": goal, "goal_met": met}

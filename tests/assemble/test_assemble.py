@@ -488,8 +488,11 @@ def test_the_beams_window_finds_the_same_neighbours_as_walking_back(tmp_path, sm
     # neighbour is found at once; with a window of one every lookup walks back the parents instead.
     from jigsolve.assemble import interior
 
-    assert interior.lookback([(r, c) for r in range(3) for c in range(4)]) == 6   # the up-right diagonal
-    assert interior.lookback([(0, c) for c in range(50)], most=8) == 2
+    def rank(order):
+        return {cell: k for k, cell in enumerate(order)}
+
+    assert interior.lookback(rank([(r, c) for r in range(3) for c in range(4)])) == 6   # the up-right diagonal
+    assert interior.lookback(rank([(0, c) for c in range(50)]), most=8) == 2
     small_synth.write(tmp_path)
     pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
 
@@ -497,7 +500,7 @@ def test_the_beams_window_finds_the_same_neighbours_as_walking_back(tmp_path, sm
         return [(p.piece, p.row, p.col, p.transform.tolist()) for p in asm.solution.puzzles[0].placements]
 
     fast = assemble(pieces)
-    monkeypatch.setattr(interior, "lookback", lambda order, most=512: 1)
+    monkeypatch.setattr(interior, "lookback", lambda rank, most=512: 1)
     walked = assemble(pieces)
     assert cells(fast) == cells(walked)
     assert fast.solution.stats["assembly"]["total_cost"] == walked.solution.stats["assembly"]["total_cost"]

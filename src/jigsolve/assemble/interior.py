@@ -284,17 +284,18 @@ def _search(fixed, order, allowed, cost: PairCost, cand: Candidates, cfg: BeamCo
     # Every grid adjacency is counted once, when the later of its two cells is decided: the
     # mating's score when both hold a piece, else ``empty_cost``.  So partial solutions with and
     # without empty cells compare fairly, and a piece put where it has no neighbour gains nothing.
-    return _Search(fixed, order, allowed, cost, cfg, bit, mates, free_cells, cfg.empty_penalty * cost.median_best,
-                   loop_unit(cost) if cfg.loop_weight else 1.0, {cell: k for k, cell in enumerate(order)},
-                   set(order) | set(fixed), bool(cost.overrides or cost.confirmed), {}, lookback(order))
-
-
-def lookback(order: list[tuple[int, int]], most: int = 512) -> int:
-    """How many steps back in ``order`` a cell's furthest earlier neighbour (diagonals included) was filled,
-    plus one, at most ``most``: the window of placements a partial solution keeps (row by row, a row)."""
     rank = {cell: k for k, cell in enumerate(order)}
+    return _Search(fixed, order, allowed, cost, cfg, bit, mates, free_cells, cfg.empty_penalty * cost.median_best,
+                   loop_unit(cost) if cfg.loop_weight else 1.0, rank, set(order) | set(fixed),
+                   bool(cost.overrides or cost.confirmed), {}, lookback(rank))
+
+
+def lookback(rank: dict[tuple[int, int], int], most: int = 512) -> int:
+    """How many steps back in the filling order (``rank``: cell -> its place) a cell's furthest earlier
+    neighbour (diagonals included) was filled, plus one, at most ``most``: the window of placements a
+    partial solution keeps (row by row, a row)."""
     back = 0
-    for k, (r, c) in enumerate(order):
+    for (r, c), k in rank.items():
         for dr in (-1, 0, 1):
             for dc in (-1, 0, 1):
                 j = rank.get((r + dr, c + dc), k)
