@@ -38,3 +38,44 @@ def test_wrong_breakpoints_are_mended_by_matching(tmp_path):
     assert asm.complete and score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
     off = assemble(broken, AssemblyConfig(breakpoints=BreakpointRepairConfig(enabled=False)))
     assert not off.complete and off.solution.stats["assembly"]["impossible_matings"] > 0
+
+
+@pytest.fixture
+def chamfered_crop(shared_data, tmp_path):
+    # feather-300 02.jpg: a piece whose top-right corner is cut on a slant, a blunt turn of about 130 degrees
+    # that rounds to 150-160 over the corner arm; vision puts that corner on the top blank's shoulder, and
+    # before, the repair's choices did not hold the true one (issue 19: the wrong cells round pieces 51 and 112)
+    from jigsolve.files import write_image
+    from jigsolve.vision import read_image
+
+    out = tmp_path / "chamfered.png"
+    write_image(out, read_image(str(shared_data / "feather-300" / "02.jpg"))[760:1360, 0:562])
+    return str(out)
+
+
+TRUE_CORNERS = np.array([[373, 431], [378, 192], [159, 157], [144, 426]])   # crop px, by eye
+
+
+def _farthest_corner(choice) -> float:
+    return max(float(np.min(np.hypot(*(choice.corners - c).T))) for c in TRUE_CORNERS)
+
+
+def _choices(crop, corners):
+    from jigsolve.vision.pipeline import VisionConfig
+
+    piece = min(extract_pieces([crop]).solution.pieces, key=lambda p: np.hypot(p.centroid[0] - 262, p.centroid[1] - 300))
+    return piece, other_breakpoints(piece, VisionConfig(corners=corners), top=BreakpointRepairConfig().alternatives)
+
+
+def test_a_blunt_chamfered_corner_is_among_the_repairs_choices(chamfered_crop):
+    piece, choices = _choices(chamfered_crop, BreakpointRepairConfig().corners)
+    assert _farthest_corner(piece) > 40           # vision's own corners: one on the blank's shoulder
+    right = [c for c in choices if _farthest_corner(c) < 8]
+    assert right and [s.kind for s in right[0].sides] == ["blank", "blank", "tab", "tab"]   # as on the scan
+
+
+def test_with_vision_s_turn_limit_the_chamfered_corner_is_missed(chamfered_crop):
+    from dataclasses import replace
+
+    _, choices = _choices(chamfered_crop, replace(BreakpointRepairConfig().corners, max_turn_angle=150.0))
+    assert min(_farthest_corner(c) for c in choices) > 40

@@ -155,3 +155,43 @@ def test_a_strip_is_solved_without_a_frame(tmp_path, cols):
     asm = assemble(pieces)
     assert asm.complete and any("a strip" in m for m in asm.messages)
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+
+
+def _hanging_centre(hole_cost: float):
+    """A 3 x 3 block (piece 3r + c at (r, c), all upright, sides 0..3 facing left, bottom, right, top) whose
+    centre piece 4 hangs below the bottom middle piece 7 by a cheap wrong mating, its cell empty: the
+    cluster, the edges and the cost of ``reseat_leaves`` (a typical mating costs 1)."""
+    from jigsolve.assemble.clusters import reseat_leaves
+
+    cheap = {}
+    for r in range(3):
+        for c in range(3):
+            p = 3 * r + c
+            if c < 2:
+                cheap[((p, 2), (p + 1, 0))] = hole_cost if 4 in (p, p + 1) else 0.5
+            if r < 2:
+                cheap[((p, 1), (p + 3, 3))] = hole_cost if 4 in (p, p + 3) else 0.5
+    cheap[((4, 3), (7, 1))] = 0.5      # the wrong mate: 7's lower side has no piece in the block
+
+    def cost(a, b):
+        return cheap.get((a, b), cheap.get((b, a), 10.0))
+
+    where = {p: (p // 3, p % 3, 0) for p in range(9) if p != 4}
+    where[4] = (3, 1, 0)
+    flats = {p: [] for p in range(9)}
+    cluster = Cluster(where, {(r, c): p for p, (r, c, _) in where.items()},
+                      _border([(p, *w) for p, w in where.items()], flats))
+    edges = sorted((1.0, c, a, b) for (a, b), c in cheap.items())
+    moved = reseat_leaves({p: cluster for p in range(9)}, edges, cost, 3.0, flats, 1.5)
+    return moved, cluster
+
+
+def test_a_piece_hanging_by_one_mating_moves_into_the_hole_its_loops_close():
+    moved, cluster = _hanging_centre(hole_cost=0.6)
+    assert moved == 1 and cluster.where[4] == (1, 1, 0) and cluster.cells[(1, 1)] == 4
+    assert (3, 1) not in cluster.cells and len(cluster.cells) == 9
+
+
+def test_a_hole_whose_matings_are_poor_keeps_the_hanging_piece_where_it_is():
+    moved, cluster = _hanging_centre(hole_cost=2.5)     # each plausible (under 3), their mean not (over 1.5)
+    assert moved == 0 and cluster.where[4] == (3, 1, 0)

@@ -27,8 +27,9 @@ from ..config import check_numbers
 
 
 def _looser_corners() -> CornerConfig:
-    # The matching judges each choice, so the rectangle tests may be looser than vision's own (trapezoid cuts).
-    return replace(CornerConfig(), max_candidates=20, max_angle_error=35.0, max_aspect=2.5)
+    # The matching judges each choice, so the rectangle tests may be looser than vision's own (trapezoid cuts),
+    # and blunter turns are candidates too: a corner cut on a slant turns 150-160 degrees over the arm (feather-300).
+    return replace(CornerConfig(), max_candidates=30, max_angle_error=35.0, max_aspect=2.5, max_turn_angle=165.0)
 
 
 @dataclass(frozen=True)

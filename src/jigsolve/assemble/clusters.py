@@ -192,7 +192,7 @@ def _edges(cost: PairCost, cand: Candidates, bound: float) -> list[tuple[float, 
 
 
 def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: ClusterConfig = ClusterConfig(),
-                  strip: bool = False) -> list[Cluster]:
+                  strip: bool = False, reseat: bool = False) -> list[Cluster]:
     """Clusters of placed pieces grown from the surest matings, without a frame.
 
     Parameters
@@ -207,6 +207,10 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
     strip : bool
         The pieces make a strip (one row): no loop can confirm a mating, so after the loops every mutual
         best pair that is plausible joins too.
+    reseat : bool
+        Then move each piece that hangs by one mating into a hole of its cluster where it closes loops
+        (:func:`reseat_leaves`), and close loops again: on a block cut from a larger puzzle a piece whose true
+        mate is missing finds a wrong one as sure as a true mating (sartore-64-masks).
 
     Returns
     -------
@@ -227,6 +231,8 @@ def grow_clusters(pieces: list[int], cost: PairCost, cand: Candidates, cfg: Clus
         _join(owner, a, b, cost, bound, flats, 1)
     rest = sorted(set(edges) - set(tree), key=lambda e: (e[1], e[2], e[3]))
     _close_loops(owner, rest, cost, bound, flats, cfg.loop_min)
+    if reseat and reseat_leaves(owner, edges, cost, bound, flats, sure):
+        _close_loops(owner, rest, cost, bound, flats, cfg.loop_min)
     for _, _, a, b in (e for e in edges if strip and e[0] < cfg.max_ratio):
         _join(owner, a, b, cost, bound, flats, 1)
     found = {id(c): c for c in owner.values()}
@@ -259,6 +265,71 @@ def _join(owner: dict, a: tuple, b: tuple, cost: PairCost, bound: float, flats: 
         owner[pid] = A
     A.border = border
     return True
+
+
+def _leaves(cluster: Cluster) -> list[int]:
+    """The pieces of a cluster of three or more that have exactly one placed neighbour."""
+    if len(cluster.where) < 3:
+        return []
+    return sorted(p for p, (r, c, _) in cluster.where.items()
+                  if sum((r + dr, c + dc) in cluster.cells for dr, dc in STEP.values()) == 1)
+
+
+def _without(cluster: Cluster, pid: int, flats: dict) -> Cluster:
+    """The cluster less one piece (its border summary made again)."""
+    where = {p: w for p, w in cluster.where.items() if p != pid}
+    border = _border([(p, r, c, o) for p, (r, c, o) in where.items()], flats)
+    return Cluster(where, {(r, c): p for p, (r, c, _) in where.items()}, border)
+
+
+def _local_cost(cluster: Cluster, pid: int, r: int, c: int, o: int, cost: PairCost) -> float:
+    """The summed mating cost of piece ``pid`` placed at (r, c) with orientation o against its neighbours."""
+    total = 0.0
+    for d, (dr, dc) in STEP.items():
+        n = cluster.cells.get((r + dr, c + dc))
+        if n is not None:
+            total += cost((pid, facing(o, d)), (n, facing(cluster.where[n][2], OPPOSITE[d])))
+    return total
+
+
+def _hole_for(rest: Cluster, pid: int, edges: list, cost: PairCost, bound: float, flats: dict, mean_bound: float):
+    """The best place in ``rest`` for piece ``pid`` that closes loops: (placed, border) where it makes three
+    adjacencies or more, each under ``bound``, their mean under ``mean_bound``; None when there is none."""
+    alone = Cluster({pid: (0, 0, 0)}, {(0, 0): pid}, _border([(pid, 0, 0, 0)], flats))
+    best = None
+    for _, _, a, b in edges:
+        if (a[0] == pid) == (b[0] == pid) or (b if a[0] == pid else a)[0] not in rest.where:
+            continue
+        mine, theirs = (a, b) if a[0] == pid else (b, a)
+        got = _try_join(rest, alone, theirs, mine, cost, bound, flats)
+        if got is None or got[1] < 3 or got[2]:
+            continue
+        (_, r, c, o), = got[0]
+        mean = _local_cost(rest, pid, r, c, o, cost) / got[1]
+        if mean <= mean_bound and (best is None or (-got[1], mean) < best[0]):
+            best = ((-got[1], mean), got)
+    return None if best is None else (best[1][0], best[1][3])
+
+
+def reseat_leaves(owner: dict, edges: list, cost: PairCost, bound: float, flats: dict, mean_bound: float) -> int:
+    """Move each piece that hangs by one mating to a hole of its cluster where it makes three adjacencies or
+    more, each plausible (under ``bound``) and costing ``mean_bound`` on average: loops confirm the hole,
+    nothing confirms the one mating.  Returns how many pieces moved."""
+    moved = 0
+    for cluster in {id(c): c for c in owner.values()}.values():
+        for pid in _leaves(cluster):
+            if pid not in _leaves(cluster):
+                continue   # an earlier move gave it a second neighbour
+            rest = _without(cluster, pid, flats)
+            if rest.border is None or (hole := _hole_for(rest, pid, edges, cost, bound, flats, mean_bound)) is None:
+                continue
+            (_, r, c, o), = hole[0]
+            del cluster.cells[cluster.where[pid][:2]]
+            cluster.where[pid] = (r, c, o)
+            cluster.cells[(r, c)] = pid
+            cluster.border = hole[1]
+            moved += 1
+    return moved
 
 
 def cluster_cells(cluster: Cluster, turn: int = 0) -> dict[tuple[int, int], tuple[int, int]]:

@@ -627,7 +627,7 @@ def frame_free_stage(st: AssemblyState, why: str) -> Assembly:
     its grid from (0, 0); pieces that no mating joined are unplaced.  ``why``: the message's reason."""
     t0 = time.perf_counter()
     strip = all(_strip_piece(f) for f in st.flats.values())
-    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters, strip=strip)
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters, strip=strip, reseat=True)
     st.timings["clusters"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     pitch = grid_pitch(st.pieces)
