@@ -389,6 +389,29 @@ def test_a_grid_far_from_the_piece_count_says_to_give_it(tmp_path):
     assert not asm.complete
 
 
+@pytest.mark.parametrize("n, frame, grid", [(513, 81, (19, 27)), (300, 62, (15, 20)), (300, 66, (15, 20)),
+                                             (104, 34, (8, 13)), (48, 20, None), (513, 90, None), (97, 40, None)])
+def test_the_grid_of_the_piece_count_whose_frame_fits_the_frame_pieces_found(n, frame, grid):
+    """animals-513: 81 frame pieces and 513 in all; 19 x 27 needs 88 frame pieces (7 taken for interior ones),
+    9 x 57 and 3 x 171 are far longer.  More frame pieces than a grid's frame, or a prime count: none."""
+    from jigsolve.assemble.solve import grid_from_count
+
+    assert grid_from_count(n, frame) == grid
+
+
+def test_corners_far_from_the_count_give_way_to_the_counts_grid():
+    """The frame's corners make 2 x 3 for 20 pieces whose 13 frame pieces fit 4 x 5 (one short): the grid
+    becomes 4 x 5 with frame and interior filled together, and the message says why."""
+    from types import SimpleNamespace
+
+    from jigsolve.assemble.solve import AssemblyState, _grid_near_count
+
+    st = AssemblyState([], AssemblyConfig(), (), None, frame_ids=list(range(13)))
+    _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)
+    assert (st.rows, st.cols) == (4, 5)
+    assert "corners make a 2 x 3 grid, 6 cells for 20 pieces; 4 x 5 = 20" in st.messages[0]
+
+
 def test_the_stages_one_at_a_time(small_synth, tmp_path):
     """assemble() is its stages in order: each can be run and checked alone on the state it hands on."""
     from jigsolve.assemble.solve import (AssemblyState, elimination_stage, fill_stage, finish_stage, frame_stage,

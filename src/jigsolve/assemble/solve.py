@@ -200,6 +200,45 @@ def _grid_from_longer_runs(runs: tuple[int, ...], n_pieces: int) -> tuple[int, i
     return min(a, b), max(a, b)
 
 
+def grid_from_count(n_pieces: int, n_frame: int, max_aspect: float = 3.0,
+                    max_short: float = 0.15) -> tuple[int, int] | None:
+    """The grid (rows <= cols) of exactly ``n_pieces`` cells, at most ``max_aspect`` long, whose frame needs
+    the fewest pieces more than the ``n_frame`` found, when it is short of them by at most ``max_short`` of
+    its own (vision took a few frame pieces for interior ones); None when there is none.
+
+    Parameters
+    ----------
+    n_pieces, n_frame : int
+        Pieces found in all, and frame (corner and edge) pieces among them.
+    max_aspect : float
+        Longest grid accepted, columns over rows.
+    max_short : float
+        Frame pieces that may be missing, as a share of the grid's frame.
+
+    Returns
+    -------
+    (rows, cols) or None
+    """
+    grids = [(r, n_pieces // r) for r in range(2, int(np.sqrt(n_pieces)) + 1)
+             if n_pieces % r == 0 and n_pieces // r <= max_aspect * r]
+    fits = [(2 * (r + c) - 4 - n_frame, r, c) for r, c in grids if 0 <= 2 * (r + c) - 4 - n_frame
+            <= max_short * (2 * (r + c) - 4)]
+    return min(fits)[1:] if fits else None
+
+
+def _grid_near_count(st: "AssemblyState", first: Frame, n: int) -> None:
+    """The grid from the piece count when the frame's corners make one far from it (a corner piece that is
+    no corner, frame pieces taken for interior ones: animals-513): frame and interior are filled together."""
+    guess = grid_from_count(n, len(st.frame_ids))
+    if guess is None:
+        return
+    st.rows, st.cols = guess
+    st.messages.append(f"the frame's corners make a {first.rows} x {first.cols} grid, {first.rows * first.cols} "
+                       f"cells for {n} pieces; {st.rows} x {st.cols} = {n} is the grid of the pieces' count "
+                       f"whose frame fits the {len(st.frame_ids)} frame pieces found: frame and interior are "
+                       "filled together in it")
+
+
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
                  unplaced: list[dict], messages: list[str], first: Frame | None = None) -> Frame:
     """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit.
@@ -308,6 +347,8 @@ def grid_stage(st: AssemblyState) -> None:
             st.messages.append(f"{len(st.frame_ids)} frame pieces fit no grid of {n} pieces, but the frame's "
                                f"longer runs make {st.rows} x {st.cols} = {n}: frame pieces were taken for "
                                "interior ones, so frame and interior are filled together")
+        elif st.first is not None and not 0.8 <= st.first.rows * st.first.cols / n <= 1.25:
+            _grid_near_count(st, st.first, n)
     R, C = st.rows, st.cols
     st.gaps = bool(R and C and (len(st.corners) < 4 or len(st.frame_ids) < 2 * (R + C) - 4))
     # With pieces missing the mutual-best fraction is low without the shapes being alike: "auto" leaves the
