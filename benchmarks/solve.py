@@ -55,10 +55,11 @@ REAL = {
     "blue-9-300dpi": ([], None, 9), "blue-9-600dpi": ([], None, 9), "blue-9-blackbg": ([], None, 9),
     "angrybirds-back-crops": (["--back"], None, 10),
 }
-# the sets solved right before issue 19's work, whose verdicts and cells must not change
+# the sets solved (or partly, where pieces are missing), whose verdicts and cells must not change
 SOLVED = ("toystory-48", "starwars-48", "starwars-48-green", "bluesclues-24/puzzle1_1.jpg",
           "bluesclues-24/puzzle1_2.jpg", "horses-numbered-104", "tart-324", "toystory-back-48", "angrybirds-24",
-          "pokemon-pink", "feather-300")
+          "pokemon-pink", "feather-300", "sartore-64-masks", "blue-9-300dpi", "blue-9-600dpi", "blue-9-blackbg",
+          "angrybirds-back-crops")
 
 
 def expected_kinds(grid: tuple[int, int] | None) -> dict | None:

@@ -63,7 +63,8 @@ def _farthest_corner(choice) -> float:
 def _choices(crop, corners):
     from jigsolve.vision.pipeline import VisionConfig
 
-    piece = min(extract_pieces([crop]).solution.pieces, key=lambda p: np.hypot(p.centroid[0] - 262, p.centroid[1] - 300))
+    pieces = extract_pieces([crop]).solution.pieces
+    piece = min(pieces, key=lambda p: np.hypot(p.centroid[0] - 262, p.centroid[1] - 300))
     return piece, other_breakpoints(piece, VisionConfig(corners=corners), top=BreakpointRepairConfig().alternatives)
 
 

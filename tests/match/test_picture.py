@@ -130,6 +130,29 @@ def test_evident_matings_count_clear_mutual_bests_only():
     assert evident_matings([], 0.6) == 0
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_the_best_two_of_row_blocks_are_those_of_the_whole_score(seed):
+    """Read block by block (blocks of one row too), each row's and column's best and second best, and where
+    the best lies, are those of the stacked score: ties (a coarse score) go to the first, as argmin's do."""
+    from jigsolve.match.picture import best_two, evident_matings, mutual_fraction
+
+    rng = np.random.default_rng(seed)
+    d = rng.integers(0, 6, (23, 17)).astype(float)           # many ties
+    d[rng.random(d.shape) < 0.3] = np.inf                     # pairs that cannot mate
+    cuts = np.sort(rng.choice(np.arange(1, 23), 5, replace=False))
+    blocks = np.split(d, cuts) + [d[:0]]
+    b = best_two(iter(blocks))
+    np.testing.assert_array_equal(b.row_best, np.argmin(d, axis=1))
+    np.testing.assert_array_equal(b.col_best, np.argmin(d, axis=0))
+    np.testing.assert_array_equal(b.row_two, np.partition(d, 1, axis=1)[:, :2])
+    np.testing.assert_array_equal(b.col_two, np.partition(d, 1, axis=0)[:2])
+    assert b.shape == d.shape
+    row, col = np.argmin(d, axis=1), np.argmin(d, axis=0)
+    mutual = (col[row] == np.arange(len(d))) & np.isfinite(d.min(axis=1))
+    assert mutual_fraction(iter(blocks)) == mutual_fraction([d]) == mutual.sum() / 17
+    assert evident_matings(iter(blocks), 0.6) == evident_matings([d], 0.6)
+
+
 def test_a_template_cut_puzzle_is_solved_by_the_picture_alone(tmp_path):
     """Every piece of one shape: the shapes cannot tell mates apart, the colours do, and say so themselves."""
     from jigsolve.assemble import AssemblyConfig, assemble

@@ -330,7 +330,7 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     colour, info["gradient"] = _picture_scores(pieces, table, shape_cand, colours, results, pc)
     if colour is None:
         return without(reason="no spread in the colours to weigh the cue by", **info)
-    evident = evident_matings([np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _, _) in zip(colour, results)],
+    evident = evident_matings((np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _, _) in zip(colour, results)),
                               pc.confident_ratio)
     sides = min(len(shape_cand.tab_ids), len(shape_cand.blank_ids))
     info["evident_matings"] = evident
@@ -359,8 +359,8 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
 def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig, info: dict) -> bool:
     """Whether the colours at weight ``w`` give ``pc.added_mutual`` more of the sides a mutual best mate than
     the shapes alone (both fractions kept in ``info``)."""
-    alone = mutual_fraction([sc for _, sc, _, _ in results])
-    added = mutual_fraction([sc + w * c for c, (_, sc, _, _) in zip(colour, results)])
+    alone = mutual_fraction(sc for _, sc, _, _ in results)
+    added = mutual_fraction(sc + w * c for c, (_, sc, _, _) in zip(colour, results))
     info["mutual_shapes_alone"], info["mutual_with_colour"] = round(alone, 4), round(added, 4)
     return added >= alone + pc.added_mutual
 
@@ -368,7 +368,7 @@ def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureC
 def _weight_step(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig) -> tuple[float, dict]:
     """The step of ``pc.weight_steps`` the picture's weight ``w`` is multiplied by: the first, unless another
     gives the combined scores ``pc.step_gain`` more mutual best matings; also each step's fraction."""
-    frac = {s: mutual_fraction([sc + s * w * c for c, (_, sc, _, _) in zip(colour, results)])
+    frac = {s: mutual_fraction(sc + s * w * c for c, (_, sc, _, _) in zip(colour, results))
             for s in pc.weight_steps}
     first = pc.weight_steps[0]
     best = max(frac, key=lambda s: (frac[s], -s))

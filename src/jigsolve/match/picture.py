@@ -24,6 +24,7 @@ each in units of its median over the compatible pairs.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -208,37 +209,81 @@ def _predicted_step(sides: SeamGradients, others: SeamGradients) -> np.ndarray:
     return (quad + sides.pyy[:, None]) / x.shape[1]
 
 
-def evident_matings(chunks: list[np.ndarray], ratio: float) -> int:
+@dataclass(frozen=True, eq=False)
+class BestTwo:
+    """Each row's and each column's two smallest entries of a score given in row blocks, and where the
+    smallest lies: what the mutual-best tests read, without the whole score in memory at once."""
+
+    row_best: np.ndarray     # (rows,) each row's best column (the first of equals)
+    row_two: np.ndarray      # (rows, 2) each row's smallest and second smallest
+    col_best: np.ndarray     # (cols,) each column's best row (the first of equals)
+    col_two: np.ndarray      # (2, cols) each column's smallest and second smallest
+    shape: tuple[int, int]
+
+
+def best_two(chunks: Iterable[np.ndarray]) -> BestTwo:
+    """The :class:`BestTwo` of a score given as row blocks (tabs by all blanks), one block at a time.
+
+    Parameters
+    ----------
+    chunks : iterable of ndarray (m_i, n)
+        Consecutive row blocks of one (sum m_i, n) score; inf where a pair cannot mate.
+
+    Returns
+    -------
+    BestTwo
+        As ``argmin`` and ``partition`` over the stacked score give them (ties: the first row or column).
+    """
+    rows, twos, col_best, col_two, n_rows, n_cols = [], [], None, None, 0, 0
+    for d in chunks:
+        n_cols = d.shape[1]
+        if not d.size:
+            n_rows += len(d)
+            continue
+        rows.append(np.argmin(d, axis=1))
+        twos.append(np.partition(d, 1, axis=1)[:, :2] if n_cols > 1 else np.c_[d, np.full(len(d), np.inf)])
+        best, two = np.argmin(d, axis=0) + n_rows, (np.partition(d, 1, axis=0)[:2] if len(d) > 1
+                                                   else np.r_[d, np.full((1, n_cols), np.inf)])
+        if col_best is None:
+            col_best, col_two = best, two
+        else:   # a block's best beats the rows before only when strictly smaller: the first of equals stays
+            new = two[0] < col_two[0]
+            second = np.where(new, np.minimum(col_two[0], two[1]), np.minimum(two[0], col_two[1]))
+            col_best, col_two = np.where(new, best, col_best), np.vstack([np.minimum(col_two[0], two[0]), second])
+        n_rows += len(d)
+    empty = np.zeros(0, int)
+    return BestTwo(np.concatenate(rows) if rows else empty, np.vstack(twos) if twos else np.zeros((0, 2)),
+                   col_best if col_best is not None else empty,
+                   col_two if col_two is not None else np.zeros((2, 0)), (n_rows, n_cols))
+
+
+def _mutual(b: BestTwo) -> np.ndarray:
+    """Whether each row's best column has that row as its best."""
+    return b.col_best[b.row_best] == np.arange(len(b.row_best))
+
+
+def evident_matings(chunks: Iterable[np.ndarray], ratio: float) -> int:
     """How many tabs have a mutual best blank in the picture score alone, under ``ratio`` times the
     second best of both: the colours' own confidence, shape aside.
 
-    ``chunks``: the score's row blocks (tabs by all blanks), inf where a pair cannot mate.
+    ``chunks``: the score's row blocks (tabs by all blanks), inf where a pair cannot mate; read one at a time.
     """
-    d = np.vstack(chunks) if chunks else np.zeros((0, 0))
-    if d.shape[0] < 2 or d.shape[1] < 2:
+    b = best_two(chunks)
+    if min(b.shape) < 2 or len(b.row_best) < b.shape[0]:
         return 0
-    row, mutual = _mutual_best(d)
-    r2 = np.partition(d, 1, axis=1)[:, :2]
-    c2 = np.partition(d, 1, axis=0)[:2]
-    mutual &= np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
+    row, r2, c2 = b.row_best, b.row_two, b.col_two
+    mutual = _mutual(b) & np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
     sure = (r2[:, 0] < ratio * r2[:, 1]) & (c2[0, row] < ratio * c2[1, row])
     return int((mutual & sure).sum())
 
 
-def _mutual_best(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each row's best column and whether that column's best row is the row itself."""
-    row, col = np.argmin(d, axis=1), np.argmin(d, axis=0)
-    return row, col[row] == np.arange(len(d))
-
-
-def mutual_fraction(chunks: list[np.ndarray]) -> float:
+def mutual_fraction(chunks: Iterable[np.ndarray]) -> float:
     """The fraction of tabs (rows) whose best blank has them as its best, over the smaller side count;
-    ``chunks`` are row blocks of one score, inf where a pair cannot mate."""
-    d = np.vstack(chunks) if chunks else np.zeros((0, 0))
-    if d.size == 0:
+    ``chunks`` are row blocks of one score, inf where a pair cannot mate, read one at a time."""
+    b = best_two(chunks)
+    if not min(b.shape) or len(b.row_best) < b.shape[0]:
         return 0.0
-    row, mutual = _mutual_best(d)
-    return float((mutual & np.isfinite(d[np.arange(len(d)), row])).sum() / min(d.shape))
+    return float((_mutual(b) & np.isfinite(b.row_two[:, 0])).sum() / min(b.shape))
 
 
 def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:
