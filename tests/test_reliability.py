@@ -433,3 +433,29 @@ def test_a_dask_address_where_nothing_listens_is_one_line(capsys, solved, tmp_pa
                         "--dask", "tcp://127.0.0.1:9")
     assert code == 2 and "no dask scheduler answered at 'tcp://127.0.0.1:9'" in _one_line(err)
     assert time.perf_counter() - t0 < 30 and not (tmp_path / "m").exists()
+
+
+def test_images_decoded_in_threads_leave_the_standard_error_where_it_was(monkeypatch):
+    """Decoding hides what OpenCV and libpng print by pointing descriptor 2 at /dev/null for the while; the
+    outputs decode the scans in threads.  Each thread saving and restoring it alone left it on /dev/null
+    whenever two overlapped, and the solve's warnings after it were lost (about one run in three)."""
+    import threading
+    import time
+
+    from jigsolve.vision import image
+
+    monkeypatch.setattr(sys, "stderr", sys.__stderr__)     # the process's descriptor 2, as the command has it
+    before = os.fstat(2)
+
+    def decode_many():
+        for _ in range(50):
+            with image._quiet_stderr():
+                time.sleep(0.0005)                          # overlap with the other threads
+
+    threads = [threading.Thread(target=decode_many) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    after = os.fstat(2)
+    assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)

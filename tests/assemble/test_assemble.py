@@ -401,15 +401,20 @@ def test_the_grid_of_the_piece_count_whose_frame_fits_the_frame_pieces_found(n, 
 
 def test_corners_far_from_the_count_give_way_to_the_counts_grid():
     """The frame's corners make 2 x 3 for 20 pieces whose 13 frame pieces fit 4 x 5 (one short): the grid
-    becomes 4 x 5 with frame and interior filled together, and the message says why."""
+    becomes 4 x 5 with frame and interior filled together (every frame piece), and the message says why."""
     from types import SimpleNamespace
 
     from jigsolve.assemble.solve import AssemblyState, _grid_near_count
 
-    st = AssemblyState([], AssemblyConfig(), (), None, frame_ids=list(range(13)))
-    _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)
-    assert (st.rows, st.cols) == (4, 5)
+    flats = {p: [0] if p < 13 else [] for p in range(20)}     # 13 frame pieces, one set aside by the cycle
+    st = AssemblyState([], AssemblyConfig(), (), None, frame_ids=list(range(12)), flats=flats,
+                       cost=SimpleNamespace(mutual_fraction=1.0), unplaced=[{"piece": 12, "reason": "set aside"}])
+    assert _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)
+    assert (st.rows, st.cols) == (4, 5) and st.gaps and st.frame is None
+    assert st.frame_ids == list(range(13)) and st.unplaced == []      # the set-aside piece is back
     assert "corners make a 2 x 3 grid, 6 cells for 20 pieces; 4 x 5 = 20" in st.messages[0]
+    st = AssemblyState([], AssemblyConfig(), (), None, flats={p: [0] if p < 8 else [] for p in range(20)})
+    assert not _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)    # 8 of 14: too short
 
 
 def test_the_stages_one_at_a_time(small_synth, tmp_path):

@@ -226,17 +226,23 @@ def grid_from_count(n_pieces: int, n_frame: int, max_aspect: float = 3.0,
     return min(fits)[1:] if fits else None
 
 
-def _grid_near_count(st: "AssemblyState", first: Frame, n: int) -> None:
+def _grid_near_count(st: "AssemblyState", frame: Frame, n: int) -> bool:
     """The grid from the piece count when the frame's corners make one far from it (a corner piece that is
-    no corner, frame pieces taken for interior ones: animals-513): frame and interior are filled together."""
-    guess = grid_from_count(n, len(st.frame_ids))
+    no corner, frame pieces taken for interior ones: animals-513), frame and interior then filled together
+    with every frame piece, those the frame cycle set aside too; False when no grid of the count fits."""
+    frame_ids = [p for p, f in st.flats.items() if f]
+    guess = grid_from_count(n, len(frame_ids))
     if guess is None:
-        return
+        return False
     st.rows, st.cols = guess
-    st.messages.append(f"the frame's corners make a {first.rows} x {first.cols} grid, {first.rows * first.cols} "
+    st.frame_ids, st.frame = frame_ids, None
+    st.unplaced = [u for u in st.unplaced if u["piece"] not in set(frame_ids)]
+    st.messages.append(f"the frame's corners make a {frame.rows} x {frame.cols} grid, {frame.rows * frame.cols} "
                        f"cells for {n} pieces; {st.rows} x {st.cols} = {n} is the grid of the pieces' count "
-                       f"whose frame fits the {len(st.frame_ids)} frame pieces found: frame and interior are "
+                       f"whose frame fits the {len(frame_ids)} frame pieces found: frame and interior are "
                        "filled together in it")
+    _set_gaps(st, gaps=True)
+    return True
 
 
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
@@ -347,10 +353,14 @@ def grid_stage(st: AssemblyState) -> None:
             st.messages.append(f"{len(st.frame_ids)} frame pieces fit no grid of {n} pieces, but the frame's "
                                f"longer runs make {st.rows} x {st.cols} = {n}: frame pieces were taken for "
                                "interior ones, so frame and interior are filled together")
-        elif st.first is not None and not 0.8 <= st.first.rows * st.first.cols / n <= 1.25:
-            _grid_near_count(st, st.first, n)
-    R, C = st.rows, st.cols
-    st.gaps = bool(R and C and (len(st.corners) < 4 or len(st.frame_ids) < 2 * (R + C) - 4))
+    _set_gaps(st)
+
+
+def _set_gaps(st: AssemblyState, gaps: bool = False) -> None:
+    """Whether the grid's frame lacks pieces or ``gaps`` (frame and interior then filled together), and the loop
+    closure."""
+    cfg, R, C = st.cfg, st.rows, st.cols
+    st.gaps = gaps or bool(R and C and (len(st.corners) < 4 or len(st.frame_ids) < 2 * (R + C) - 4))
     # With pieces missing the mutual-best fraction is low without the shapes being alike: "auto" leaves the
     # loops off there, where they lost present pieces (docs/benchmarks.md).
     mutual = st.cost.mutual_fraction
@@ -374,7 +384,7 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
                        tuple(st.rejected), {**(st.stats or {}), "assembly": {"timings": st.timings}})
         return Assembly(sol, None, False, st.messages, st.timings)
     st.rows, st.cols = R, C = st.frame.rows, st.frame.cols
-    if not (cfg.rows and cfg.cols) and not 0.8 <= R * C / n <= 1.25:
+    if not (cfg.rows and cfg.cols) and not 0.8 <= R * C / n <= 1.25 and not _grid_near_count(st, st.frame, n):
         # The runs between the corners set the grid; far from the piece count, some corner is no corner
         # (animals-513: a 13 x 13 grid for 513 pieces).
         st.messages.append(f"the frame's corners make a {R} x {C} grid, {R * C} cells for {n} pieces: "

@@ -14,6 +14,7 @@ import hashlib
 import io
 import os
 import sys
+import threading
 import warnings
 from pathlib import Path
 
@@ -52,24 +53,49 @@ def header_size(data: bytes) -> tuple[int, int] | None:
         Image.MAX_IMAGE_PIXELS = limit
 
 
-@contextlib.contextmanager
-def _quiet_stderr():
-    """Send what C libraries write to the standard error to /dev/null for the duration: the caller reports."""
-    try:
-        fd = sys.stderr.fileno()
-        saved = os.dup(fd)
-    except (AttributeError, OSError, ValueError):   # no real descriptor (captured): nothing to hide
-        yield
-        return
-    try:
-        sys.stderr.flush()
+class _QuietStderr:
+    """Send what C libraries write to the standard error to /dev/null while any thread is inside: the caller
+    reports.  The descriptor is the process's, so threads share one redirection (the first in saves it, the
+    last out restores it); each saving and restoring its own would leave it on /dev/null when they overlap."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._inside = 0
+        self._saved: int | None = None
+
+    @contextlib.contextmanager
+    def __call__(self):
+        with self._lock:
+            if self._inside == 0:
+                self._saved = self._redirect()
+            self._inside += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._inside -= 1
+                if self._inside == 0 and self._saved is not None:
+                    os.dup2(self._saved, 2)
+                    os.close(self._saved)
+                    self._saved = None
+
+    @staticmethod
+    def _redirect() -> int | None:
+        """Point descriptor 2 at /dev/null; its old target's duplicate, or None when there is no real one."""
+        try:
+            if sys.stderr.fileno() != 2:
+                return None
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (AttributeError, OSError, ValueError):   # no real descriptor (captured): nothing to hide
+            return None
         devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, fd)
+        os.dup2(devnull, 2)
         os.close(devnull)
-        yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(saved)
+        return saved
+
+
+_quiet_stderr = _QuietStderr()
 
 
 def _pillow_decode(data: bytes) -> np.ndarray | None:
