@@ -438,6 +438,28 @@ def test_the_stages_one_at_a_time(small_synth, tmp_path):
     assert asm.complete and score(asm.solution, small_synth.truth, truth_dir=tmp_path).perfect
 
 
+def test_a_frame_piece_the_grid_left_out_is_listed_not_lost(small_synth, tmp_path):
+    """With frame and interior filled together the beam may leave a frame piece out (animals-513's corner
+    piece 116, once no corner cell was free): it is unplaced with its reason, never silently dropped."""
+    from jigsolve.assemble.solve import AssemblyState, elimination_stage, fill_stage, frame_stage, grid_stage
+    from jigsolve.assemble.solve import match_stage
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    st = AssemblyState(pieces, AssemblyConfig(), (), None)
+    match_stage(st, 1, None)
+    grid_stage(st)
+    frame_stage(st)
+    fill_stage(st, None)
+    corner = next(cell for cell in ((0, 0), (0, st.cols - 1)) if cell in st.cells)
+    pid, _ = st.cells.pop(corner)
+    st.cells[corner] = st.cells.pop((1, 1))       # its cell taken by an interior piece: nowhere for it to go
+    elimination_stage(st)
+    assert [u["piece"] for u in st.unplaced if u["reason"].startswith("frame piece left out")] == [pid]
+    placed = {p for p, _ in st.cells.values()}
+    assert placed | {u["piece"] for u in st.unplaced} == {p.id for p in pieces}
+
+
 @pytest.mark.parametrize("make", [lambda: BeamConfig(kbest=0), lambda: BeamConfig(loop_weight=float("nan")),
                                   lambda: MatchConfig(top_k=0), lambda: AssemblyConfig(loop_closure="maybe")])
 def test_configs_check_their_own_values(make):

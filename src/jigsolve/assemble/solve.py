@@ -590,6 +590,11 @@ def elimination_stage(st: AssemblyState) -> None:
     for pid in st.interior:
         if pid not in placed_ids:
             st.unplaced.append({"piece": pid, "reason": "interior piece left over: no free cell"})
+    listed = {u["piece"] for u in st.unplaced}
+    for pid in st.frame_ids:   # with frame and interior filled together, the beam may leave one out
+        if pid not in placed_ids and pid not in listed:
+            st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid: no free frame cell "
+                                "it fits"})
 
 
 def dear_matings(cells: dict, cost: PairCost, doubt: float) -> list[dict]:
