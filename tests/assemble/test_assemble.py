@@ -413,6 +413,7 @@ def test_corners_far_from_the_count_give_way_to_the_counts_grid():
     assert (st.rows, st.cols) == (4, 5) and st.gaps and st.frame is None
     assert st.frame_ids == list(range(13)) and st.unplaced == []      # the set-aside piece is back
     assert "corners make a 2 x 3 grid, 6 cells for 20 pieces; 4 x 5 = 20" in st.messages[0]
+    assert st.messages[0].endswith("pieces 12 set aside from the frame included")
     st = AssemblyState([], AssemblyConfig(), (), None, flats={p: [0] if p < 8 else [] for p in range(20)})
     assert not _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)    # 8 of 14: too short
 

@@ -235,12 +235,14 @@ def _grid_near_count(st: "AssemblyState", frame: Frame, n: int) -> bool:
     if guess is None:
         return False
     st.rows, st.cols = guess
+    back = [u["piece"] for u in st.unplaced if u["piece"] in set(frame_ids)]
     st.frame_ids, st.frame = frame_ids, None
     st.unplaced = [u for u in st.unplaced if u["piece"] not in set(frame_ids)]
     st.messages.append(f"the frame's corners make a {frame.rows} x {frame.cols} grid, {frame.rows * frame.cols} "
                        f"cells for {n} pieces; {st.rows} x {st.cols} = {n} is the grid of the pieces' count "
                        f"whose frame fits the {len(frame_ids)} frame pieces found: frame and interior are "
-                       "filled together in it")
+                       "filled together in it" + (f", pieces {', '.join(map(str, back))} set aside from the frame "
+                                                  "included" if back else ""))
     _set_gaps(st, gaps=True)
     return True
 
