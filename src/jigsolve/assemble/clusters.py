@@ -8,7 +8,8 @@ adjacency the join makes a plausible mating, flat (frame) sides only on one bord
 nothing beyond it.
 Then every other mating joins clusters only where it closes a loop: two or more adjacencies made at once,
 every one plausible (a 2 x 2 block closes), but for one in four along a long seam.  The clusters are grown
-small into large, so a piece is moved O(log n) times.
+small into large, so a piece is moved O(log n) times.  Without a frame, a piece that then hangs by one mating
+moves into a hole of its cluster where it closes loops, and the loops are closed again (:func:`reseat_leaves`).
 """
 
 from __future__ import annotations
