@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from ..config import check_numbers
 from ..match import Candidates
+from .interior import neighbour_cost
 from .sides import BIG, OPPOSITE, STEP, PairCost, facing
 
 __all__ = ["ClusterConfig", "Cluster", "grow_clusters", "cluster_cells"]
@@ -283,30 +284,27 @@ def _without(cluster: Cluster, pid: int, flats: dict) -> Cluster:
     return Cluster(where, {(r, c): p for p, (r, c, _) in where.items()}, border)
 
 
-def _local_cost(cluster: Cluster, pid: int, r: int, c: int, o: int, cost: PairCost) -> float:
-    """The summed mating cost of piece ``pid`` placed at (r, c) with orientation o against its neighbours."""
-    total = 0.0
-    for d, (dr, dc) in STEP.items():
-        n = cluster.cells.get((r + dr, c + dc))
-        if n is not None:
-            total += cost((pid, facing(o, d)), (n, facing(cluster.where[n][2], OPPOSITE[d])))
-    return total
+def _placed(cluster: Cluster, cell: tuple[int, int]) -> tuple[int, int] | None:
+    """(piece, orientation) in a cluster's cell, or None: the grid lookup :func:`.interior.neighbour_cost` reads."""
+    pid = cluster.cells.get(cell)
+    return None if pid is None else (pid, cluster.where[pid][2])
 
 
 def _hole_for(rest: Cluster, pid: int, edges: list, cost: PairCost, bound: float, flats: dict, mean_bound: float):
     """The best place in ``rest`` for piece ``pid`` that closes loops: (placed, border) where it makes three
-    adjacencies or more, each under ``bound``, their mean under ``mean_bound``; None when there is none."""
+    adjacencies or more, each under ``bound``, their mean under ``mean_bound``; None when there is none.
+    ``edges``: the candidate matings of ``pid``'s sides."""
     alone = Cluster({pid: (0, 0, 0)}, {(0, 0): pid}, _border([(pid, 0, 0, 0)], flats))
     best = None
     for _, _, a, b in edges:
-        if (a[0] == pid) == (b[0] == pid) or (b if a[0] == pid else a)[0] not in rest.where:
+        if (b if a[0] == pid else a)[0] not in rest.where:
             continue
         mine, theirs = (a, b) if a[0] == pid else (b, a)
         got = _try_join(rest, alone, theirs, mine, cost, bound, flats)
         if got is None or got[1] < 3 or got[2]:
             continue
         (_, r, c, o), = got[0]
-        mean = _local_cost(rest, pid, r, c, o, cost) / got[1]
+        mean = neighbour_cost(lambda cell: _placed(rest, cell), cost, (r, c), pid, o) / got[1]
         if mean <= mean_bound and (best is None or (-got[1], mean) < best[0]):
             best = ((-got[1], mean), got)
     return None if best is None else (best[1][0], best[1][3])
@@ -316,13 +314,20 @@ def reseat_leaves(owner: dict, edges: list, cost: PairCost, bound: float, flats:
     """Move each piece that hangs by one mating to a hole of its cluster where it makes three adjacencies or
     more, each plausible (under ``bound``) and costing ``mean_bound`` on average: loops confirm the hole,
     nothing confirms the one mating.  Returns how many pieces moved."""
+    by_piece: dict[int, list] = {}
+    for e in edges:
+        if e[2][0] != e[3][0]:
+            by_piece.setdefault(e[2][0], []).append(e)
+            by_piece.setdefault(e[3][0], []).append(e)
     moved = 0
     for cluster in {id(c): c for c in owner.values()}.values():
         for pid in _leaves(cluster):
             if pid not in _leaves(cluster):
                 continue   # an earlier move gave it a second neighbour
             rest = _without(cluster, pid, flats)
-            if rest.border is None or (hole := _hole_for(rest, pid, edges, cost, bound, flats, mean_bound)) is None:
+            hole = None if rest.border is None else _hole_for(rest, pid, by_piece.get(pid, []), cost, bound, flats,
+                                                              mean_bound)
+            if hole is None:
                 continue
             (_, r, c, o), = hole[0]
             del cluster.cells[cluster.where[pid][:2]]

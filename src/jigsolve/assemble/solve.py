@@ -235,9 +235,10 @@ def _grid_near_count(st: "AssemblyState", frame: Frame, n: int) -> bool:
     if guess is None:
         return False
     st.rows, st.cols = guess
-    back = [u["piece"] for u in st.unplaced if u["piece"] in set(frame_ids)]
+    frame_set = set(frame_ids)
+    back = [u["piece"] for u in st.unplaced if u["piece"] in frame_set]
     st.frame_ids, st.frame = frame_ids, None
-    st.unplaced = [u for u in st.unplaced if u["piece"] not in set(frame_ids)]
+    st.unplaced = [u for u in st.unplaced if u["piece"] not in frame_set]
     st.messages.append(f"the frame's corners make a {frame.rows} x {frame.cols} grid, {frame.rows * frame.cols} "
                        f"cells for {n} pieces; {st.rows} x {st.cols} = {n} is the grid of the pieces' count "
                        f"whose frame fits the {len(frame_ids)} frame pieces found: frame and interior are "

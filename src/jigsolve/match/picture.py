@@ -269,7 +269,7 @@ def evident_matings(chunks: Iterable[np.ndarray], ratio: float) -> int:
     ``chunks``: the score's row blocks (tabs by all blanks), inf where a pair cannot mate; read one at a time.
     """
     b = best_two(chunks)
-    if min(b.shape) < 2 or len(b.row_best) < b.shape[0]:
+    if min(b.shape) < 2:
         return 0
     row, r2, c2 = b.row_best, b.row_two, b.col_two
     mutual = _mutual(b) & np.isfinite(r2[:, 1]) & np.isfinite(c2[1, row])   # a second to beat
@@ -281,7 +281,7 @@ def mutual_fraction(chunks: Iterable[np.ndarray]) -> float:
     """The fraction of tabs (rows) whose best blank has them as its best, over the smaller side count;
     ``chunks`` are row blocks of one score, inf where a pair cannot mate, read one at a time."""
     b = best_two(chunks)
-    if not min(b.shape) or len(b.row_best) < b.shape[0]:
+    if not min(b.shape):
         return 0.0
     return float((_mutual(b) & np.isfinite(b.row_two[:, 0])).sum() / min(b.shape))
 
