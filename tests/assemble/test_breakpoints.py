@@ -2,7 +2,8 @@ import pytest
 import numpy as np
 
 from jigsolve.assemble import AssemblyConfig, assemble
-from jigsolve.assemble.breakpoints import BreakpointRepairConfig, repair_breakpoints
+from jigsolve.assemble.breakpoints import (BreakpointRepairConfig, repair_breakpoints, repair_rounds,
+                                          suspect_limit)
 from jigsolve.match import all_pairs
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
@@ -38,6 +39,39 @@ def test_wrong_breakpoints_are_mended_by_matching(tmp_path):
     assert asm.complete and score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
     off = assemble(broken, AssemblyConfig(breakpoints=BreakpointRepairConfig(enabled=False)))
     assert not off.complete and off.solution.stats["assembly"]["impossible_matings"] > 0
+
+
+def _wrong_choice(piece):
+    return next(a for a in other_breakpoints(piece) if all(s.kind != "flat" for s in a.sides)
+                and np.abs(np.sort(a.corners, axis=0) - np.sort(piece.corners, axis=0)).max() > 10)
+
+
+@pytest.mark.slow
+def test_neighbours_with_wrong_breakpoints_are_mended_in_rounds(tmp_path):
+    # Two mates with wrong corners hide each other's true side: a round mends the one whose other sides
+    # match, and the next round, on the new scores, its neighbour (shining-500, issue 19).
+    _, pieces = _pieces(tmp_path)
+    cand = all_pairs(pieces)
+    t = cand.table
+    interior = {p.id for p in pieces if p.kind == "interior"}
+    mates = {tuple(sorted((int(t.piece[i]), int(t.piece[j])))) for i, j in enumerate(cand.best_mate) if j >= 0}
+    more = 0
+    for a, b in sorted(m for m in mates if set(m) <= interior):
+        broken = [_wrong_choice(p) if p.id in (a, b) else p for p in pieces]
+        _, once = repair_breakpoints(broken, all_pairs(broken))
+        mended, _, log = repair_rounds(broken, all_pairs(broken), all_pairs)
+        assert {r["piece"] for r in once} <= {r["piece"] for r in log} <= {a, b}
+        more += len(log) > len(once)
+        for r in log:   # mended back to the true corners
+            right = next(p for p in pieces if p.id == r["piece"])
+            fixed = next(p for p in mended if p.id == r["piece"])
+            np.testing.assert_allclose(np.sort(fixed.corners, axis=0), np.sort(right.corners, axis=0), atol=3.0)
+    assert more >= 1
+
+
+def test_the_suspect_limit_grows_with_the_pieces():
+    cfg = BreakpointRepairConfig()
+    assert suspect_limit(48, cfg) == cfg.max_suspects and suspect_limit(500, cfg) == int(500 * cfg.max_suspect_share)
 
 
 @pytest.fixture
@@ -80,3 +114,13 @@ def test_with_vision_s_turn_limit_the_chamfered_corner_is_missed(chamfered_crop)
 
     _, choices = _choices(chamfered_crop, replace(BreakpointRepairConfig().corners, max_turn_angle=150.0))
     assert min(_farthest_corner(c) for c in choices) > 40
+
+
+def test_many_repairs_are_summed_up_in_one_line():
+    from jigsolve.assemble.solve import _repair_message
+
+    few = _repair_message([{"piece": 3, "before": 9.5, "after": 0.9}])
+    assert few == "breakpoints moved on piece 3 (its sides' best matings 9.5 -> 0.9 x the median)"
+    many = _repair_message([{"piece": p, "before": 10.0 + p, "after": 1.0} for p in range(20, 0, -1)])
+    assert many.startswith("breakpoints moved on 20 pieces (their sides' best matings 20.5 -> 1 x the median")
+    assert many.endswith(": " + ", ".join(map(str, range(1, 21)))) and len(many) < 250

@@ -10,7 +10,9 @@ typical true mating, or that has none.  For those pieces the next choices of
 breakpoints (:func:`jigsolve.vision.pipeline.other_breakpoints`, with
 looser rectangle tests than vision's) are scored against every other
 piece's sides, and a choice is taken when its sides match
-like true mates and much better than the piece's own.
+like true mates and much better than the piece's own.  Two neighbours with
+wrong corners hide each other's true side, so the repair runs again on the
+new scores while it mends pieces, with more choices each round.
 """
 
 from __future__ import annotations
@@ -44,8 +46,10 @@ class BreakpointRepairConfig:
     corners: CornerConfig = field(default_factory=_looser_corners)   # how those choices are made
     accept_ratio: float = 0.7      # a choice is taken when its sides' mean best score is below this x the piece's
     accept_below: float = 2.0      # ... and below this x the median best: its sides match like true mates
-    max_suspects: int = 40         # more suspects than this: not a few bad corners (pieces missing, another
-                                   # puzzle mixed in), leave them
+    max_suspects: int = 40         # more suspects than this and than ``max_suspect_share`` of the pieces: not a
+    max_suspect_share: float = 0.25  # few bad corners (pieces missing, another puzzle mixed in), leave them
+    rounds: int = 3                # repairs on the new scores while one mends pieces; round k tries k x
+                                   # ``alternatives`` choices (those left are the hard ones, and few)
 
     def __post_init__(self) -> None:
         check_numbers(self)
@@ -61,6 +65,41 @@ def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Can
     return float(np.mean(np.minimum(best / median, cap)))
 
 
+def suspects(cand: Candidates, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> list[int]:
+    """The pieces with a side whose best candidate scores above ``cfg.suspect_ratio`` x the median best, or
+    that has none: their breakpoints may be wrong."""
+    best = cand.best_score
+    finite = best[np.isfinite(best)]
+    if not len(finite):
+        return []
+    bad = ~(best <= cfg.suspect_ratio * float(np.median(finite)))
+    return sorted({int(p) for p in cand.table.piece[np.flatnonzero(bad)]})
+
+
+def suspect_limit(n_pieces: int, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> int:
+    """How many suspects the repair takes on: ``max_suspects`` or ``max_suspect_share`` of the pieces."""
+    return max(cfg.max_suspects, int(cfg.max_suspect_share * n_pieces))
+
+
+def repair_rounds(pieces: list[Piece], cand: Candidates, rescore, match_cfg: MatchConfig = MatchConfig(),
+                  cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> tuple[list[Piece], Candidates, list]:
+    """:func:`repair_breakpoints` again on the new scores (``rescore(pieces)`` gives them) while it mends pieces,
+    at most ``cfg.rounds`` times, round k with k x ``cfg.alternatives`` choices.
+
+    Returns the pieces, their scores and the records of every round (a piece
+    mended twice keeps its first ``before``).
+    """
+    records: dict[int, dict] = {}
+    for k in range(1, cfg.rounds + 1):
+        pieces, mended = repair_breakpoints(pieces, cand, match_cfg, replace(cfg, alternatives=k * cfg.alternatives))
+        if not mended:
+            break
+        for r in mended:
+            records[r["piece"]] = {**r, "before": records.get(r["piece"], r)["before"]}
+        cand = rescore(pieces)
+    return pieces, cand, list(records.values())
+
+
 def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchConfig = MatchConfig(),
                        cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> tuple[list[Piece], list[dict]]:
     """Pieces with their breakpoints mended where the matching shows them wrong.
@@ -74,18 +113,14 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
 
     if not cfg.enabled:
         return pieces, []
-    t = cand.table
+    suspect_ids = suspects(cand, cfg)
+    if not suspect_ids or len(suspect_ids) > suspect_limit(len(pieces), cfg):
+        return pieces, []
     best = cand.best_score
-    finite = best[np.isfinite(best)]
-    if not len(finite):
-        return pieces, []
-    median = float(np.median(finite))
-    suspects = sorted({int(t.piece[i]) for i in np.flatnonzero(~(best <= cfg.suspect_ratio * median))})
-    if not suspects or len(suspects) > cfg.max_suspects:
-        return pieces, []
+    median = float(np.median(best[np.isfinite(best)]))
     by_id = {p.id: p for p in pieces}
     repaired, out = [], dict(by_id)
-    for pid in suspects:
+    for pid in suspect_ids:
         piece = by_id[pid]
         if piece.back:
             continue   # the table holds front views; a back's mirrored sides are not tried here

@@ -10,7 +10,7 @@ import numpy as np
 from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
-from .breakpoints import BreakpointRepairConfig, repair_breakpoints
+from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
@@ -325,13 +325,14 @@ def match_stage(st: AssemblyState, workers: int, matching, dask_address=None) ->
     match nothing get their breakpoints repaired."""
     cfg = st.cfg
     if matching is None:
-        cand = all_pairs(st.pieces, cfg.match, workers=workers, dask_address=dask_address)
-        st.pieces, st.repaired = repair_breakpoints(list(st.pieces), cand, cfg.match, cfg.breakpoints)
+        def rescore(pieces):
+            return all_pairs(pieces, cfg.match, workers=workers, dask_address=dask_address)
+
+        cand = rescore(st.pieces)
+        _note_many_suspects(st, cand)
+        st.pieces, cand, st.repaired = repair_rounds(list(st.pieces), cand, rescore, cfg.match, cfg.breakpoints)
         if st.repaired:
-            cand = all_pairs(st.pieces, cfg.match, workers=workers, dask_address=dask_address)
-            st.messages.append("breakpoints moved on " + ", ".join(
-                f"piece {r['piece']} (its sides' best matings {r['before']:g} -> {r['after']:g} x the median)"
-                for r in st.repaired))
+            st.messages.append(_repair_message(st.repaired))
         st.cand, st.cost = cand, PairCost(st.pieces, cand)
     else:
         st.cand, st.cost = matching
@@ -339,6 +340,28 @@ def match_stage(st: AssemblyState, workers: int, matching, dask_address=None) ->
     st.corners = {p for p, f in st.flats.items() if len(f) == 2}
     st.frame_ids = [p for p, f in st.flats.items() if f]
     st.interior = [p for p, f in st.flats.items() if not f]
+
+
+def _repair_message(repaired: list[dict], listed: int = 8) -> str:
+    """The pieces whose breakpoints moved, each with its sides' best matings before and after; beyond ``listed``
+    pieces, the medians and the pieces' numbers only."""
+    if len(repaired) <= listed:
+        return "breakpoints moved on " + ", ".join(
+            f"piece {r['piece']} (its sides' best matings {r['before']:g} -> {r['after']:g} x the median)"
+            for r in repaired)
+    before, after = (float(np.median([r[k] for r in repaired])) for k in ("before", "after"))
+    return (f"breakpoints moved on {len(repaired)} pieces (their sides' best matings {before:.3g} -> {after:.3g} x "
+            f"the median, the median piece; solution.json lists each): "
+            + ", ".join(str(r["piece"]) for r in sorted(repaired, key=lambda r: r["piece"])))
+
+
+def _note_many_suspects(st: AssemblyState, cand) -> None:
+    """Says so when more pieces have a side that matches nothing than the breakpoint repair takes on."""
+    found, limit = len(suspects(cand, st.cfg.breakpoints)), suspect_limit(len(st.pieces), st.cfg.breakpoints)
+    if st.cfg.breakpoints.enabled and found > limit:
+        st.messages.append(f"{found} pieces have a side that matches no other side well, more than the {limit} "
+                           "whose breakpoints are tried again: left as found (pieces missing, or another puzzle "
+                           "mixed in?)")
 
 
 def grid_stage(st: AssemblyState) -> None:
