@@ -461,6 +461,27 @@ def test_a_frame_piece_the_grid_left_out_is_listed_not_lost(small_synth, tmp_pat
     assert placed | {u["piece"] for u in st.unplaced} == {p.id for p in pieces}
 
 
+def test_one_misread_strip_piece_is_set_aside_not_taken_for_a_strip(small_synth, tmp_path):
+    """atsmon-varon-572: one outline of two pieces, one lying on the other, has three straight sides.  With four
+    corners and one such piece in 20 the puzzle is no strip: that piece is set aside and the grid solved, where
+    before the whole set was assembled without a frame."""
+    from dataclasses import replace
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    edge = next(p for p in pieces if p.kind == "edge")
+    k = next(i for i, s in enumerate(edge.sides) if s.kind == "flat")
+    sides = list(edge.sides)
+    sides[(k + 2) % 4] = replace(sides[(k + 2) % 4], kind="flat")      # two opposite straight sides
+    misread = [replace(p, sides=tuple(sides)) if p.id == edge.id else p for p in pieces]
+    asm = assemble(misread, AssemblyConfig())
+    stats = asm.solution.stats["assembly"]
+    assert not stats.get("frame_free") and (stats["rows"], stats["cols"]) in ((4, 5), (5, 4))
+    assert any(m.startswith(f"piece {edge.id}: three straight sides") for m in asm.messages)
+    placed = [pl.piece for pz in asm.solution.puzzles for pl in pz.placements]
+    assert len(placed) == 20 or [u["piece"] for u in asm.solution.unplaced] == [edge.id]
+
+
 @pytest.mark.parametrize("make", [lambda: BeamConfig(kbest=0), lambda: BeamConfig(loop_weight=float("nan")),
                                   lambda: MatchConfig(top_k=0), lambda: AssemblyConfig(loop_closure="maybe")])
 def test_configs_check_their_own_values(make):

@@ -230,7 +230,7 @@ def _grid_near_count(st: "AssemblyState", frame: Frame, n: int) -> bool:
     """The grid from the piece count when the frame's corners make one far from it (a corner piece that is
     no corner, frame pieces taken for interior ones: animals-513), frame and interior then filled together
     with every frame piece, those the frame cycle set aside too; False when no grid of the count fits."""
-    frame_ids = [p for p, f in st.flats.items() if f]
+    frame_ids = [p for p, f in st.flats.items() if f and not _strip_piece(f)]   # a misread strip piece stays out
     guess = grid_from_count(n, len(frame_ids))
     if guess is None:
         return False
@@ -680,6 +680,22 @@ def _strip_piece(flats: list[int]) -> bool:
     return len(flats) == 3 or (len(flats) == 2 and (flats[1] - flats[0]) % 2 == 0)
 
 
+def _misread_strip(st: AssemblyState, strip: list[int], share: float = 0.1) -> bool:
+    """Whether the strip pieces are misread ones: four corners make a grid's frame, and a strip of them would
+    be under ``share`` of the pieces (a 1 x N strip is all strip pieces and has no two-sided corner)."""
+    return len(st.corners - set(strip)) == 4 and len(strip) < share * len(st.pieces)
+
+
+def _set_aside(st: AssemblyState, ids: list[int], reason: str) -> None:
+    """Pieces kept out of the frame and the interior, unplaced with ``reason``; the last free cells may still
+    take them (:func:`elimination_stage`)."""
+    st.corners = st.corners - set(ids)
+    st.frame_ids = [p for p in st.frame_ids if p not in ids]
+    st.interior = [p for p in st.interior if p not in ids]
+    st.unplaced.extend({"piece": p, "reason": reason} for p in ids)
+    st.messages.append(f"piece{'s' if len(ids) > 1 else ''} {', '.join(map(str, ids))}: {reason}; set aside")
+
+
 def _upright(cluster, by_id: dict, pitch: float) -> dict:
     """The cluster's cells in the quarter turn that leaves its pieces closest to the turn they lie in on their
     scans (a fragment laid out as assembled comes out as laid out; a cut with no frame has no up)."""
@@ -925,7 +941,10 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
     if cfg.frame_free == "on":
         return frame_free_stage(st, "as asked")
     strip = [p for p, f in st.flats.items() if _strip_piece(f)]
-    if strip and cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
+    if strip and _misread_strip(st, strip):
+        _set_aside(st, strip, "three straight sides or two opposite ones, which no piece of a grid with four "
+                   "corners has: its outline misread (two pieces touching or one on another?)")
+    elif strip and cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
         return frame_free_stage(st, f"{len(strip)} pieces with three straight sides or two opposite ones: a strip")
     mixed = mixed_stage(st, progress)
     return leftover_stage(st, mixed if mixed is not None else grid_solve(st, progress))
