@@ -576,3 +576,23 @@ def test_the_beams_window_finds_the_same_neighbours_as_walking_back(tmp_path, sm
     walked = assemble(pieces)
     assert cells(fast) == cells(walked)
     assert fast.solution.stats["assembly"]["total_cost"] == walked.solution.stats["assembly"]["total_cost"]
+
+
+def test_the_frame_beam_widens_past_a_dead_end():
+    """A 3 x 3 frame: corners 0-3, edge pieces 4-7, the true cycle 0 4 1 5 2 6 3 7 at cost 1 a mating.  A decoy,
+    corner 0 to piece 7 at 0.1, leads to a dead end (piece 7 mates no corner after it).  One partial cycle
+    kept takes the decoy and ends with a mating that cannot be; the beam 4 times as wide finds the true cycle
+    (shining-500's black border pieces)."""
+    from jigsolve.assemble.frame import FrameConfig, _cycle_with_corners
+    from jigsolve.assemble.sides import BIG
+
+    M = np.full((8, 8), BIG)
+    cycle = [0, 4, 1, 5, 2, 6, 3, 7]
+    for a, b in zip(cycle, cycle[1:] + cycle[:1]):
+        M[a, b] = 1.0
+    M[0, 7] = 0.1
+    is_corner = np.arange(8) < 4
+    narrow = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=1))
+    assert narrow is not None and narrow[:2] == [0, 7]
+    wide = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=16))
+    assert wide == cycle

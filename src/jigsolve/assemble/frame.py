@@ -34,9 +34,12 @@ class FrameConfig:
     exact_limit: int = 400        # frame pieces up to which the integer programme is tried
     exact_seconds: float = 20.0   # time budget of the exact solver
     heuristic_starts: int = 20    # nearest-neighbour starts for the heuristic
+    beam_kbest: int = 200         # partial cycles kept when the corners are held at a grid's places
+    beam_max_kbest: int = 3200    # ... 4 times as many, up to this, while the best holds a mating that cannot be
+                                  # (shining-500: 3200 finds a cycle of black border pieces that 200 and 800 miss)
 
     def __post_init__(self) -> None:
-        check_numbers(self, at_least_one=("heuristic_starts",))
+        check_numbers(self, at_least_one=("heuristic_starts", "beam_kbest"))
 
 
 def frame_sides(flats: list[int]) -> tuple[int, int]:
@@ -357,12 +360,7 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     if want is not None and not runs_fit(runs, *want):
         # The cycle puts the corners where no rows x cols frame has them: rebuild it with the
         # corners held at their places, trying both ways round (a top row of cols or of rows).
-        is_corner = np.array([p in corners for p in frame])
-        best = None
-        for R, C in {(want[0], want[1]), (want[1], want[0])}:
-            t = frame_beam(M, is_corner, R, C)
-            if t is not None and (best is None or tour_cost(M, t) < tour_cost(M, best)):
-                best = t
+        best = _cycle_with_corners(M, np.array([p in corners for p in frame]), want, cfg)
         if best is not None:
             tour, exact = best, False
             cyc = [frame[i] for i in tour]
@@ -378,6 +376,23 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     start = next((k for k in range(4) if runs[k] == cols - 2), 0)
     cyc = cyc[pos[start]:] + cyc[: pos[start]]
     return Frame(tuple(cyc), rows, cols, tour_cost(M, tour), exact, runs)
+
+
+def _cycle_with_corners(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, int],
+                        cfg: FrameConfig) -> list[int] | None:
+    """The cheapest :func:`frame_beam` cycle for the grid ``want`` either way round; the beam 4 times as wide,
+    up to ``cfg.beam_max_kbest``, while that cycle holds a mating that cannot be (a narrow beam among alike
+    pieces runs into dead ends a feasible cycle avoids)."""
+    kbest = cfg.beam_kbest
+    while True:
+        best = None
+        for R, C in {(want[0], want[1]), (want[1], want[0])}:
+            t = frame_beam(M, is_corner, R, C, kbest)
+            if t is not None and (best is None or tour_cost(M, t) < tour_cost(M, best)):
+                best = t
+        if best is None or tour_cost(M, best) < BIG or 4 * kbest > cfg.beam_max_kbest:
+            return best
+        kbest *= 4
 
 
 def frame_beam(M: np.ndarray, is_corner: np.ndarray, rows: int, cols: int, kbest: int = 200) -> list[int] | None:
