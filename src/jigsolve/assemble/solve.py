@@ -48,6 +48,10 @@ class AssemblyConfig:
     frame_free : {'auto', 'on', 'off'}
         Assemble without a frame, as clusters grown from the surest matings (:mod:`.clusters`): 'auto' when
         no frame can be built (fragments, part of a box), 'on' always, 'off' never.
+    misread_strip_share : float
+        With four corners found, pieces with three flat sides or two opposite ones (a strip's) fewer than this
+        share of all are misread outlines, set aside, not a strip: two pieces touching or one on another
+        (atsmon-varon-572).
     clusters : ClusterConfig
         When the frame-free assembly joins two clusters.
     seeded : bool
@@ -83,6 +87,7 @@ class AssemblyConfig:
     doubt: float = 3.0
     doubt_share: float = 0.01
     frame_free: str = "auto"
+    misread_strip_share: float = 0.1
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
     seeded: bool = True
     seed_min: int = 2
@@ -357,8 +362,10 @@ def _repair_message(repaired: list[dict], listed: int = 8) -> str:
 
 def _note_many_suspects(st: AssemblyState, cand) -> None:
     """Says so when more pieces have a side that matches nothing than the breakpoint repair takes on."""
+    if not st.cfg.breakpoints.enabled:
+        return
     found, limit = len(suspects(cand, st.cfg.breakpoints)), suspect_limit(len(st.pieces), st.cfg.breakpoints)
-    if st.cfg.breakpoints.enabled and found > limit:
+    if found > limit:
         st.messages.append(f"{found} pieces have a side that matches no other side well, more than the {limit} "
                            "whose breakpoints are tried again: left as found (pieces missing, or another puzzle "
                            "mixed in?)")
@@ -680,10 +687,11 @@ def _strip_piece(flats: list[int]) -> bool:
     return len(flats) == 3 or (len(flats) == 2 and (flats[1] - flats[0]) % 2 == 0)
 
 
-def _misread_strip(st: AssemblyState, strip: list[int], share: float = 0.1) -> bool:
+def _misread_strip(st: AssemblyState, strip: list[int]) -> bool:
     """Whether the strip pieces are misread ones: four corners make a grid's frame, and a strip of them would
-    be under ``share`` of the pieces (a 1 x N strip is all strip pieces and has no two-sided corner)."""
-    return len(st.corners - set(strip)) == 4 and len(strip) < share * len(st.pieces)
+    be under ``misread_strip_share`` of the pieces (a 1 x N strip is all strip pieces and has no two-sided
+    corner)."""
+    return len(st.corners - set(strip)) == 4 and len(strip) < st.cfg.misread_strip_share * len(st.pieces)
 
 
 def _set_aside(st: AssemblyState, ids: list[int], reason: str) -> None:
