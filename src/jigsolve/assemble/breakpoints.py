@@ -65,14 +65,19 @@ def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Can
     return float(np.mean(np.minimum(best / median, cap)))
 
 
+def _median_best(cand: Candidates) -> float | None:
+    """The median over the sides of their best candidate's score; None when no side has one."""
+    finite = cand.best_score[np.isfinite(cand.best_score)]
+    return float(np.median(finite)) if len(finite) else None
+
+
 def suspects(cand: Candidates, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> list[int]:
     """The pieces with a side whose best candidate scores above ``cfg.suspect_ratio`` x the median best, or
     that has none: their breakpoints may be wrong."""
-    best = cand.best_score
-    finite = best[np.isfinite(best)]
-    if not len(finite):
+    median = _median_best(cand)
+    if median is None:
         return []
-    bad = ~(best <= cfg.suspect_ratio * float(np.median(finite)))
+    bad = ~(cand.best_score <= cfg.suspect_ratio * median)
     return sorted({int(p) for p in cand.table.piece[np.flatnonzero(bad)]})
 
 
@@ -116,8 +121,8 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     suspect_ids = suspects(cand, cfg)
     if not suspect_ids or len(suspect_ids) > suspect_limit(len(pieces), cfg):
         return pieces, []
-    best = cand.best_score
-    median = float(np.median(best[np.isfinite(best)]))
+    median = _median_best(cand)
+    assert median is not None   # there are suspects, so some side has a best candidate
     by_id = {p.id: p for p in pieces}
     repaired, out = [], dict(by_id)
     for pid in suspect_ids:
