@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import resource
 import shutil
 import subprocess
@@ -217,19 +218,67 @@ def lid_part(seeds: int) -> dict:
             "details": runs}
 
 
+def _large_folder(rows: int, cols: int) -> Path:
+    return OUT / f"synth_{rows}x{cols}_250_0_0"
+
+
+def _write_large(rows: int, cols: int) -> None:
+    """The large puzzle's scans written (in a process of its own: the generator's memory is not the solver's)."""
+    out = _large_folder(rows, cols)
+    shutil.rmtree(out, ignore_errors=True)
+    make_synth(SynthConfig(cut=CutConfig(rows, cols), scan=ScanConfig(px=250, per_sheet=30), seed=0)).write(
+        out, workers=2)
+
+
+def _solve_large(rows: int, cols: int) -> dict:
+    """The large puzzle solved from its scans and scored, with this process's peak memory and its largest
+    worker's (run in a fresh process, so that the peak is the solver's alone)."""
+    from jigsolve.model import read_solution
+
+    out = _large_folder(rows, cols)
+    t0 = time.perf_counter()
+    res = extract_pieces(collect_inputs([str(out)])[0], workers=2)
+    t_vision = time.perf_counter() - t0
+    asm = assemble(list(res.solution.pieces), AssemblyConfig(), workers=2)
+    total = time.perf_counter() - t0
+    sc = score(asm.solution, read_solution(out / "ground_truth.json"), truth_dir=out)
+    return {"grid": f"{rows}x{cols}", "found": len(res.solution.pieces), "complete": asm.complete,
+            "perfect": sc.perfect, "neighbour_accuracy": round(sc.neighbour_accuracy, 4),
+            "seconds_total": round(total, 2),
+            "seconds": {"vision": round(t_vision, 2), **{k: round(v, 2) for k, v in asm.timings.items()}},
+            "peak_memory": {"process_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
+                            "largest_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+                                                       / 1024)}}
+
+
+def _returning(queue, fn, args) -> None:
+    queue.put(fn(*args))
+
+
+def _in_fresh_process(fn, *args):
+    """``fn(*args)`` in a new (spawned, not forked) process, which may start workers of its own: its result."""
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_returning, args=(queue, fn, args))
+    proc.start()
+    out = queue.get()
+    proc.join()
+    return out
+
+
 def large_part(rows: int, cols: int) -> dict:
     """One synthetic ``rows`` x ``cols`` puzzle (250 px, seed 0) from its scans to the score: each stage's time
-    and the peak resident memory of this process and of the largest worker (issue 22: 5000 pieces perfect,
-    under 3 minutes, under 4 GB)."""
-    r = synthetic(rows, cols, 0, frame_check=False)
-    peak = {"process_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024),
-            "largest_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)}
+    and the peak resident memory of the solving process and of its largest worker (issue 22: 5000 pieces
+    perfect, under 3 minutes, under 4 GB).  Generating and solving each run in a fresh process."""
+    _in_fresh_process(_write_large, rows, cols)
+    r = _in_fresh_process(_solve_large, rows, cols)
+    peak = r["peak_memory"]
     goal = {"perfect": True, "seconds_total_under": 180, "peak_mb_under": 4096}
     met = (r["perfect"] and r["seconds_total"] < goal["seconds_total_under"]
            and max(peak.values()) < goal["peak_mb_under"])
     print(f"large {rows}x{cols}: perfect {r['perfect']}, complete {r['complete']}, {r['seconds_total']} s "
           f"{r['seconds']}, peak {peak} MB; goal met: {met}", flush=True)
-    return {**r, "peak_memory": peak, "goal": goal, "goal_met": met}
+    return {**r, "goal": goal, "goal_met": met}
 
 
 def main() -> None:

@@ -190,7 +190,7 @@ def test_the_picture_weight_is_raised_only_when_it_mates_more_sides():
     noise_shape = rng.uniform(0.0, 3.0, (n, n))                  # shapes that tell nothing
     colour = rng.uniform(0.6, 1.4, (n, n))
     colour[np.arange(n), rng.permutation(n)] = 0.2               # the colours know every mate
-    results = [(0, noise_shape[:15], None, None), (15, noise_shape[15:], None, None)]
+    results = [(0, noise_shape[:15], None), (15, noise_shape[15:], None)]
     chunks = [colour[:15], colour[15:]]
     assert mutual_fraction(chunks) == 1.0
     step, frac = _weight_step(results, chunks, 1.0, PictureConfig())
@@ -198,7 +198,7 @@ def test_the_picture_weight_is_raised_only_when_it_mates_more_sides():
     # shapes that know every mate: the weight stays
     good_shape = noise_shape.copy()
     good_shape[np.arange(n), np.argmin(colour, axis=1)] = 0.01
-    results = [(0, good_shape[:15], None, None), (15, good_shape[15:], None, None)]
+    results = [(0, good_shape[:15], None), (15, good_shape[15:], None)]
     assert _weight_step(results, chunks, 1.0, PictureConfig())[0] == 1.0
     assert _weight_step(results, chunks, 1.0, PictureConfig(weight_steps=(1.0,)))[0] == 1.0
     with pytest.raises(ValueError, match="weight_steps"):
@@ -215,7 +215,7 @@ def test_the_gate_opens_when_the_colours_add_mutual_best_matings():
     shape[np.arange(15), mates[:15]] = 0.1                       # the shapes know half the mates
     colour = rng.uniform(0.6, 1.4, (n, n))
     colour[np.arange(n), mates] = 0.3                            # the colours agree, and know the rest too
-    results = [(0, shape[:15], None, None), (15, shape[15:], None, None)]
+    results = [(0, shape[:15], None), (15, shape[15:], None)]
     info: dict = {}
     assert _adds_mutual(results, [colour[:15], colour[15:]], 1.0, PictureConfig(), info)
     assert info["mutual_with_colour"] >= info["mutual_shapes_alone"] + 0.1
@@ -225,3 +225,17 @@ def test_the_gate_opens_when_the_colours_add_mutual_best_matings():
     assert info["mutual_with_colour"] < info["mutual_shapes_alone"]
     with pytest.raises(ValueError, match="added_mutual"):
         PictureConfig(added_mutual=0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_median_of_blocks_is_numpys_median_of_them_joined(seed):
+    from jigsolve.match.picture import median_of
+
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        blocks = [rng.normal(size=rng.integers(0, 40)) if rng.random() < 0.5
+                  else rng.integers(0, 4, rng.integers(0, 30)).astype(float) for _ in range(rng.integers(1, 6))]
+        joined = np.concatenate(blocks)
+        if len(joined):   # even and odd counts, ties, one value repeated, a bin of one
+            assert median_of(lambda b=blocks: iter(b), bins=int(rng.integers(1, 9))) == float(np.median(joined))
+    assert np.isnan(median_of(lambda: iter([np.zeros(0)])))

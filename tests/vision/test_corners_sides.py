@@ -81,3 +81,35 @@ def test_edge_pieces_whose_tabs_look_like_corners_keep_their_straight_side(share
     piece = min(res.solution.pieces, key=lambda p: np.hypot(p.centroid[0] - centre[0], p.centroid[1] - centre[1]))
     assert np.hypot(piece.centroid[0] - centre[0], piece.centroid[1] - centre[1]) < 20
     assert piece.kind == "edge", [s.kind for s in piece.sides]
+
+
+def test_straight_runs_between_corner_candidates_as_one_pair_at_a_time():
+    from jigsolve.vision.corners import _straight_pairs
+
+    def one_at_a_time(p, cand, max_dev, min_chord, trim):
+        n, out = len(p), np.zeros((len(cand), len(cand)), bool)
+        for a in range(len(cand)):
+            for b in range(len(cand)):
+                i, j = (cand[a] + trim[a]) % n, (cand[b] - trim[b]) % n
+                span = (j - i) % n
+                L = float(np.linalg.norm(p[j] - p[i]))
+                if a == b or span > 0.45 * n or span < 3 or (cand[b] - cand[a]) % n < trim[a] + trim[b] \
+                        or L < max(min_chord, 1e-9):
+                    continue
+                normal = np.array([-(p[j] - p[i])[1], (p[j] - p[i])[0]]) / L
+                seg = p[np.arange(i, i + span + 1) % n]
+                out[a, b] = np.abs((seg - seg[0]) @ normal).max() <= max_dev * L
+        return out
+
+    rng = np.random.default_rng(5)
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    square = np.stack([np.clip(1.6 * np.cos(t), -1, 1), np.clip(1.6 * np.sin(t), -1, 1)], axis=1) * 100
+    square += rng.normal(0, 0.5, square.shape)
+    corners = np.array([37, 112, 187, 262])   # the square's corners: its four sides run straight between them
+    straight = 0
+    for cand in [corners] + [np.sort(rng.choice(len(square), k, replace=False)) for k in (4, 9, 14, 14)]:
+        for trim in (np.zeros(len(cand), int), rng.integers(0, 4, len(cand))):
+            ref = one_at_a_time(square, cand, 0.04, 40.0, trim)
+            np.testing.assert_array_equal(_straight_pairs(square, cand, 0.04, 40.0, trim=trim), ref)
+            straight += ref.sum()
+    assert one_at_a_time(square, corners, 0.04, 40.0, np.zeros(4, int)).sum() == 4 and straight > 8

@@ -91,3 +91,15 @@ def test_colour_distance_and_holes_equal_the_numpy_and_scipy_references():
     mask = cv2.GaussianBlur(rng.uniform(0, 1, (200, 260)).astype(np.float32), (0, 0), 2) > 0.5
     assert (ndi.binary_fill_holes(mask) & ~mask).sum() > 100
     np.testing.assert_array_equal(fill_small_holes(mask, 1e9), ndi.binary_fill_holes(mask))
+
+
+def test_otsu_threshold_equals_scikit_image():
+    from skimage.filters import threshold_otsu
+
+    from jigsolve.vision.segment import otsu_threshold
+
+    rng = np.random.default_rng(3)
+    two_modes = np.r_[rng.normal(5, 2, 40000), rng.normal(40, 6, 9000)].reshape(140, 350).astype(np.float32)
+    for img in (two_modes, rng.uniform(0, 1, (64, 80)).astype(np.float32), two_modes[::3, ::2],
+                np.full((10, 10), 2.5, np.float32)):
+        assert otsu_threshold(img) == float(threshold_otsu(img))

@@ -22,8 +22,9 @@ import numpy as np
 from ..config import check_numbers
 from ..parallel import dask_client
 from ..model import Piece
-from .picture import (PictureConfig, colour_distance, evident_matings, mutual_fraction, pair_colour_distance,
-                      picture_informative, seam_compatibility, seam_gradients, table_colours, table_strips)
+from .picture import (PictureConfig, colour_distance, evident_matings, median_of, mutual_fraction,
+                      pair_colour_distance, picture_informative, seam_compatibility, seam_gradients, table_colours,
+                      table_strips)
 from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
 
@@ -161,10 +162,12 @@ class Candidates:
 
 
 def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blank_len: np.ndarray,
-                 mask: np.ndarray, slack: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Scores, best shifts and rotations of every tab (rows) against every blank (columns).
+                 mask: np.ndarray, slack: int) -> tuple[np.ndarray, np.ndarray]:
+    """Scores and best shifts of every tab (rows) against every blank (columns).
 
-    ``tabs`` (a, n, 2), ``blanks`` (b, n, 2); ``mask`` (a, b) marks the pairs to score.
+    ``tabs`` (a, n, 2), ``blanks`` (b, n, 2); ``mask`` (a, b) marks the pairs to score.  The rotation of
+    each best fit is left to :func:`_rotations`, for the pairs kept: on 5000 pieces the rotations of all
+    pairs would take 0.8 GB.
     """
     n = tabs.shape[1]
     core = tabs[:, slack: n - slack]
@@ -175,7 +178,6 @@ def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blan
     rev = blanks[:, ::-1]
     best = np.full(mask.shape, np.inf)
     best_shift = np.zeros(mask.shape, np.int16)
-    best_rot = np.zeros(mask.shape)
     for d in range(2 * slack + 1):
         w = rev[:, d: d + m]
         qc = w - w.mean(axis=1, keepdims=True)
@@ -187,17 +189,38 @@ def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blan
         better = rss < best
         best = np.where(better, rss, best)
         best_shift[better] = d
-        best_rot = np.where(better, np.arctan2(S, C), best_rot)
     length = 0.5 * (tab_len[:, None] + blank_len[None, :])
     score = np.sqrt(np.maximum(best, 0.0) / m) / np.maximum(length, 1e-12)
     score[~mask] = np.inf
-    return score, best_shift, best_rot
+    return score, best_shift
 
 
-def _chunk_job(args) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+def _rotations(table: SideTable, a: np.ndarray, b: np.ndarray, shift: np.ndarray, slack: int,
+               batch: int = 4096) -> np.ndarray:
+    """The rotation (radians) of the least-squares fit of each pair (tab a, blank b) at its best ``shift``:
+    the angle :func:`_score_block` fits, pair by pair, its sums in the same order."""
+    n = table.points.shape[1]
+    m = n - 2 * slack
+    rev = np.ascontiguousarray(table.points[:, ::-1].transpose(0, 2, 1))   # (sides, 2, n), blanks read back
+    windows = np.lib.stride_tricks.sliding_window_view(rev, m, axis=2)    # (sides, 2, shifts, m), a view
+    core = np.ascontiguousarray(table.points[:, slack: n - slack].transpose(0, 2, 1))
+    core -= core.mean(axis=2, keepdims=True)
+    out = np.empty(len(a))
+    for s in range(0, len(a), batch):
+        sl = slice(s, s + batch)
+        p = core[a[sl]]
+        q = windows[b[sl], :, shift[sl]]                                   # (pairs, 2, m)
+        q -= q.mean(axis=2, keepdims=True)
+        px, py, qx, qy = p[:, 0], p[:, 1], q[:, 0], q[:, 1]
+        out[sl] = np.arctan2((px * qy).sum(axis=1) - (py * qx).sum(axis=1),
+                             (px * qx).sum(axis=1) + (py * qy).sum(axis=1))
+    return out
+
+
+def _chunk_job(args) -> tuple[int, np.ndarray, np.ndarray]:
     start, tabs, blanks, tab_len, blank_len, mask, slack = args
-    s, d, r = _score_block(tabs, blanks, tab_len, blank_len, mask, slack)
-    return start, s, d, r
+    s, d = _score_block(tabs, blanks, tab_len, blank_len, mask, slack)
+    return start, s, d
 
 
 def _motion(table: SideTable, a: np.ndarray, b: np.ndarray, shift: np.ndarray, rot: np.ndarray,
@@ -275,8 +298,8 @@ def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, result
     dense = None
     if len(tab_ids) <= cfg.dense_limit and len(blank_ids) <= cfg.dense_limit:
         dense = np.full((len(tab_ids), len(blank_ids)), np.inf)
-    found = []  # (tab row, blank column, shift, rotation, score) of each chunk's row and column k best
-    for start, sc, d, r in results:
+    found = []  # (tab row, blank column, shift, score) of each chunk's row and column k best
+    for start, sc, d in results:
         if dense is not None:
             dense[start: start + len(sc)] = sc
         kr, kc = min(k, sc.shape[1]), min(k, len(sc))
@@ -287,21 +310,21 @@ def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, result
         i, j = np.r_[rows, crow], np.r_[cols, ccol]
         ok = np.isfinite(sc[i, j])
         i, j = i[ok], j[ok]
-        found.append(np.stack([start + i, j, d[i, j], r[i, j], sc[i, j]], axis=1))
-    allf = np.concatenate(found) if found else np.zeros((0, 5))
+        found.append(np.stack([start + i, j, d[i, j], sc[i, j]], axis=1))
+    allf = np.concatenate(found) if found else np.zeros((0, 4))
     # The same pair may come from its row and its column: keep one.
     _, first = np.unique(allf[:, :2].astype(np.int64), axis=0, return_index=True)
     allf = allf[first]
     # A blank's k best overall are among the chunks' k best; trim to k per side.
     pairs = allf[:, :2].astype(int)
-    keep = _top_k_per_side(pairs, allf[:, 4], k)
+    keep = _top_k_per_side(pairs, allf[:, 3], k)
     pairs, allf = pairs[keep], allf[keep]
     a, b = tab_ids[pairs[:, 0]], blank_ids[pairs[:, 1]]
     shift = allf[:, 2].astype(int)
-    rot = allf[:, 3]
+    rot = _rotations(table, a, b, shift, cfg.slack)
     trans = _motion(table, a, b, shift, rot, cfg.slack) if len(a) else np.zeros((0, 2))
     order = np.lexsort((b, a))
-    return Candidates(table, a[order], b[order], allf[order, 4], shift[order], rot[order], trans[order],
+    return Candidates(table, a[order], b[order], allf[order, 3], shift[order], rot[order], trans[order],
                       pairs_scored, len(tab_ids) * len(blank_ids), dense, tab_ids, blank_ids,
                       picture if picture is not None else {"used": False})
 
@@ -330,14 +353,14 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     colour, info["gradient"] = _picture_scores(pieces, table, shape_cand, colours, results, pc)
     if colour is None:
         return without(reason="no spread in the colours to weigh the cue by", **info)
-    evident = evident_matings((np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _, _) in zip(colour, results)),
+    evident = evident_matings((np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _) in zip(colour, results)),
                               pc.confident_ratio)
     sides = min(len(shape_cand.tab_ids), len(shape_cand.blank_ids))
     info["evident_matings"] = evident
     informative |= evident >= max(pc.min_confident, pc.evident_fraction * sides)
     tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
-    s_unit = float(np.median(np.concatenate([sc[np.isfinite(sc)] for _, sc, _, _ in results])))
-    c_unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(colour, results)])))
+    s_unit = median_of(lambda: (sc[np.isfinite(sc)] for _, sc, _ in results))
+    c_unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(colour, results)))
     spread = s_unit > 0 and c_unit > 0
     if spread:
         informative |= _adds_mutual(results, colour, pc.weight * pc.weight_steps[0] * s_unit / c_unit, pc, info)
@@ -350,7 +373,10 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
     step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
     w = pc.weight * step * s_unit / c_unit
-    combined = [(start, sc + w * c, d, r) for c, (start, sc, d, r) in zip(colour, results)]
+    for c, (_, sc, _) in zip(colour, results):   # in place: sc + w c, without another score's worth
+        c *= w
+        c += sc
+    combined = [(start, c, d) for c, (start, _, d) in zip(colour, results)]
     return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
                    {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
                     "weight": pc.weight * step})
@@ -359,8 +385,8 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
 def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig, info: dict) -> bool:
     """Whether the colours at weight ``w`` give ``pc.added_mutual`` more of the sides a mutual best mate than
     the shapes alone (both fractions kept in ``info``)."""
-    alone = mutual_fraction(sc for _, sc, _, _ in results)
-    added = mutual_fraction(sc + w * c for c, (_, sc, _, _) in zip(colour, results))
+    alone = mutual_fraction(sc for _, sc, _ in results)
+    added = mutual_fraction(sc + w * c for c, (_, sc, _) in zip(colour, results))
     info["mutual_shapes_alone"], info["mutual_with_colour"] = round(alone, 4), round(added, 4)
     return added >= alone + pc.added_mutual
 
@@ -368,7 +394,7 @@ def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureC
 def _weight_step(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig) -> tuple[float, dict]:
     """The step of ``pc.weight_steps`` the picture's weight ``w`` is multiplied by: the first, unless another
     gives the combined scores ``pc.step_gain`` more mutual best matings; also each step's fraction."""
-    frac = {s: mutual_fraction(sc + s * w * c for c, (_, sc, _, _) in zip(colour, results))
+    frac = {s: mutual_fraction(sc + s * w * c for c, (_, sc, _) in zip(colour, results))
             for s in pc.weight_steps}
     first = pc.weight_steps[0]
     best = max(frac, key=lambda s: (frac[s], -s))
@@ -385,7 +411,7 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
     out: list[np.ndarray] = []
 
     def add(term: list[np.ndarray]) -> bool:
-        unit = float(np.median(np.concatenate([c[np.isfinite(sc)] for c, (_, sc, _, _) in zip(term, results)])))
+        unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(term, results)))
         if not unit > 0:
             return False
         if not out:
@@ -396,7 +422,7 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
 
     # One term at a time, each added and dropped before the next: on 5000 pieces each is 0.8 GB.
     if not add([colour_distance(colours[tab_ids[s: s + len(sc)]], colours[blank_ids], pc.trim)
-                for s, sc, _, _ in results]):
+                for s, sc, _ in results]):
         return None, False
     strips = table_strips(pieces, table) if pc.gradient else None
     depths = pc.strip_depths_px
@@ -407,7 +433,7 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
         tabs = seam_gradients(pair[tab_ids], two, pc.trim, pc.gradient_eps)
         blanks = seam_gradients(pair[blank_ids], two, pc.trim, pc.gradient_eps, backwards=True)
         if not add([np.sqrt(np.maximum(seam_compatibility(tabs.rows(slice(s, s + len(sc))), blanks), 0.0))
-                    for s, sc, _, _ in results]):
+                    for s, sc, _ in results]):
             return None, False
     return out, True
 
@@ -435,10 +461,10 @@ def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, t
         ids = ids[ok]
         one, lk = pts[k: k + 1], length[k: k + 1]
         if is_tab[k]:
-            sc, _, _ = _score_block(one, table.points[ids], lk, table.arclength[ids], np.ones((1, len(ids)), bool),
+            sc, _ = _score_block(one, table.points[ids], lk, table.arclength[ids], np.ones((1, len(ids)), bool),
                                     cfg.slack)
         else:
-            sc, _, _ = _score_block(table.points[ids], one, table.arclength[ids], lk, np.ones((len(ids), 1), bool),
+            sc, _ = _score_block(table.points[ids], one, table.arclength[ids], lk, np.ones((len(ids), 1), bool),
                                     cfg.slack)
         out[k] = float(sc.min())
     return out

@@ -24,7 +24,7 @@ each in units of its median over the compatible pairs.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -284,6 +284,46 @@ def mutual_fraction(chunks: Iterable[np.ndarray]) -> float:
     if not min(b.shape):
         return 0.0
     return float((_mutual(b) & np.isfinite(b.row_two[:, 0])).sum() / min(b.shape))
+
+
+def median_of(blocks: Callable[[], Iterable[np.ndarray]], bins: int = 4096) -> float:
+    """The median of the values of many blocks, exactly as ``np.median`` of their concatenation gives it,
+    without the concatenation: on 5000 pieces each score block set is 0.8 GB, and the median's copy again.
+
+    Parameters
+    ----------
+    blocks : callable
+        Returns an iterable of 1-D float arrays (the blocks' values), afresh at each call: the values are
+        read three times (their count and range, a histogram, the bins that hold the middle).
+    bins : int
+        The histogram's bins.
+
+    Returns
+    -------
+    float
+        nan without values.
+    """
+    n, lo, hi = 0, np.inf, -np.inf
+    for v in blocks():
+        if len(v):
+            n, lo, hi = n + len(v), min(lo, float(v.min())), max(hi, float(v.max()))
+    if n == 0:
+        return float("nan")
+    if lo == hi:
+        return lo
+    scale = bins / (hi - lo)
+
+    def index(v: np.ndarray) -> np.ndarray:
+        return np.minimum(((v - lo) * scale).astype(np.int64), bins - 1)
+
+    counts = sum((np.bincount(index(v), minlength=bins) for v in blocks()), np.zeros(bins, np.int64))
+    below = np.concatenate([[0], np.cumsum(counts)])
+    ranks = ((n - 1) // 2, n // 2)
+    held = sorted({int(np.searchsorted(below, r, side="right")) - 1 for r in ranks})
+    middle = np.sort(np.concatenate([v[np.isin(index(v), held)] for v in blocks()]))
+    first = below[held[0]]
+    a, b = (float(middle[r - first]) for r in ranks)
+    return (a + b) / 2
 
 
 def table_colours(pieces, table) -> tuple[np.ndarray | None, str]:

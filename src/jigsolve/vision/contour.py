@@ -139,13 +139,15 @@ def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: 
                        deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float) -> np.ndarray | None:
     """For a plain piece, each pixel's place along the colour axis from background (0) to piece (1), all but
     the band round the edge forced to the piece; None for a printed piece (its colours spread too much)."""
-    piece = np.median(lab[deep], axis=0)
-    spread = float(np.median(np.linalg.norm(lab[deep] - piece, axis=1)))
-    bg = np.median(lab[ring_out], axis=0)
+    inside = [lab[..., c][deep] for c in range(3)]   # channel by channel: contiguous, twice as fast to median
+    piece = np.array([np.median(v) for v in inside], np.float32)
+    spread = float(np.median(np.sqrt(sum((v - x) ** 2 for v, x in zip(inside, piece)))))
+    bg = np.array([np.median(lab[..., c][ring_out]) for c in range(3)], np.float32)
     axis = piece - bg
-    if not (spread < plain_spread and float(axis @ axis) > 1e-6):
+    norm2 = float(axis @ axis)
+    if not (spread < plain_spread and norm2 > 1e-6):
         return None
-    img = ((lab - bg) @ axis / float(axis @ axis)).astype(float)
+    img = ((lab - bg) @ axis / norm2).astype(float)
     if on_lid:
         # A white scanner lid: pieces cast wide shadows (the background darkened,
         # same hue) that the blob includes, even across the mouth of a blank.

@@ -168,20 +168,23 @@ def _straight_pairs(p: np.ndarray, cand: np.ndarray, max_dev: float, min_chord: 
     left out next to each candidate (a rounded corner's arc)."""
     n, k = len(p), len(cand)
     t = np.zeros(k, int) if trim is None else np.asarray(trim, int)
+    i = (cand + t) % n
+    j = (cand - t) % n
+    span = (j[None, :] - i[:, None]) % n                          # (k, k) samples from a to b
+    chord = p[j][None, :, :] - p[i][:, None, :]
+    length = np.sqrt((chord * chord).sum(axis=2))
+    tested = ((span <= max_arc * n) & (span >= 3) & ~np.eye(k, dtype=bool)
+              & ((cand[None, :] - cand[:, None]) % n >= t[:, None] + t[None, :]) & (length >= max(min_chord, 1e-9)))
     out = np.zeros((k, k), bool)
-    for a in range(k):
-        for b in range(k):
-            i, j = (cand[a] + t[a]) % n, (cand[b] - t[b]) % n
-            span = (j - i) % n
-            if a == b or span > max_arc * n or span < 3 or (cand[b] - cand[a]) % n < t[a] + t[b]:
-                continue
-            chord = p[j] - p[i]
-            L = float(np.linalg.norm(chord))
-            if L < max(min_chord, 1e-9):
-                continue
-            seg = p[np.arange(i, i + span + 1) % n]
-            normal = np.array([-chord[1], chord[0]]) / L
-            out[a, b] = np.abs((seg - seg[0]) @ normal).max() <= max_dev * L
+    a, b = np.nonzero(tested)
+    if not len(a):
+        return out
+    steps = np.arange(int(span[a, b].max()) + 1)
+    seg = p[(i[a, None] + steps) % n] - p[i[a]][:, None, :]       # (pairs, steps, 2), past the span masked below
+    L = length[a, b]
+    dev = np.abs(seg[..., 0] * (-chord[a, b, 1] / L)[:, None] + seg[..., 1] * (chord[a, b, 0] / L)[:, None])
+    dev[steps[None, :] > span[a, b][:, None]] = 0.0
+    out[a, b] = dev.max(axis=1) <= max_dev * L
     return out
 
 

@@ -26,6 +26,9 @@ class SegmentConfig:
 
     margin_fraction: float = 0.03      # width of the image margins that sample the background
     background_cells: int = 8          # grid of the smooth background field
+    coarse_step: int = 1               # the first threshold and the field are estimated on every so many rows
+    #                                    and columns (1: all; a subsample's medians differ by tenths of a Lab
+    #                                    unit, which moves a knife-edge corner: blue-9-blackbg)
     blur_sigma: float = 1.0            # denoising before the distance, px
     low_fraction: float = 0.5          # hysteresis: low threshold as a fraction of Otsu's
     min_speck_area: int = 400          # blobs smaller than this are dust, px^2
@@ -45,7 +48,7 @@ class SegmentConfig:
     faint_area: float = 0.4            # ... and at most this fraction of the median blob's area
 
     def __post_init__(self) -> None:
-        check_numbers(self, at_least_one=("background_cells",), positive=("margin_fraction",))
+        check_numbers(self, at_least_one=("background_cells", "coarse_step"), positive=("margin_fraction",))
 
 
 def disk(radius: int) -> np.ndarray:
@@ -153,23 +156,29 @@ def colour_distance(lab: np.ndarray, background: np.ndarray, stripe: int = 256, 
     return out
 
 
-def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray) -> np.ndarray:
+def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fallback: np.ndarray,
+                     size: tuple[int, int] | None = None, min_pixels: int = 50) -> np.ndarray:
     """A smooth background colour field: the median background colour on a coarse grid, interpolated.
 
     Parameters
     ----------
     lab : ndarray (h, w, 3)
-        The scan in CIELAB.
+        The scan in CIELAB, or a regular subsample of it (every k-th row and column): the field is smooth,
+        and a median of a subsample is as good an estimate.
     is_background : ndarray (h, w) of bool
         The pixels surely background.
     cells : int
         The coarse grid is cells x cells.
     fallback : ndarray (3,)
         The colour of a grid cell with too few background pixels.
+    size : (int, int), optional
+        The field's (height, width), the full scan's when ``lab`` is a subsample; default ``lab``'s.
+    min_pixels : int
+        A grid cell needs more background pixels than this (in ``lab``).
 
     Returns
     -------
-    ndarray (h, w, 3) float32
+    ndarray (height, width, 3) float32
     """
     h, w = is_background.shape
     grid = np.empty((cells, cells, 3), np.float32)
@@ -179,8 +188,32 @@ def background_field(lab: np.ndarray, is_background: np.ndarray, cells: int, fal
         for j in range(cells):
             sel = is_background[ys[i]:ys[i + 1], xs[j]:xs[j + 1]]
             block = lab[ys[i]:ys[i + 1], xs[j]:xs[j + 1]][sel]
-            grid[i, j] = np.median(block, axis=0) if len(block) > 50 else fallback
-    return cv2.resize(grid, (w, h), interpolation=cv2.INTER_LINEAR)
+            grid[i, j] = np.median(block, axis=0) if len(block) > min_pixels else fallback
+    fh, fw = size if size is not None else (h, w)
+    return cv2.resize(grid, (fw, fh), interpolation=cv2.INTER_LINEAR)
+
+
+def otsu_threshold(image: np.ndarray) -> float:
+    """Otsu's threshold of a float image: :func:`skimage.filters.threshold_otsu` with its 256 bins over the
+    image's range, the histogram counted by OpenCV (5 times faster on a scan; a test compares them).
+
+    Parameters
+    ----------
+    image : ndarray (h, w) float32
+
+    Returns
+    -------
+    float
+        The centre of the bin that best splits the image's values in two.
+    """
+    img = np.ascontiguousarray(image, np.float32)
+    lo, hi = np.float32(img.min()), np.float32(img.max())
+    if lo == hi:
+        return float(lo)
+    # np.histogram's last bin holds the maximum; OpenCV's upper range is open, so it ends just past it
+    counts = cv2.calcHist([img], [0], None, [256], [float(lo), float(np.nextafter(hi, np.float32(np.inf)))])
+    edges = np.linspace(lo, hi, 257, dtype=np.float32)
+    return float(threshold_otsu(hist=(counts.ravel(), (edges[:-1] + edges[1:]) / 2)))
 
 
 def hysteresis_mask(image: np.ndarray, low: float, high: float) -> np.ndarray:
@@ -471,7 +504,7 @@ def contrast(seg: Segmentation) -> tuple[float, float]:
         and the 99th percentile of those below half of it; a scan whose
         ``piece`` is not several times ``board`` shows no pieces one can find.
     """
-    d, t = seg.distance, seg.threshold
+    d, t = seg.distance[::2, ::2], seg.threshold   # a regular subsample: the same median and percentile
     above, below = d[d > t], d[d < 0.5 * t]
     return (float(np.median(above)) if above.size else 0.0, float(np.percentile(below, 99)) if below.size else 0.0)
 
@@ -495,15 +528,15 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
         raise ValueError(f"need an RGB image of shape (h, w, 3), got {rgb.shape}")
     lab = to_lab(cv2.GaussianBlur(rgb, (0, 0), cfg.blur_sigma) if cfg.blur_sigma > 0 else rgb)
     bg = estimate_background(lab, cfg)
-    dist = colour_distance(lab, bg)
-    t = float(threshold_otsu(dist))
-    # Refine: the background as a smooth field over the pixels that are surely background.
-    sure = dist < 0.5 * t
-    del dist   # the scan's size in floats, twice over, is the peak: hold one at a time
-    field = background_field(lab, sure, cfg.background_cells, bg)
-    del sure
+    # Refine: the background as a smooth field over the pixels that are surely background.  Both are
+    # estimates over many pixels, so every coarse_step-th row and column gives them (issue 22).
+    coarse = np.ascontiguousarray(lab[::cfg.coarse_step, ::cfg.coarse_step])
+    rough = colour_distance(coarse, bg)
+    sure = rough < 0.5 * otsu_threshold(rough)
+    field = background_field(coarse, sure, cfg.background_cells, bg, lab.shape[:2], 50 // cfg.coarse_step ** 2)
+    del rough, sure, coarse
     dist = colour_distance(lab, field)
-    t = float(threshold_otsu(dist))
+    t = otsu_threshold(dist)
     mask = hysteresis_mask(dist, cfg.low_fraction * t, t)
     if cfg.tint_floor > 0 and white_hides(bg, cfg.low_fraction * t):
         mask |= tinted_mask(lab, field, dist, t, cfg)
