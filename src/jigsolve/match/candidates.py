@@ -23,7 +23,7 @@ from ..config import check_numbers
 from ..parallel import dask_client
 from ..model import Piece
 from .picture import (PictureConfig, colour_distance, evident_matings, median_of, mutual_fraction,
-                      pair_colour_distance, picture_informative, seam_compatibility, seam_gradients, table_colours,
+                      pair_colour_distance_of, picture_informative, seam_compatibility, seam_gradients, table_colours,
                       table_strips)
 from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
 
@@ -178,17 +178,26 @@ def _score_block(tabs: np.ndarray, blanks: np.ndarray, tab_len: np.ndarray, blan
     rev = blanks[:, ::-1]
     best = np.full(mask.shape, np.inf)
     best_shift = np.zeros(mask.shape, np.int16)
-    for d in range(2 * slack + 1):
+    better = np.empty(mask.shape, bool)
+    for d in range(2 * slack + 1):   # the temporaries in place: two threads hold several blocks each
         w = rev[:, d: d + m]
         qc = w - w.mean(axis=1, keepdims=True)
         qx, qy = qc[..., 0], qc[..., 1]
         qq = (qc * qc).sum(axis=(1, 2))
-        C = px @ qx.T + py @ qy.T
-        S = px @ qy.T - py @ qx.T
-        rss = pp[:, None] + qq[None, :] - 2.0 * np.hypot(C, S)
-        better = rss < best
-        best = np.where(better, rss, best)
+        C = px @ qx.T
+        C += py @ qy.T
+        S = px @ qy.T
+        S -= py @ qx.T
+        fit = np.hypot(C, S, out=C)
+        del S
+        fit *= 2.0
+        rss = np.add(pp[:, None], qq[None, :])
+        rss -= fit
+        del fit, C
+        np.less(rss, best, out=better)
+        np.copyto(best, rss, where=better)
         best_shift[better] = d
+        del rss
     length = 0.5 * (tab_len[:, None] + blank_len[None, :])
     score = np.sqrt(np.maximum(best, 0.0) / m) / np.maximum(length, 1e-12)
     score[~mask] = np.inf
@@ -298,7 +307,7 @@ def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, result
     dense = None
     if len(tab_ids) <= cfg.dense_limit and len(blank_ids) <= cfg.dense_limit:
         dense = np.full((len(tab_ids), len(blank_ids)), np.inf)
-    found = []  # (tab row, blank column, shift, score) of each chunk's row and column k best
+    found = []  # (tab row, blank column) of each chunk's row and column k best, and their shifts and scores
     for start, sc, d in results:
         if dense is not None:
             dense[start: start + len(sc)] = sc
@@ -310,21 +319,21 @@ def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, result
         i, j = np.r_[rows, crow], np.r_[cols, ccol]
         ok = np.isfinite(sc[i, j])
         i, j = i[ok], j[ok]
-        found.append(np.stack([start + i, j, d[i, j], sc[i, j]], axis=1))
-    allf = np.concatenate(found) if found else np.zeros((0, 4))
-    # The same pair may come from its row and its column: keep one.
-    _, first = np.unique(allf[:, :2].astype(np.int64), axis=0, return_index=True)
-    allf = allf[first]
+        found.append(((start + i) * len(blank_ids) + j, d[i, j], sc[i, j]))
+    key, shift, score = (np.concatenate([f[c] for f in found]) if found else np.zeros(0, t)
+                         for c, t in enumerate((np.int64, np.int16, float)))
+    # The same pair may come from its row and its column: keep one (the first, as np.unique gives it).
+    _, first = np.unique(key, return_index=True)
+    key, shift, score = key[first], shift[first].astype(int), score[first]
     # A blank's k best overall are among the chunks' k best; trim to k per side.
-    pairs = allf[:, :2].astype(int)
-    keep = _top_k_per_side(pairs, allf[:, 3], k)
-    pairs, allf = pairs[keep], allf[keep]
+    pairs = np.stack([key // len(blank_ids), key % len(blank_ids)], axis=1)
+    keep = _top_k_per_side(pairs, score, k)
+    pairs, shift, score = pairs[keep], shift[keep], score[keep]
     a, b = tab_ids[pairs[:, 0]], blank_ids[pairs[:, 1]]
-    shift = allf[:, 2].astype(int)
     rot = _rotations(table, a, b, shift, cfg.slack)
     trans = _motion(table, a, b, shift, rot, cfg.slack) if len(a) else np.zeros((0, 2))
     order = np.lexsort((b, a))
-    return Candidates(table, a[order], b[order], allf[order, 3], shift[order], rot[order], trans[order],
+    return Candidates(table, a[order], b[order], score[order], shift[order], rot[order], trans[order],
                       pairs_scored, len(tab_ids) * len(blank_ids), dense, tab_ids, blank_ids,
                       picture if picture is not None else {"used": False})
 
@@ -347,7 +356,7 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
         if pc.mode == "on":
             raise ValueError(f"the picture cue is on but {why}")
         return without(reason=why)
-    pair_colour = pair_colour_distance(colours[shape_cand.tab], colours[shape_cand.blank], pc.trim)
+    pair_colour = pair_colour_distance_of(colours, shape_cand.tab, shape_cand.blank, pc.trim)
     informative, info = picture_informative(shape_cand.score, pair_colour, shape_cand.tab, shape_cand.blank,
                                             len(table), pc)
     colour, info["gradient"] = _picture_scores(pieces, table, shape_cand, colours, results, pc)
@@ -414,8 +423,11 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
         unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(term, results)))
         if not unit > 0:
             return False
-        if not out:
-            out.extend(np.zeros_like(c) for c in term)
+        if not out:   # the first term becomes the sum, in place: c / unit, as 0 + c / unit
+            for c in term:
+                c /= unit
+            out.extend(term)
+            return True
         for acc, c in zip(out, term):
             acc += c / unit
         return True

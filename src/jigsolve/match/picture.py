@@ -101,6 +101,14 @@ def pair_colour_distance(tabs: np.ndarray, blanks: np.ndarray, trim: float = 0.1
     return np.sqrt(np.mean(np.sum(d.astype(np.float64) ** 2, axis=2), axis=1))
 
 
+def pair_colour_distance_of(colours: np.ndarray, tab: np.ndarray, blank: np.ndarray, trim: float = 0.1,
+                            batch: int = 20000) -> np.ndarray:
+    """:func:`pair_colour_distance` of the sides ``tab`` and ``blank`` (indices into ``colours`` (K, n, 3)),
+    ``batch`` pairs at a time: on 5000 pieces their profiles gathered at once would take 1.5 GB."""
+    return np.concatenate([pair_colour_distance(colours[tab[s: s + batch]], colours[blank[s: s + batch]], trim)
+                           for s in range(0, len(tab), batch)] or [np.zeros(0)])
+
+
 def picture_informative(shape: np.ndarray, colour: np.ndarray, tab: np.ndarray, blank: np.ndarray,
                         n_sides: int, cfg: PictureConfig = PictureConfig()) -> tuple[bool, dict]:
     """Whether the colours tell true matings apart: compare the colour distance of the matings the
@@ -241,7 +249,8 @@ def best_two(chunks: Iterable[np.ndarray]) -> BestTwo:
             n_rows += len(d)
             continue
         rows.append(np.argmin(d, axis=1))
-        twos.append(np.partition(d, 1, axis=1)[:, :2] if n_cols > 1 else np.c_[d, np.full(len(d), np.inf)])
+        # a copy: the slice of a partitioned block would keep the whole block alive
+        twos.append(np.partition(d, 1, axis=1)[:, :2].copy() if n_cols > 1 else np.c_[d, np.full(len(d), np.inf)])
         best, two = np.argmin(d, axis=0) + n_rows, (np.partition(d, 1, axis=0)[:2] if len(d) > 1
                                                    else np.r_[d, np.full((1, n_cols), np.inf)])
         if col_best is None:
