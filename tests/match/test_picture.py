@@ -237,5 +237,16 @@ def test_the_median_of_blocks_is_numpys_median_of_them_joined(seed):
                   else rng.integers(0, 4, rng.integers(0, 30)).astype(float) for _ in range(rng.integers(1, 6))]
         joined = np.concatenate(blocks)
         if len(joined):   # even and odd counts, ties, one value repeated, a bin of one
-            assert median_of(lambda b=blocks: iter(b), bins=int(rng.integers(1, 9))) == float(np.median(joined))
+            assert median_of(lambda b=blocks: iter(b), bits=int(rng.integers(1, 24))) == float(np.median(joined))
     assert np.isnan(median_of(lambda: iter([np.zeros(0)])))
+
+
+@pytest.mark.slow
+def test_a_colour_term_computed_again_is_the_term_held():
+    """Large colour terms are computed again for each pass rather than held: the same candidates, exactly."""
+    pieces = _synth_pieces("chelsea")
+    held = all_pairs(pieces)
+    again = all_pairs(pieces, MatchConfig(picture=PictureConfig(hold_term_mb=0.0)))
+    assert held.picture["used"] and held.picture == again.picture
+    for name in ("tab", "blank", "score", "shift", "rotation", "translation"):
+        np.testing.assert_array_equal(getattr(held, name), getattr(again, name))

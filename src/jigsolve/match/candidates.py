@@ -418,23 +418,28 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
     pairs, summed; None when a term has no spread.  Also whether the gradients were used."""
     tab_ids, blank_ids = cand.tab_ids, cand.blank_ids
     out: list[np.ndarray] = []
+    finite = [np.isfinite(sc) for _, sc, _ in results]
+    # a term larger than this is computed again for each of its three passes rather than held beside the sum
+    hold = sum(sc.size for _, sc, _ in results) * 8 <= pc.hold_term_mb * 2 ** 20
 
-    def add(term: list[np.ndarray]) -> bool:
-        unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(term, results)))
+    def add(chunk) -> bool:
+        """Add the term whose block ``i`` is ``chunk(i)``, in units of its median: False without spread."""
+        held = [chunk(i) for i in range(len(results))] if hold or not out else None
+        block = (lambda i: held[i]) if held is not None else chunk
+        unit = median_of(lambda: (block(i)[f] for i, f in enumerate(finite)))
         if not unit > 0:
             return False
         if not out:   # the first term becomes the sum, in place: c / unit, as 0 + c / unit
-            for c in term:
+            for c in held or ():
                 c /= unit
-            out.extend(term)
+            out.extend(held or ())
             return True
-        for acc, c in zip(out, term):
-            acc += c / unit
+        for i, acc in enumerate(out):
+            acc += block(i) / unit
         return True
 
-    # One term at a time, each added and dropped before the next: on 5000 pieces each is 0.8 GB.
-    if not add([colour_distance(colours[tab_ids[s: s + len(sc)]], colours[blank_ids], pc.trim)
-                for s, sc, _ in results]):
+    rows = [slice(s, s + len(sc)) for s, sc, _ in results]
+    if not add(lambda i: colour_distance(colours[tab_ids[rows[i]]], colours[blank_ids], pc.trim)):
         return None, False
     strips = table_strips(pieces, table) if pc.gradient else None
     depths = pc.strip_depths_px
@@ -444,8 +449,7 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
         pair, two = strips[:, :, j: j + 2], (depths[j], depths[j + 1])
         tabs = seam_gradients(pair[tab_ids], two, pc.trim, pc.gradient_eps)
         blanks = seam_gradients(pair[blank_ids], two, pc.trim, pc.gradient_eps, backwards=True)
-        if not add([np.sqrt(np.maximum(seam_compatibility(tabs.rows(slice(s, s + len(sc))), blanks), 0.0))
-                    for s, sc, _ in results]):
+        if not add(lambda i, t=tabs, b=blanks: np.sqrt(np.maximum(seam_compatibility(t.rows(rows[i]), b), 0.0))):
             return None, False
     return out, True
 
