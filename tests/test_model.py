@@ -133,3 +133,33 @@ def test_piece_scale_round_trips_and_must_be_positive(tmp_path):
     assert "scale" not in json.loads(path.read_text())["pieces"][1]   # the usual case stays out of the file
     with pytest.raises(ValueError, match="piece 0: scale must be a positive number"):
         replace(_piece(0), scale=0.0)
+
+
+def _full_piece(i, source="scan.png"):
+    rng = np.random.default_rng(i)
+    sides = tuple(Side(k, points=rng.normal(size=(16, 2)) * 40, arclength=float(rng.uniform(50, 90)),
+                       colours=rng.normal(size=(16, 3)) * 30, strip=rng.normal(size=(16, 3, 3)) * 30)
+                  for k in ("tab", "blank", "tab", "blank"))
+    return Piece(id=i, source=source, centroid=tuple(rng.uniform(0, 900, 2)), corners=rng.uniform(0, 900, (4, 2)),
+                 sides=sides, outline=rng.uniform(0, 900, (300, 2)), scale=1.0 + i / 7)
+
+
+def test_the_file_is_the_standard_librarys_json_of_the_solution(tmp_path):
+    sol = Solution((PuzzleSolution(1, 2, (Placement(0, 0, 0, np.eye(2, 3)), Placement(1, 0, 1, np.eye(2, 3)))),),
+                   (_full_piece(0), _full_piece(1)), stats={"seconds": 1.25, "rounds": 3})
+    write_solution(sol, tmp_path / "s.json")
+    expected = json.dumps(solution_to_dict(sol), separators=(",", ":")) + "\n"
+    assert (tmp_path / "s.json").read_text() == expected
+
+
+def test_a_file_name_that_is_not_utf8_is_written_as_the_standard_library_writes_it(tmp_path):
+    sol = Solution((), (_full_piece(0, source=b"scan-\xff.png".decode("utf-8", "surrogateescape")),))
+    write_solution(sol, tmp_path / "s.json")
+    assert (tmp_path / "s.json").read_text() == json.dumps(solution_to_dict(sol), separators=(",", ":")) + "\n"
+
+
+def test_a_file_the_standard_library_reads_is_read(tmp_path):
+    d = solution_to_dict(Solution((), (_piece(0),), stats={"margin": float("nan"), "big": 10 ** 30}))
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    back = read_solution(tmp_path / "s.json")
+    assert np.isnan(back.stats["margin"]) and back.stats["big"] == 10 ** 30

@@ -330,10 +330,10 @@ def cmd_match(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from . import api
-    from .files import staged_folder, write_text_atomic
+    from .files import staged_folder, write_bytes_atomic
     from .match import MatchConfig, PictureConfig, candidates_to_dict
+    from .model import json_bytes, read_solution, write_solution
     from .outputs import is_match_output
-    from .model import read_solution, write_solution
 
     out = Path(args.out)
     prepare_folder(out, args.force, is_match_output)
@@ -364,7 +364,7 @@ def cmd_match(args: argparse.Namespace) -> int:
     with staged_folder(out, is_match_output, keep=keep) as stage:   # the input pieces.json is never lost
         if sol is not None:
             write_solution(sol, stage / "pieces.json")
-        write_text_atomic(stage / "candidates.json", json.dumps(candidates_to_dict(cand), separators=(",", ":")) + "\n")
+        write_bytes_atomic(stage / "candidates.json", json_bytes(candidates_to_dict(cand)))
     either = int(cand.table.either.sum())
     print(f"{len(pieces)} pieces, {len(cand.table)} tab and blank sides"
           f"{f' ({either} bulging both ways, matched as either kind)' if either else ''}: {cand.pairs_scored} of "

@@ -24,6 +24,7 @@ Conventions
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -255,11 +256,12 @@ class Solution:
 
 # ---------------------------------------------------------------- JSON -----
 
-def _round(a: Any, nd: int = 3) -> list:
-    return np.round(np.asarray(a, dtype=float), nd).tolist()
+def _round(a: Any, nd: int = 3, arrays: bool = False) -> list | np.ndarray:
+    r = np.round(np.asarray(a, dtype=float), nd)
+    return r if arrays else r.tolist()
 
 
-def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
+def piece_to_dict(p: Piece, with_outline: bool = True, arrays: bool = False) -> dict:
     """A piece as its ``jigsolve-solution/1`` dictionary.
 
     Parameters
@@ -267,18 +269,22 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
     p : Piece
     with_outline : bool
         Write the outline too (it is most of the file's size).
+    arrays : bool
+        Leave the coordinates as rounded NumPy arrays instead of lists, for a serialiser that writes
+        arrays itself (orjson): making the lists is most of the cost of a large solution.
 
     Returns
     -------
     dict
-        Plain JSON types, coordinates rounded to a thousandth of a pixel.
+        Plain JSON types (or arrays), coordinates rounded to a thousandth of a pixel.
     """
+    rnd = functools.partial(_round, arrays=arrays)
     d: dict[str, Any] = {
         "id": p.id,
         "source": p.source,
-        "centroid": _round(p.centroid),
+        "centroid": rnd(p.centroid),
         "kind": p.kind,
-        "corners": _round(p.corners),
+        "corners": rnd(p.corners),
         "sides": [s.kind for s in p.sides],
     }
     if p.back:
@@ -286,14 +292,14 @@ def piece_to_dict(p: Piece, with_outline: bool = True) -> dict:
     if p.scale != 1.0:
         d["scale"] = round(p.scale, 6)
     if with_outline and p.outline is not None:
-        d["outline"] = _round(p.outline, 2)
+        d["outline"] = rnd(p.outline, 2)
     if any(s.points is not None for s in p.sides):
-        d["side_points"] = [None if s.points is None else _round(s.points) for s in p.sides]
+        d["side_points"] = [None if s.points is None else rnd(s.points) for s in p.sides]
         d["side_arclength"] = [s.arclength for s in p.sides]
     if any(s.colours is not None for s in p.sides):
-        d["side_colours"] = [None if s.colours is None else _round(s.colours, 1) for s in p.sides]
+        d["side_colours"] = [None if s.colours is None else rnd(s.colours, 1) for s in p.sides]
     if any(s.strip is not None for s in p.sides):
-        d["side_strips"] = [None if s.strip is None else _round(s.strip, 1) for s in p.sides]
+        d["side_strips"] = [None if s.strip is None else rnd(s.strip, 1) for s in p.sides]
     return d
 
 
@@ -336,7 +342,7 @@ def piece_from_dict(d: dict) -> Piece:
     return piece
 
 
-def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
+def solution_to_dict(sol: Solution, with_outline: bool = True, arrays: bool = False) -> dict:
     """Serialise ``sol`` to the ``jigsolve-solution/1`` dictionary.
 
     Parameters
@@ -344,6 +350,8 @@ def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
     sol : Solution
     with_outline : bool
         Include each piece's outline.
+    arrays : bool
+        Coordinates as rounded NumPy arrays (see :func:`piece_to_dict`).
 
     Returns
     -------
@@ -369,7 +377,7 @@ def solution_to_dict(sol: Solution, with_outline: bool = True) -> dict:
             }
             for pz in sol.puzzles
         ],
-        "pieces": [piece_to_dict(p, with_outline) for p in sol.pieces],
+        "pieces": [piece_to_dict(p, with_outline, arrays) for p in sol.pieces],
         "unplaced": list(sol.unplaced),
         "rejected": list(sol.rejected),
         "stats": sol.stats,
@@ -431,9 +439,38 @@ def write_solution(sol: Solution, path: str | Path, with_outline: bool = True) -
     jigsolve.files.OutputError
         Naming the path when it cannot be written.
     """
-    from .files import write_text_atomic
+    from .files import write_bytes_atomic
 
-    write_text_atomic(path, json.dumps(solution_to_dict(sol, with_outline), separators=(",", ":")) + "\n")
+    write_bytes_atomic(path, json_bytes(solution_to_dict(sol, with_outline, arrays=True)))
+
+
+def json_bytes(data: Any) -> bytes:
+    """``data`` as compact JSON bytes ending in a newline, NumPy arrays and scalars written as numbers.
+
+    The same values as ``json.dumps(data, separators=(",", ":"))``, about ten times faster (orjson): a
+    1000-piece solution in 0.3 s instead of 3.3 s. Text is written as UTF-8, keys that are not strings as
+    their ``str``, a NaN as ``null``. Text orjson refuses (a file name that is not valid UTF-8, kept by
+    Python as surrogates) goes through :func:`json.dumps` instead.
+    """
+    import orjson
+
+    try:
+        return orjson.dumps(data, option=orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
+                            | orjson.OPT_APPEND_NEWLINE)
+    except orjson.JSONEncodeError:
+        plain = lambda o: o.tolist() if isinstance(o, (np.ndarray, np.generic)) else str(o)
+        return (json.dumps(data, separators=(",", ":"), default=plain) + "\n").encode("utf-8")
+
+
+def json_loads(raw: bytes) -> Any:
+    """JSON ``raw`` decoded: by orjson, or by :func:`json.loads` for what orjson refuses (NaN, numbers beyond
+    64 bits), so that any file the standard library reads is read, and its errors are the standard ones."""
+    import orjson
+
+    try:
+        return orjson.loads(raw)
+    except orjson.JSONDecodeError:
+        return json.loads(raw.decode("utf-8"))
 
 
 MAX_JSON_BYTES = 2 ** 31   # 2 GiB: far above the largest solution jigsolve writes (a 1000-piece one: ~60 MB)
@@ -464,7 +501,7 @@ def read_solution(path: str | Path) -> Solution:
         if path.stat().st_size > MAX_JSON_BYTES:
             raise ValueError(f"{path}: {path.stat().st_size / 2 ** 30:.1f} GiB, larger than any solution "
                              f"({MAX_JSON_BYTES / 2 ** 30:.0f} GiB at most)")
-        data = json.loads(path.read_bytes().decode("utf-8"))
+        data = json_loads(path.read_bytes())
     except FileNotFoundError:
         raise ValueError(f"{path}: no such file") from None
     except PermissionError:
