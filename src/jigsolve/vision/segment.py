@@ -457,8 +457,10 @@ def split_touching(labels: np.ndarray, max_radius: int, min_part: float) -> np.n
         area = mask.sum()
         parts = None
         for r in range(2, max_radius + 1, 2):
-            k = disk(r)
-            n, cc, st, _ = cv2.connectedComponentsWithStats(cv2.erode(mask.astype(np.uint8), k), connectivity=8)
+            eroded = cv2.erode(mask.astype(np.uint8), disk(r))
+            if cv2.connectedComponents(eroded, connectivity=8)[0] <= 2:   # one part: no split; 6x cheaper
+                continue
+            n, cc, st, _ = cv2.connectedComponentsWithStats(eroded, connectivity=8)
             big = [i for i in range(1, n) if st[i, cv2.CC_STAT_AREA] >= min_part * area]
             if len(big) >= 2:
                 markers = np.zeros(mask.shape, np.int32)
