@@ -596,3 +596,27 @@ def test_the_frame_beam_widens_past_a_dead_end():
     assert narrow is not None and narrow[:2] == [0, 7]
     wide = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=16))
     assert wide == cycle
+
+
+def test_the_beams_ways_come_as_a_stable_sort_of_all_of_them_by_bound():
+    # Each partial solution's ways are made lazily and merged by a heap; the beam must see them in the order
+    # a stable sort by bound of all of them, listed solution by solution and the empty cell last, gives.
+    import math
+
+    from jigsolve.assemble.interior import _in_order
+
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        ways, flat = [], []
+        for s in range(int(rng.integers(0, 6))):
+            bounds = np.sort(rng.integers(0, 6, int(rng.integers(0, 8))).astype(float))   # many ties
+            places = rng.permutation(len(bounds))   # a way's place in its candidates' order
+            # within a bound, _ways gives them by cost: their places need not be in order
+            mine = [(b, int(k), f"p{s}.{k}", 0, None) for b, k in zip(bounds, places)]
+            empty = (float(rng.integers(0, 6)), math.inf, None, None, None) if rng.random() < 0.5 else None
+            ways.append((iter(mine), empty))
+            listed = sorted(mine, key=lambda w: w[1]) + ([empty] if empty else [])   # the candidates' order
+            flat += [(w[0], s, w[2]) for w in listed]
+        want = sorted(flat, key=lambda w: w[0])
+        got = [(b, s, pid) for b, s, pid, _, _ in _in_order(ways)]
+        assert got == want, trial

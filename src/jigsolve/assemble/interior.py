@@ -12,9 +12,10 @@ each stage to a few thousand evaluations.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -332,52 +333,97 @@ def _candidates(sx: _Search, around, ok) -> list[tuple[int, int]]:
     return cands
 
 
-def _scored(sx: _Search, st: _State, around, ok, cache: dict) -> list[tuple[float, int, int]]:
-    """(mating cost, piece, orientation) of each candidate :func:`_candidates` gives, unused by ``st``.
+def _scored(sx: _Search, around, ok, cache: dict) -> list[tuple[float, int, int, int, int]]:
+    """(mating cost, place, piece, orientation, piece bit) of each candidate :func:`_candidates` gives (used
+    or not), cheapest first, ties in the candidates' order (``place``).
 
     The candidates and their costs depend on the placed neighbours alone, and the beam's partial solutions
-    at one cell share most of them: ``cache`` (one per cell) keeps them by neighbours, and each partial
-    solution only drops the pieces it has used.
+    at one cell share most of them: ``cache`` (one per cell) keeps them by neighbours.
     """
     key = tuple(around)
     hit = cache.get(key)
     if hit is None:
-        hit = [(cost_against(sx.cost, around, pid, o), pid, o, sx.bit[pid]) for pid, o in _candidates(sx, around, ok)]
+        hit = sorted((cost_against(sx.cost, around, pid, o), k, pid, o, sx.bit[pid])
+                     for k, (pid, o) in enumerate(_candidates(sx, around, ok)))
         cache[key] = hit
-    used = st.used
-    return [(c, pid, o) for c, pid, o, b in hit if not used & b]
+    return hit
 
 
-def _expand(sx: _Search, st: _State, cell, ok, decided, blocks, expanded: list, cache: dict) -> None:
-    """Every way ``st`` can go on at ``cell``, with a lower bound of its cost, appended to ``expanded``
-    (``cache``: :func:`_scored`'s, one per cell)."""
+def _ways(sx: _Search, st: _State, cell, ok, decided, blocks, cache: dict) -> tuple[Iterator, tuple | None]:
+    """Every way ``st`` can go on at ``cell``, with a lower bound of its cost: an iterator of the placements
+    as (bound, place, piece, orientation, closes), by bound then place, made as they are asked for; and the
+    empty cell as one such tuple, or None (``cache``: :func:`_scored`'s, one per cell)."""
     placed = _lookup(st, sx.fixed, sx.rank)
     n_empty = sum(placed(nb) is None for nb in decided)
     around = placed_neighbours(placed, cell)
     base = st.cost + sx.empty_cost * n_empty
-    scored = _scored(sx, st, around, ok, cache)
-    if not scored or (sx.feedback and min(x[0] for x in scored) >= BIG):
+    used = st.used
+    fresh: Iterator[tuple] = (h for h in _scored(sx, around, ok, cache) if not used & h[4])
+    first = next(fresh, None)
+    if first is None or (sx.feedback and first[0] >= BIG):
         # No candidate among the neighbours' best mates, or (with verification feedback) all of them
         # ruled out: try every free piece.  Not without feedback: there it costs ten times the time
         # (measured on the 104s) for states that are wrong anyway.
-        scored = [(cost_against(sx.cost, around, p, o), p, o)
-                  for p, turns in ok.items() if not st.used & sx.bit[p] for o in turns]
+        free = [(p, o) for p, turns in ok.items() if not used & sx.bit[p] for o in turns]
+        fresh = iter(sorted((cost_against(sx.cost, around, p, o), k, p, o, 0) for k, (p, o) in enumerate(free)))
+        first = next(fresh, None)
     # The loop closure comes later, for the few that may still make the beam (it only adds).
     closes = placed if blocks else None
-    expanded.extend([(base + c, st, pid, o, closes if c < BIG else None) for c, pid, o in scored])
+
+    def placements(h=first):
+        while h is not None:
+            yield base + h[0], h[1], h[2], h[3], closes if h[0] < BIG else None
+            h = next(fresh, None)
+    empty = None
     if st.skips < sx.free_cells:
-        expanded.append((st.cost + sx.empty_cost * (max(1, len(decided)) + sx.cfg.loop_weight * len(blocks)),
-                         st, None, None, None))
+        empty = (st.cost + sx.empty_cost * (max(1, len(decided)) + sx.cfg.loop_weight * len(blocks)),
+                 math.inf, None, None, None)
+    return placements(), empty
 
 
-def _keep_kbest(sx: _Search, expanded: list, cell, blocks, step: int) -> list[_State]:
-    """The KBEST cheapest expansions, the loop closure added to those that may still make it."""
+def _in_order(ways: list[tuple[Iterator, tuple | None]]) -> Iterator[tuple]:
+    """The ways of every partial solution (:func:`_ways`, one pair per partial solution) as (bound, index of
+    the partial solution, piece, orientation, closes), in the order of a stable sort by bound of all of them
+    listed solution by solution, each's placements in its candidates' order and the empty cell last.
+
+    Made lazily: a heap holds each partial solution's ways of its cheapest bound not yet given, so only the
+    ways the beam reaches are ever made (on tart-324 a few hundred of each cell's ten thousand or more).
+    """
+    heap: list = []
+    peek = [next(it, None) for it, _ in ways]
+    count = [0] * len(ways)
+
+    def load(s):   # every way of partial solution s at its next bound: equal bounds are ordered by place
+        x, it = peek[s], ways[s][0]
+        lead = x[0]
+        while x is not None and x[0] == lead:
+            heapq.heappush(heap, (x[0], s, x[1], x))
+            count[s] += 1
+            x = next(it, None)
+        peek[s] = x
+
+    for s, (_, empty) in enumerate(ways):
+        if peek[s] is not None:
+            load(s)
+        if empty is not None:
+            heapq.heappush(heap, (empty[0], s, math.inf, empty))
+    while heap:
+        bound, s, place, x = heapq.heappop(heap)
+        if place != math.inf:
+            count[s] -= 1
+            if not count[s] and peek[s] is not None:
+                load(s)
+        yield bound, s, x[2], x[3], x[4]
+
+
+def _keep_kbest(sx: _Search, ways: Iterator[tuple], beam: list[_State], cell, blocks, step: int) -> list[_State]:
+    """The KBEST cheapest of the ``ways`` (:func:`_in_order`), the loop closure added to those that may
+    still make it."""
     cfg = sx.cfg
-    expanded.sort(key=lambda e: e[0])
     kept: list = []  # max-heap by cost (negated) of the KBEST best so far
-    for k, (lower, st, pid, o, placed) in enumerate(expanded):
+    for k, (lower, s, pid, o, placed) in enumerate(ways):
         if len(kept) >= cfg.kbest and lower >= -kept[0][0]:
-            break  # sorted by a lower bound: nothing later can enter
+            break  # in order of a lower bound: nothing later can enter
         total = lower
         if placed is not None:
             # A block's error is capped: one poor fit on a real piece (a breakpoint off) must not make
@@ -385,14 +431,14 @@ def _keep_kbest(sx: _Search, expanded: list, cell, blocks, step: int) -> list[_S
             err, n_open = loop_closure(placed, sx.cost, cell, pid, o, blocks,
                                        cfg.loop_cap * sx.empty_cost / sx.unit, sx.loop_cache)
             total += cfg.loop_weight * (err * sx.unit + sx.empty_cost * n_open)
-        item = (-total, -k, st, pid, o)  # -k: of equal costs the one first in the bound's order stays
+        item = (-total, -k, s, pid, o)  # -k: of equal costs the one first in the bound's order stays
         if len(kept) < cfg.kbest:
             heapq.heappush(kept, item)
         elif total < -kept[0][0]:
             heapq.heapreplace(kept, item)
     kept.sort(key=lambda e: (-e[0], -e[1]))
-    return [_State(-neg, st.used | sx.bit[pid] if pid is not None else st.used, st, cell, pid, o,
-                   st.skips + (pid is None), step, sx.window) for neg, _, st, pid, o in kept]
+    return [_State(-neg, beam[s].used | sx.bit[pid] if pid is not None else beam[s].used, beam[s], cell, pid, o,
+                   beam[s].skips + (pid is None), step, sx.window) for neg, _, s, pid, o in kept]
 
 
 def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
@@ -427,13 +473,12 @@ def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[i
     for step, cell in enumerate(order):
         ok = allowed(cell)
         decided, blocks = _around(sx, step, cell)
-        expanded: list = []
         cache: dict = {}
-        for st in beam:
-            _expand(sx, st, cell, ok, decided, blocks, expanded, cache)
-        if not expanded:
+        ways = _in_order([_ways(sx, st, cell, ok, decided, blocks, cache) for st in beam])
+        first = next(ways, None)
+        if first is None:
             break
-        old, beam = beam, _keep_kbest(sx, expanded, cell, blocks, step)
+        old, beam = beam, _keep_kbest(sx, itertools.chain([first], ways), beam, cell, blocks, step)
         for st in old:
             st.recent = None   # the new beam has copied what it needs: the old one's windows go
         if progress:
