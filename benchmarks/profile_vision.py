@@ -36,7 +36,8 @@ STEPS = {"decode": ("vision/image.py", "read_image"), "segment": ("vision/segmen
          "sides": ("vision/pipeline.py", "sides_at_breakpoints")}
 
 
-def _sources(name: str) -> list[str]:
+def sources(name: str) -> list[str]:
+    """The images of a case: the synthetic 1000 (made once, in bench-out/profile/) or a folder of ../shared/data."""
     from jigsolve.vision.pipeline import collect_inputs
 
     if name == "synthetic-1000":
@@ -48,7 +49,7 @@ def _sources(name: str) -> list[str]:
                 folder, workers=2)
         return collect_inputs([str(folder)])[0]
     if not (DATA / name).is_dir():
-        sys.exit(f"benchmarks/profile_vision.py: the real scans folder {DATA / name} is missing")
+        sys.exit(f"benchmarks: the real scans folder {DATA / name} is missing")
     return collect_inputs([str(DATA / name)])[0]
 
 
@@ -62,25 +63,25 @@ def profile_set(name: str) -> dict:
 
     from jigsolve.vision import extract_pieces
 
-    sources = _sources(name)
+    images = sources(name)
     t = time.perf_counter()
-    for s in sources:
+    for s in images:
         cv2.imread(s, cv2.IMREAD_COLOR)
     decode = time.perf_counter() - t
     t = time.perf_counter()
-    res = extract_pieces(sources, workers=1)
+    res = extract_pieces(images, workers=1)
     wall = time.perf_counter() - t
     t = time.perf_counter()
-    extract_pieces(sources, workers=2)
+    extract_pieces(images, workers=2)
     wall2 = time.perf_counter() - t
     prof = cProfile.Profile()
     prof.enable()
-    extract_pieces(sources, workers=1)
+    extract_pieces(images, workers=1)
     prof.disable()
     stats = pstats.Stats(prof)
     total = _cumulative(stats, "vision/pipeline.py", "extract_pieces")
     steps = {k: round(_cumulative(stats, *v), 2) for k, v in STEPS.items()}
-    return {"set": name, "scans": len(sources), "pieces": len(res.solution.pieces), "decode_s": round(decode, 2),
+    return {"set": name, "scans": len(images), "pieces": len(res.solution.pieces), "decode_s": round(decode, 2),
             "vision_s": round(wall, 2), "vision_2_workers_s": round(wall2, 2),
             "ratio_to_decode": round(wall / decode, 1),
             "profiled_s": round(total, 2), "steps_s": steps,

@@ -9,7 +9,8 @@
   process.  Goal: under 3.0 s, a third of PuzzleSolver 2019's 9.0 s on this machine (issue 22).
 
 The decode time is every image read by OpenCV one after another on one core.  Each case runs ``--runs`` times
-in turn; the median is reported, and every run's time beside it.  Outputs go to bench-out/speed/ (git-ignored).
+in turn; the median is reported, and every run's time beside it.  Outputs go to bench-out/speed/, the
+synthetic images to bench-out/profile/ (both git-ignored).
 Ends with one JSON line.
 """
 
@@ -24,26 +25,12 @@ import sys
 import time
 from pathlib import Path
 
+from profile_vision import sources   # the same images as the vision profile (this folder is on the path)
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 OUT = ROOT / "bench-out" / "speed"
 GOALS = {"synthetic-1000": 20.0, "toystory-48": 3.0}
-
-
-def _images(case: str) -> list[str]:
-    from jigsolve.vision import collect_inputs
-
-    if case == "synthetic-1000":
-        from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
-
-        folder = OUT / case / "scans"
-        if not (folder / "ground_truth.json").exists():
-            make_synth(SynthConfig(cut=CutConfig(25, 40), scan=ScanConfig(px=250, per_sheet=30), seed=0)).write(
-                folder, workers=2)
-        return collect_inputs([str(folder)])[0]
-    if not (DATA / case).is_dir():
-        sys.exit(f"benchmarks/speed.py: the real scans folder {DATA / case} is missing")
-    return collect_inputs([str(DATA / case)])[0]
 
 
 def decode_seconds(images: list[str]) -> float:
@@ -81,7 +68,7 @@ def cli_end_to_end(folder: Path, out: Path) -> dict:
 
 
 def run_case(case: str, runs: int) -> dict:
-    images = _images(case)
+    images = sources(case)
     decode = min(decode_seconds(images) for _ in range(2))
     out = OUT / case / "out"
     shutil.rmtree(out, ignore_errors=True)

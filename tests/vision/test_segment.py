@@ -105,36 +105,13 @@ def test_otsu_threshold_equals_scikit_image():
         assert otsu_threshold(img) == float(threshold_otsu(img))
 
 
-def _split_every_radius(labels, max_radius, min_part):
-    """split_touching as written first: the components' areas taken at every radius."""
-    from scipy import ndimage as ndi
-    from skimage.segmentation import watershed
-
-    from jigsolve.vision.segment import disk
-    out, nxt = np.zeros_like(labels), 1
-    for lab, sl in enumerate(ndi.find_objects(labels), start=1):
-        sl = tuple(slice(max(0, s.start - 1), s.stop + 1) for s in sl)
-        mask, parts = labels[sl] == lab, None
-        for r in range(2, max_radius + 1, 2):
-            n, cc, st, _ = cv2.connectedComponentsWithStats(cv2.erode(mask.astype(np.uint8), disk(r)), connectivity=8)
-            big = [i for i in range(1, n) if st[i, cv2.CC_STAT_AREA] >= min_part * mask.sum()]
-            if len(big) >= 2:
-                markers = np.zeros(mask.shape, np.int32)
-                for j, i in enumerate(big, start=1):
-                    markers[cc == i] = j
-                parts = watershed(-ndi.distance_transform_edt(mask), markers, mask=mask)
-                break
-        for j in range(1, 2 if parts is None else parts.max() + 1):
-            out[sl][mask if parts is None else parts == j] = nxt
-            nxt += 1
-    return out
-
-
-def test_touching_pieces_split_as_when_every_radius_counted_its_parts_areas():
+def test_touching_pieces_split_as_when_every_radius_measured_its_parts(monkeypatch):
+    # The parts of each erosion are counted first and measured only when there are two or more; told there
+    # are always many, split_touching measures them at every radius, as it was first written.
     from jigsolve.vision.segment import split_touching
     rng = np.random.default_rng(5)
     labels = np.zeros((400, 600), np.int32)
-    for k in range(12):   # pairs of squares joined by bridges 1-15 px wide, some with a nub or a thin tail
+    for k in range(12):   # pairs of squares joined by bridges 1-15 px wide, some with a nub
         y, x = 20 + 120 * (k // 4), 10 + 150 * (k % 4)
         labels[y:y + 60, x:x + 55] = k + 1
         labels[y:y + 60, x + 70:x + 125] = k + 1
@@ -142,7 +119,8 @@ def test_touching_pieces_split_as_when_every_radius_counted_its_parts_areas():
         labels[y + 30 - w // 2:y + 30 + (w + 1) // 2, x + 55:x + 70] = k + 1
         if k % 3 == 0:
             labels[y + 60:y + 66, x + 20:x + 26] = k + 1   # a nub that one erosion cuts off, too small to split
-    for min_part in (0.0, 0.2):
-        np.testing.assert_array_equal(split_touching(labels, 6, min_part), _split_every_radius(labels, 6, min_part))
-    assert split_touching(labels, 6, 0.2).max() > 12   # some pairs were split, some were not
-    assert split_touching(labels, 6, 0.2).max() < 24
+    counted = {m: split_touching(labels, 6, m) for m in (0.0, 0.2)}
+    assert 12 < counted[0.2].max() < 24   # some pairs were split, some were not
+    monkeypatch.setattr(cv2, "connectedComponents", lambda image, connectivity: (99, None))
+    for m, got in counted.items():
+        np.testing.assert_array_equal(got, split_touching(labels, 6, m))
