@@ -124,3 +124,14 @@ def test_touching_pieces_split_as_when_every_radius_measured_its_parts(monkeypat
     monkeypatch.setattr(cv2, "connectedComponents", lambda image, connectivity: (99, None))
     for m, got in counted.items():
         np.testing.assert_array_equal(got, split_touching(labels, 6, m))
+
+
+@pytest.mark.parametrize("radius", [1, 2, 3, 5, 8, 13, 20, 27, 40])
+def test_eroding_by_the_disks_rectangles_is_eroding_by_the_disk(radius):
+    from jigsolve.vision.segment import disk, erode_disk
+    rng = np.random.default_rng(radius)
+    blobs = (cv2.GaussianBlur(rng.random((150, 170)).astype(np.float32), (0, 0), 6) > 0.5).astype(np.uint8)
+    blobs[:, :30] = 1                                  # a blob running off the image's edge
+    grey = rng.integers(0, 256, (90, 60)).astype(np.uint8)
+    for image in (blobs, blobs * 255, grey):
+        np.testing.assert_array_equal(erode_disk(image, radius), cv2.erode(image, disk(radius)))

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 from skimage import measure
 
-from .segment import disk
+from .segment import disk, erode_disk
 
 
 def signed_area(points: np.ndarray) -> float:
@@ -118,7 +118,7 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     outer = cv2.dilate(m, k).astype(bool)
     ring_out = outer & ~blob
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
-    deep = cv2.erode(m, disk(depth)).astype(bool)
+    deep = erode_disk(m, depth).astype(bool)
     if lab is not None and deep.sum() > 50 and ring_out.any():
         img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
         if img is not None:

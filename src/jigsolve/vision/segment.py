@@ -9,6 +9,7 @@ per image (Otsu) and hysteresis, never a fixed grey level.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +55,43 @@ class SegmentConfig:
 def disk(radius: int) -> np.ndarray:
     """A disk of ``radius`` px as an OpenCV structuring element ((2 radius + 1) square, uint8)."""
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+
+
+@functools.lru_cache(maxsize=128)
+def disk_rectangles(radius: int) -> tuple[tuple[int, int], ...]:
+    """:func:`disk` as a union of centred rectangles, each (half width, half height) in px.
+
+    The disk's rows are centred runs that narrow away from its middle row, so for each row width the
+    rectangle of that width reaching the last row at least that wide lies inside the disk, and together
+    they cover it.
+    """
+    half = disk(radius).sum(axis=1) // 2
+    rows = np.abs(np.arange(len(half)) - radius)
+    return tuple((int(w), int(rows[half >= w].max())) for w in np.unique(half))
+
+
+def erode_disk(image: np.ndarray, radius: int) -> np.ndarray:
+    """``cv2.erode(image, disk(radius))``, computed as the minimum of the erosions by the disk's rectangles
+    (:func:`disk_rectangles`).
+
+    The same result (a test compares them), about twice as fast at 20 px: OpenCV erodes by a rectangle
+    row and column apart, but by a disk pixel by pixel of it.
+
+    Parameters
+    ----------
+    image : ndarray (h, w), uint8
+    radius : int
+        px.
+
+    Returns
+    -------
+    ndarray (h, w), uint8
+    """
+    out = None
+    for w, h in disk_rectangles(radius):
+        e = cv2.erode(image, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * w + 1, 2 * h + 1)))
+        out = e if out is None else np.minimum(out, e, out=out)
+    return out
 
 
 def border_values(image: np.ndarray) -> np.ndarray:
