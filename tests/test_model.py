@@ -163,3 +163,9 @@ def test_a_file_the_standard_library_reads_is_read(tmp_path):
     (tmp_path / "s.json").write_text(json.dumps(d))
     back = read_solution(tmp_path / "s.json")
     assert np.isnan(back.stats["margin"]) and back.stats["big"] == 10 ** 30
+
+
+def test_a_stat_no_json_can_hold_is_refused_as_before(tmp_path):
+    with pytest.raises(TypeError, match="not JSON serializable"):
+        write_solution(Solution((), (_piece(0),), stats={"when": object()}), tmp_path / "s.json")
+    assert not (tmp_path / "s.json").exists()

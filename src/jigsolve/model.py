@@ -458,8 +458,14 @@ def json_bytes(data: Any) -> bytes:
         return orjson.dumps(data, option=orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
                             | orjson.OPT_APPEND_NEWLINE)
     except orjson.JSONEncodeError:
-        plain = lambda o: o.tolist() if isinstance(o, (np.ndarray, np.generic)) else str(o)
-        return (json.dumps(data, separators=(",", ":"), default=plain) + "\n").encode("utf-8")
+        return (json.dumps(data, separators=(",", ":"), default=_plain) + "\n").encode("utf-8")
+
+
+def _plain(o: Any) -> Any:
+    """A NumPy array or scalar as the standard library's JSON writes it; anything else is refused, as there."""
+    if isinstance(o, (np.ndarray, np.generic)):
+        return o.tolist()
+    raise TypeError(f"Object of type {type(o).__name__} is not JSON serializable")
 
 
 def json_loads(raw: bytes) -> Any:

@@ -431,14 +431,14 @@ def _keep_kbest(sx: _Search, ways: Iterator[tuple], beam: list[_State], cell, bl
             err, n_open = loop_closure(placed, sx.cost, cell, pid, o, blocks,
                                        cfg.loop_cap * sx.empty_cost / sx.unit, sx.loop_cache)
             total += cfg.loop_weight * (err * sx.unit + sx.empty_cost * n_open)
-        item = (-total, -k, s, pid, o)  # -k: of equal costs the one first in the bound's order stays
+        item = (-total, -k, beam[s], pid, o)  # -k: of equal costs the one first in the bound's order stays
         if len(kept) < cfg.kbest:
             heapq.heappush(kept, item)
         elif total < -kept[0][0]:
             heapq.heapreplace(kept, item)
     kept.sort(key=lambda e: (-e[0], -e[1]))
-    return [_State(-neg, beam[s].used | sx.bit[pid] if pid is not None else beam[s].used, beam[s], cell, pid, o,
-                   beam[s].skips + (pid is None), step, sx.window) for neg, _, s, pid, o in kept]
+    return [_State(-neg, st.used | sx.bit[pid] if pid is not None else st.used, st, cell, pid, o,
+                   st.skips + (pid is None), step, sx.window) for neg, _, st, pid, o in kept]
 
 
 def beam_fill(fixed: dict[tuple[int, int], tuple[int, int]], order: list[tuple[int, int]], allowed,
