@@ -592,31 +592,100 @@ def test_the_frame_beam_widens_past_a_dead_end():
         M[a, b] = 1.0
     M[0, 7] = 0.1
     is_corner = np.arange(8) < 4
-    narrow = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=1))
+    beam_only = dict(exact_limit=0, beam_kbest=1)
+    narrow = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(**beam_only, beam_max_kbest=1))
     assert narrow is not None and narrow[:2] == [0, 7]
-    wide = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=16))
+    wide = _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(**beam_only, beam_max_kbest=16))
     assert wide == cycle
+    # the integer programme needs no width: it finds the true cycle with the narrowest beam
+    assert _cycle_with_corners(M, is_corner, (3, 3), FrameConfig(beam_kbest=1, beam_max_kbest=1)) == cycle
 
 
-def test_the_beams_ways_come_as_a_stable_sort_of_all_of_them_by_bound():
-    # Each partial solution's ways are made lazily and merged by a heap; the beam must see them in the order
-    # a stable sort by bound of all of them, listed solution by solution and the empty cell last, gives.
-    import math
+def _corner_held_cycles(n: int, corners: list[int], places: list[int]):
+    """Every cycle of n nodes from corners[0] with the other corners at ``places`` (brute force)."""
+    from itertools import permutations
 
-    from jigsolve.assemble.interior import _in_order
+    edges = [i for i in range(n) if i not in corners]
+    for cs in permutations(corners[1:]):
+        for es in permutations(edges):
+            seq, rest = [corners[0]] + [None] * (n - 1), iter(es)
+            for q, c in zip(places, cs):
+                seq[q] = c
+            yield [x if x is not None else next(rest) for x in seq]
 
-    rng = np.random.default_rng(3)
-    for trial in range(200):
-        ways, flat = [], []
-        for s in range(int(rng.integers(0, 6))):
-            bounds = np.sort(rng.integers(0, 6, int(rng.integers(0, 8))).astype(float))   # many ties
-            places = rng.permutation(len(bounds))   # a way's place in its candidates' order
-            # within a bound, _ways gives them by cost: their places need not be in order
-            mine = [(b, int(k), f"p{s}.{k}", 0, None) for b, k in zip(bounds, places)]
-            empty = (float(rng.integers(0, 6)), math.inf, None, None, None) if rng.random() < 0.5 else None
-            ways.append((iter(mine), empty))
-            listed = sorted(mine, key=lambda w: w[1]) + ([empty] if empty else [])   # the candidates' order
-            flat += [(w[0], s, w[2]) for w in listed]
-        want = sorted(flat, key=lambda w: w[0])
-        got = [(b, s, pid) for b, s, pid, _, _ in _in_order(ways)]
-        assert got == want, trial
+
+@pytest.mark.parametrize("rows, cols, seed", [(3, 3, 0), (3, 3, 1), (3, 4, 2), (4, 3, 3)])
+def test_the_exact_corner_held_cycle_is_the_cheapest(rows, cols, seed):
+    """corner_cycle_exact against brute force on random costs, where the unconstrained cycle is free to put
+    corners side by side: the same cost, the corners at the frame's places."""
+    from jigsolve.assemble.frame import corner_cycle_exact
+
+    n = 2 * (rows + cols) - 4
+    rng = np.random.default_rng(seed)
+    M = rng.uniform(0.1, 1.0, (n, n))
+    corners = sorted(rng.choice(n, 4, replace=False).tolist())
+    M[corners[0], corners[1]] = M[corners[1], corners[2]] = 0.0    # cheap arcs no frame can take
+    is_corner = np.isin(np.arange(n), corners)
+    places = [cols - 1, cols + rows - 2, 2 * cols + rows - 3]
+    best = min(tour_cost(M, t) for t in _corner_held_cycles(n, corners, places))
+    tour, optimal = corner_cycle_exact(M, is_corner, rows, cols)
+    assert optimal and sorted(tour) == list(range(n))
+    assert tour_cost(M, tour) == pytest.approx(best)
+    assert sorted(tour.index(c) for c in corners) == [0, *places]
+    assert corner_cycle_exact(M[:-1, :-1], is_corner[:-1], rows, cols) == (None, True)   # not one a cell
+
+
+class _TableCost:
+    """A stand-in for PairCost: ``true`` pairs of sides cost 1, any other ``wrong``."""
+
+    def __init__(self, true: set, wrong: float):
+        self.true, self.wrong, self.median_best = true, wrong, 1.0
+
+    def __call__(self, a, b):
+        return 1.0 if (a, b) in self.true or (b, a) in self.true else self.wrong
+
+
+def _upright_grid(rows: int, cols: int):
+    """Piece r * cols + c in cell (r, c), upright, and the cost that makes exactly its seams true."""
+    from jigsolve.assemble.interior import adjacent_matings
+
+    cells = {(r, c): (r * cols + c, 0) for r in range(rows) for c in range(cols)}
+    return cells, {(a, b) for a, b, _ in adjacent_matings(cells)}
+
+
+def test_swap_repair_swaps_frame_pieces_that_cost_no_more_than_alike_seams():
+    """Two frame pieces in each other's place, their seams 1.5 times a true one: no mating is a suspect (over
+    three times the median), so only trying every pair of frame pieces finds the swap; a frame piece never
+    swaps with an interior one."""
+    from jigsolve.assemble.interior import repair_by_swaps
+
+    truth, true = _upright_grid(3, 4)
+    frame = {cell for cell, _ in frame_cell_sequence(3, 4)}
+    bad = dict(truth)
+    bad[(0, 1)], bad[(2, 2)] = truth[(2, 2)], truth[(0, 1)]
+    fixed, swaps = repair_by_swaps(bad, _TableCost(true, 1.5), frame)
+    assert swaps == 1 and fixed == truth
+    mixed = dict(truth)
+    mixed[(0, 1)], mixed[(1, 1)] = truth[(1, 1)], truth[(0, 1)]
+    kept, swaps = repair_by_swaps(mixed, _TableCost(true, 5.0), frame)
+    assert swaps == 0 and kept == mixed
+
+
+def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
+    """In a 6 x 6 the beam put piece 15 in cell (2, 2) and left (2, 3) empty: elimination puts piece 14 there,
+    the swap repair then puts both home, and the eliminated piece is checked and named at its final cell,
+    (2, 2), where it fits."""
+    from jigsolve.assemble.solve import AssemblyState, elimination_stage
+
+    truth, true = _upright_grid(6, 6)
+    st = AssemblyState([], AssemblyConfig(), (), None)
+    st.rows, st.cols, st.cost = 6, 6, _TableCost(true, 5.0)
+    st.frame_cells = {cell: truth[cell] for cell, _ in frame_cell_sequence(6, 6)}
+    st.frame_ids = [pid for pid, _ in st.frame_cells.values()]
+    st.interior = [pid for cell, (pid, _) in truth.items() if cell not in st.frame_cells]
+    st.cells = {cell: v for cell, v in truth.items() if cell != (2, 3)}
+    st.cells[(2, 2)] = truth[(2, 3)]
+    elimination_stage(st)
+    assert st.cells == truth and not st.doubtful and not st.unplaced
+    assert any("swap repair moved 1 pairs" in m for m in st.messages)
+    assert "piece 14 put in the last free cell (2, 2) by elimination" in st.messages, st.messages

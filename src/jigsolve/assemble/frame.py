@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import lil_matrix
+from scipy.sparse import coo_matrix, lil_matrix
 
 from .sides import BIG, PairCost
 from ..config import check_numbers
@@ -380,6 +380,110 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
 
 def _cycle_with_corners(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, int],
                         cfg: FrameConfig) -> list[int] | None:
+    """The cheapest cycle for the grid ``want`` either way round: exact (:func:`corner_cycle_exact`) when it
+    finishes in time, else the cheaper of its best found and :func:`_cycle_by_beam`'s."""
+    found, optimal = [], True
+    if len(M) <= cfg.exact_limit:
+        for R, C in {(want[0], want[1]), (want[1], want[0])}:
+            t, done = corner_cycle_exact(M, is_corner, R, C, cfg.exact_seconds)
+            optimal &= done
+            found += [t] if t is not None else []
+    if not (optimal and found):
+        t = _cycle_by_beam(M, is_corner, want, cfg)
+        found += [t] if t is not None else []
+    return min(found, key=lambda t: tour_cost(M, t)) if found else None
+
+
+def corner_cycle_exact(M: np.ndarray, is_corner: np.ndarray, rows: int, cols: int,
+                       seconds: float = 20.0) -> tuple[list[int] | None, bool]:
+    """The cheapest cycle with the corners where a rows x cols frame has them, by integer programming.
+
+    The assignment problem of :func:`cover_by_cycles` with Miller-Tucker-Zemlin positions ``u`` (which
+    forbid subtours and number the cycle from a corner at position 0), and each other corner given one of
+    the positions cols - 1, cols + rows - 2 and 2 cols + rows - 3: the constraint :func:`frame_beam` keeps
+    by search, solved to optimality by SciPy's HiGHS.
+
+    Parameters
+    ----------
+    M : ndarray (n, n)
+        Arc costs; n must be the frame's 2 (rows + cols) - 4 cells.
+    is_corner : ndarray of bool (n,)
+    rows, cols : int
+    seconds : float
+        Time budget of HiGHS.
+
+    Returns
+    -------
+    (list of int or None, bool)
+        The cycle from a corner (indices into ``M``) or None, and whether it is proven optimal; (None, True)
+        when no such cycle exists (not four corners, or not one piece per frame cell).
+    """
+    n = len(M)
+    corners = np.flatnonzero(is_corner)
+    if len(corners) != 4 or n != 2 * (rows + cols) - 4:
+        return None, True
+    A, lo, hi = _corner_cycle_rows(n, [int(c) for c in corners], (cols - 1, cols + rows - 2, 2 * cols + rows - 3))
+    nx = n * n
+    cost = np.zeros(A.shape[1])
+    cost[:nx] = np.where(np.isfinite(M), np.minimum(M, BIG), BIG).ravel()
+    lb, ub = np.zeros(A.shape[1]), np.ones(A.shape[1])
+    ub[np.arange(n) * (n + 1)] = 0                      # no self loops
+    lb[nx:nx + n], ub[nx:nx + n] = 1, n - 1             # positions
+    lb[nx + corners[0]] = ub[nx + corners[0]] = 0       # the first corner starts the cycle
+    integrality = np.ones(A.shape[1])
+    integrality[nx:nx + n] = 0
+    res = milp(cost, constraints=[LinearConstraint(A, lo, hi)], integrality=integrality, bounds=Bounds(lb, ub),
+               options={"time_limit": seconds})
+    if res.x is None:
+        return None, res.status == 2                    # 2: infeasible, so nothing to find
+    succ = np.argmax(res.x[:nx].reshape(n, n) > 0.5, axis=1)
+    tour = [int(corners[0])]
+    while len(tour) < n and succ[tour[-1]] != tour[0]:
+        tour.append(int(succ[tour[-1]]))
+    return (tour, res.status == 0) if len(tour) == n else (None, False)
+
+
+def _corner_cycle_rows(n: int, corners: list[int], places: tuple[int, int, int]):
+    """The constraint rows of :func:`corner_cycle_exact` over x (n * n arcs), u (n positions) and z (3 x 3:
+    other corner k at place q): one successor and one predecessor each; u_i - u_j + n x_ij <= n - 1 for j not
+    the first corner; each other corner at one place, each place taken once, u of a corner its place's."""
+    nx = n * n
+    i, j = np.divmod(np.arange(nx), n)
+    off = i != j
+    rows = [np.r_[i[off], n + j[off]]]
+    cols = [np.r_[np.arange(nx)[off], np.arange(nx)[off]]]
+    vals = [np.ones(2 * off.sum())]
+    lo, hi = [np.ones(2 * n)], [np.ones(2 * n)]
+    mtz = off & (j != corners[0])
+    m = int(mtz.sum())
+    r0 = 2 * n + np.arange(m)
+    rows += [r0, r0, r0]
+    cols += [nx + i[mtz], nx + j[mtz], np.flatnonzero(mtz)]
+    vals += [np.ones(m), -np.ones(m), np.full(m, float(n))]
+    lo.append(np.full(m, -np.inf))
+    hi.append(np.full(m, n - 1.0))
+    r = 2 * n + m
+    z = nx + n + np.arange(9).reshape(3, 3)              # z[k, q]
+    for k, c in enumerate(corners[1:]):
+        rows += [np.full(3, r), np.full(4, r + 1)]       # one place; u_c = sum_q place_q z_kq
+        cols += [z[k], np.r_[nx + c, z[k]]]
+        vals += [np.ones(3), np.r_[1.0, -np.asarray(places, float)]]
+        lo.append(np.array([1.0, 0.0]))
+        hi.append(np.array([1.0, 0.0]))
+        r += 2
+    for q in range(3):
+        rows.append(np.full(3, r + q))
+        cols.append(z[:, q])
+        vals.append(np.ones(3))
+    lo.append(np.ones(3))
+    hi.append(np.ones(3))
+    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                   shape=(r + 3, nx + n + 9)).tocsr()
+    return A, np.concatenate(lo), np.concatenate(hi)
+
+
+def _cycle_by_beam(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, int],
+                   cfg: FrameConfig) -> list[int] | None:
     """The cheapest :func:`frame_beam` cycle for the grid ``want`` either way round; the beam 4 times as wide,
     up to ``cfg.beam_max_kbest``, while that cycle holds a mating that cannot be (a narrow beam among alike
     pieces runs into dead ends a feasible cycle avoids)."""

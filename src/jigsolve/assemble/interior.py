@@ -566,10 +566,9 @@ def count_big(cells: dict, cost: PairCost) -> int:
     return sum(1 for c in adjacent_costs(cells, cost) if c >= BIG)
 
 
-def _swap_suspects(cells: dict, cost: PairCost, frame_cells: set, worst_fraction: float,
-                   max_suspects: int) -> list:
-    """The non-frame cells next to matings clearly worse than usual (among the costliest ``worst_fraction``,
-    over three times the median), sorted, at most ``max_suspects``: a right solution has none."""
+def _swap_suspects(cells: dict, cost: PairCost, worst_fraction: float, max_suspects: int) -> list:
+    """The cells next to matings clearly worse than usual (among the costliest ``worst_fraction``, over three
+    times the median), sorted, at most ``max_suspects``: a right solution has none."""
     edges = []
     for (r, c), (pid, o) in cells.items():
         for direction in (RIGHT, BOTTOM):
@@ -586,13 +585,14 @@ def _swap_suspects(cells: dict, cost: PairCost, frame_cells: set, worst_fraction
     suspects: list = []
     for e in (e for e in edges[:k] if e[0] > 3.0 * median):
         for cell in e[1:]:
-            if cell not in frame_cells and cell not in suspects:
+            if cell not in suspects:
                 suspects.append(cell)
     return sorted(suspects[:max_suspects])
 
 
-def _best_swap(cells: dict, cost: PairCost, suspects: list):
-    """The swap of two suspects (each turned its best way) that lowers the cost most: (gain, a, b, new a, new b)."""
+def _best_swap(cells: dict, cost: PairCost, suspects: list, frame_cells: set):
+    """The swap of two suspects (each turned its best way) that lowers the cost most: (gain, a, b, new a, new b).
+    A frame cell's piece swaps only with another frame cell's."""
     def local(cell, pid, o, grid):
         return neighbour_cost(grid.get, cost, cell, pid, o)
 
@@ -602,6 +602,8 @@ def _best_swap(cells: dict, cost: PairCost, suspects: list):
     best = None
     for i, a in enumerate(suspects):
         for b in suspects[i + 1:]:
+            if (a in frame_cells) != (b in frame_cells):
+                continue
             pa, oa = cells[a]
             pb, ob = cells[b]
             before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
@@ -626,16 +628,21 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     Only pieces next to the worst matings (among the costliest
     ``worst_fraction``, those over three times the median, impossible ones
     included; at most ``max_suspects`` cells) are tried, all pairs of them,
-    each in its best orientation; frame cells keep their pieces.  Returns the new cells and the
-    number of swaps made.
+    each in its best orientation.  The pieces of ``frame_cells`` swap only among
+    themselves, and when no suspect swap gains, every pair of them is tried: the
+    frame cycle is cheapest along the frame alone, and its seams with the interior
+    can show two of its pieces in each other's place.  Returns the new cells and
+    the number of swaps made.
     """
     cells = dict(cells)
+    framed = sorted(c for c in frame_cells if c in cells)
     swaps = 0
     for _ in range(max_rounds):
-        suspects = _swap_suspects(cells, cost, frame_cells, worst_fraction, max_suspects)
-        if len(suspects) < 2:
-            break
-        best = _best_swap(cells, cost, suspects)
+        suspects = _swap_suspects(cells, cost, worst_fraction, max_suspects)
+        best = _best_swap(cells, cost, suspects, frame_cells) if len(suspects) >= 2 else None
+        if best is None:
+            # every pair of frame pieces: a wrong pair there may cost no more than alike true seams
+            best = _best_swap(cells, cost, framed, frame_cells)
         if best is None:
             break
         _, a, b, na, nb_ = best

@@ -600,24 +600,22 @@ def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
 
 
 def elimination_stage(st: AssemblyState) -> None:
-    """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell."""
+    """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell.
+    The swap repair then runs again (a piece put in by elimination may belong where another went), and each
+    eliminated piece is checked at its final cell as the beam checks a placement."""
     cells = st.cells
     placed_ids = {pid for pid, _ in cells.values()}
     empty_cells = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in cells]
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
-    for cell, pid, o in eliminate(cells, empty_cells, left, st.cost):
-        # checked as the beam checks a placement: against every placed neighbour
-        dearest = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(cells.get, cell)),
-                      default=0.0)
-        worst = dearest / st.cost.median_best
-        if worst > st.cfg.doubt:
-            st.doubtful.append({"piece": pid, "cell": list(cell), "worst_mating": round(worst, 2) if dearest < BIG
-                                else "cannot mate"})
-            how = f"{worst:.1f} times a typical one" if dearest < BIG else "that cannot be"
-            st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination fits its neighbours "
-                               f"poorly (a mating {how}): doubtful there")
-        else:
-            st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
+    eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost)]
+    if eliminated and st.cfg.repair:
+        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells))
+        cells = st.cells
+        if swaps:
+            st.messages.append(f"after the last free cells, the swap repair moved {swaps} pairs of pieces")
+    at = {pid: cell for cell, (pid, _) in cells.items()}
+    for pid in eliminated:
+        _check_eliminated(st, pid, at[pid])
     st.unplaced = [u for u in st.unplaced if u["piece"] in left]
     placed_ids = {pid for pid, _ in cells.values()}
     for pid in st.interior:
@@ -628,6 +626,23 @@ def elimination_stage(st: AssemblyState) -> None:
         if pid not in placed_ids and pid not in listed:
             st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid: no free frame cell "
                                 "it fits"})
+
+
+def _check_eliminated(st: AssemblyState, pid: int, cell: tuple[int, int]) -> None:
+    """A piece put in by elimination, checked against every placed neighbour: doubtful when its dearest mating
+    costs over ``doubt`` times a typical one."""
+    o = st.cells[cell][1]
+    dearest = max((st.cost((pid, facing(o, d)), side) for d, side in placed_neighbours(st.cells.get, cell)),
+                  default=0.0)
+    worst = dearest / st.cost.median_best
+    if worst > st.cfg.doubt:
+        st.doubtful.append({"piece": pid, "cell": list(cell), "worst_mating": round(worst, 2) if dearest < BIG
+                            else "cannot mate"})
+        how = f"{worst:.1f} times a typical one" if dearest < BIG else "that cannot be"
+        st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination fits its neighbours "
+                           f"poorly (a mating {how}): doubtful there")
+    else:
+        st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
 
 
 def dear_matings(cells: dict, cost: PairCost, doubt: float) -> list[dict]:
