@@ -621,6 +621,13 @@ def _best_swap(cells: dict, cost: PairCost, suspects: list, frame_cells: set):
     return best
 
 
+def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: int) -> list:
+    """The ``most`` frame cells whose pieces cost most against their placed neighbours, sorted by cell."""
+    framed = [c for c in frame_cells if c in cells]
+    framed.sort(key=lambda c: -neighbour_cost(cells.get, cost, c, *cells[c]))
+    return sorted(framed[:most])
+
+
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
                     worst_fraction: float = 0.1, max_suspects: int = 60) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
@@ -629,20 +636,20 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     ``worst_fraction``, those over three times the median, impossible ones
     included; at most ``max_suspects`` cells) are tried, all pairs of them,
     each in its best orientation.  The pieces of ``frame_cells`` swap only among
-    themselves, and when no suspect swap gains, every pair of them is tried: the
-    frame cycle is cheapest along the frame alone, and its seams with the interior
-    can show two of its pieces in each other's place.  Returns the new cells and
+    themselves, and when no suspect swap gains, every pair of the ``max_suspects``
+    frame cells dearest against their neighbours is tried: the frame cycle is
+    cheapest along the frame alone, and its seams with the interior can show two
+    of its pieces in each other's place.  Returns the new cells and
     the number of swaps made.
     """
     cells = dict(cells)
-    framed = sorted(c for c in frame_cells if c in cells)
     swaps = 0
     for _ in range(max_rounds):
         suspects = _swap_suspects(cells, cost, worst_fraction, max_suspects)
         best = _best_swap(cells, cost, suspects, frame_cells) if len(suspects) >= 2 else None
         if best is None:
-            # every pair of frame pieces: a wrong pair there may cost no more than alike true seams
-            best = _best_swap(cells, cost, framed, frame_cells)
+            # pairs of frame pieces: a wrong pair there may cost no more than alike true seams
+            best = _best_swap(cells, cost, _dearest_frame_cells(cells, cost, frame_cells, max_suspects), frame_cells)
         if best is None:
             break
         _, a, b, na, nb_ = best
