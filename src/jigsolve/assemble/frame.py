@@ -33,6 +33,8 @@ class FrameConfig:
 
     exact_limit: int = 400        # frame pieces up to which the integer programme is tried
     exact_seconds: float = 20.0   # time budget of the exact solver
+    corner_exact_seconds: float = 2.0  # ... of each way round of the exact cycle with the corners held in place
+    #                                    (the beam is the fallback: alike pieces can keep HiGHS busy for minutes)
     heuristic_starts: int = 20    # nearest-neighbour starts for the heuristic
     beam_kbest: int = 200         # partial cycles kept when the corners are held at a grid's places
     beam_max_kbest: int = 3200    # ... 4 times as many, up to this, while the best holds a mating that cannot be
@@ -381,11 +383,12 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
 def _cycle_with_corners(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, int],
                         cfg: FrameConfig) -> list[int] | None:
     """The cheapest cycle for the grid ``want`` either way round: exact (:func:`corner_cycle_exact`) when it
-    finishes in time, else the cheaper of its best found and :func:`_cycle_by_beam`'s."""
+    finishes within ``cfg.corner_exact_seconds``, else the cheaper of its best found and
+    :func:`_cycle_by_beam`'s."""
     found, optimal = [], True
     if len(M) <= cfg.exact_limit:
         for R, C in {(want[0], want[1]), (want[1], want[0])}:
-            t, done = corner_cycle_exact(M, is_corner, R, C, cfg.exact_seconds)
+            t, done = corner_cycle_exact(M, is_corner, R, C, cfg.corner_exact_seconds)
             optimal &= done
             found += [t] if t is not None else []
     if not (optimal and found):
