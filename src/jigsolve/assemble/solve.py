@@ -609,9 +609,7 @@ def elimination_stage(st: AssemblyState) -> None:
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
     eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost)]
     if eliminated and st.cfg.repair:
-        # every border cell, also one of a missing frame piece that elimination filled
-        border = {cell for cell, _ in frame_cell_sequence(st.rows, st.cols)}
-        st.cells, swaps = repair_by_swaps(cells, st.cost, border)
+        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells))
         cells = st.cells
         if swaps:
             st.messages.append(f"after the last free cells, the swap repair moved {swaps} pairs of pieces")
