@@ -11,7 +11,7 @@ from jigsolve.vision import collect_inputs, extract_pieces
 from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, mended,
                                      with_cut_edges)
 from jigsolve.vision.pipeline import VisionConfig
-from jigsolve.vision.contour import piece_boundary
+from jigsolve.vision.contour import piece_boundary, signed_area
 from jigsolve.vision.segment import segment
 
 
@@ -49,7 +49,9 @@ def test_config_checks_its_values():
 def test_white_pieces_that_the_colour_finds_are_left_as_they_were():
     truth = _pieces()
     seg = segment(_white_on_lid(truth))
-    assert with_cut_edges(seg) is seg
+    out = with_cut_edges(seg)
+    assert out.labels is seg.labels and out.mended is None
+    assert out.enclosed[truth > 0].mean() > 0.98 and out.enclosed[truth == 0].mean() < 0.05
 
 
 def test_lines_follow_the_cut_edge_not_the_noise():
@@ -147,3 +149,36 @@ def test_a_pale_tab_beside_dark_print_keeps_its_edge():
         off = np.minimum(np.abs(right[:, 1] - 49.5), np.abs(right[:, 1] - 109.5))
         off = np.minimum(off, np.abs(right[:, 0] - 149.5))
         assert (float(np.median(off)) < 1.0) == near
+
+
+def test_a_piece_the_print_cut_in_two_is_joined_in_its_cut_edge():
+    # The colour found the first piece as two halves, each half a piece (over the fragments' 0.3): the cut
+    # edge's region is one piece's size, so the halves are one blob; the second piece is left as it was.
+    truth = _pieces()
+    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    typical = float((truth == 2).sum())
+    board = board_flood(lines, typical)
+    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    colour = np.zeros_like(truth, np.int32)
+    inner = cv2.erode(truth, np.ones((5, 5), np.uint8))
+    colour[(inner == 1) & (np.arange(truth.shape[1]) < 145)] = 1
+    colour[(inner == 1) & (np.arange(truth.shape[1]) > 155)] = 3
+    colour[inner == 2] = 2
+    out = mended(colour, np.asarray(regions, np.int32), board, typical)
+    assert out[180, 100] == out[180, 200] > 0
+    assert _iou(out == out[180, 100], truth == 1) > 0.95
+    assert np.array_equal(out == out[180, 400], colour == 2)
+    assert mended(colour, np.asarray(regions, np.int32), board, typical, CutEdgeConfig(one=0.5)) is colour
+
+
+def test_grey_print_beside_dark_print_on_a_lid_is_no_shadow():
+    # Three fifths of the piece black, the rest grey (darker than the lid, of its hue, as a shadow is): its
+    # median colour is the black, so it looked plain, and on a lid its grey half was cut off as shadow.
+    blob = np.zeros((160, 200), bool)
+    blob[50:110, 50:150] = True
+    light = np.where(blob, np.where(np.arange(200) < 110, 5.0, 80.0), 97.0).astype(np.float32)
+    lab = np.stack([light, np.zeros_like(light), np.zeros_like(light)], axis=-1)
+    distance = np.abs(light - 97.0)
+    boundary = piece_boundary(distance, blob, lab, on_lid=True)
+    assert abs(signed_area(boundary)) > 0.9 * blob.sum()      # within the band (3 px) where the print is grey
+    assert boundary[:, 0].max() > 145

@@ -49,7 +49,10 @@ class CutEdgeConfig:
     inside : float
         A colour blob lying this fraction or more inside one such piece region is part of it.
     agree : float
-        ... and the region replaces the blobs only when they cover less than this fraction of it.
+        ... and the region replaces the blobs only when they cover less than this fraction of it,
+    one : float
+        ... or when it is at most this many typical blobs (one piece's size: two are over twice the
+        smallest piece) and holds several of them: the print cut one piece apart.
     leak, thick : float, int
         A colour blob with more than ``leak`` of its area in the board's flood, in parts at least
         ``2 thick + 1`` px thick and ``low`` typical blobs large, beside a piece region, has leaked into the
@@ -60,7 +63,8 @@ class CutEdgeConfig:
         ... and only where the colour distance is under this many times the Otsu threshold.
     step : float
         A part of a piece region the colour missed is pale print where it is this much darker than the
-        board (CIELAB L).
+        board (CIELAB L) or this far from the board's own colour field (the colour distance): the far
+        board lies under it but for 0.06 % of its pixels (a generated lid, uneven light included).
     min_part : int
         Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
     """
@@ -77,6 +81,7 @@ class CutEdgeConfig:
     high: float = 2.5
     inside: float = 0.9
     agree: float = 0.7
+    one: float = 1.3
     leak: float = 0.15
     thick: int = 8
     leak_seal: int = 7
@@ -86,7 +91,7 @@ class CutEdgeConfig:
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal"), whole=("clear",),
-                      positive=("strength", "weak", "high"))
+                      positive=("strength", "weak", "high", "one"))
         if not (0 < self.inside <= 1 and 0 < self.agree <= 1 and 0 < self.leak <= 1):
             raise ValueError(f"CutEdgeConfig.inside, agree and leak must be over 0 and at most 1, got "
                              f"{self.inside}, {self.agree}, {self.leak}")
@@ -175,8 +180,8 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     Returns
     -------
     Segmentation
-        With new ``labels`` where the cue changed anything, and ``mended`` marking the blobs it made or
-        changed.
+        With new ``labels`` where the cue changed anything, ``mended`` marking the blobs it made or
+        changed, and ``enclosed`` what the board's flood cannot reach (the pieces inside their cut edges).
     """
     if not cfg.enabled or not is_scanner_lid(seg.background) or seg.labels.max() == 0:
         return seg
@@ -188,12 +193,12 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     board = board_flood(lines | ~faint, typical, cfg.seal, cfg.high)   # nor through print the colour is sure of
     _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
     open_board = board_flood(lines, typical, cfg.leak_seal, cfg.high) & faint
-    print_like = seg.lab[..., 0] < seg.background[0] - cfg.step
+    print_like = (seg.lab[..., 0] < seg.background[0] - cfg.step) | (seg.distance > cfg.step)
     labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg, print_like)
     if labels is seg.labels:
-        return seg
+        return replace(seg, enclosed=~board)
     labels = relabelled(labels, cfg.min_part)
-    return replace(seg, labels=labels, mended=changed_blobs(seg.labels, labels))
+    return replace(seg, labels=labels, mended=changed_blobs(seg.labels, labels), enclosed=~board)
 
 
 def changed_blobs(before: np.ndarray, after: np.ndarray) -> np.ndarray:
@@ -241,7 +246,8 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     image border (a dark strip at a scan's edge). A blob beside a piece
     region with over ``cfg.leak`` of itself in the open board loses that part (and its parts become blobs
     of their own). Then a piece region that no blob covers, or whose blobs all lie inside it (``cfg.inside``)
-    and cover less than ``cfg.agree`` of it or are one blob and fragments, becomes one blob (:func:`_fills`).
+    and cover less than ``cfg.agree`` of it, or are one blob and fragments, or several in a region of one
+    piece's size, becomes one blob (:func:`_fills`).
     Every other blob is left as it was.
 
     Parameters
@@ -258,9 +264,9 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
         The typical blob's area, px^2.
     cfg : CutEdgeConfig
     print_like : ndarray (h, w) of bool, optional
-        Pixels that may be pale print: darker than the board by ``cfg.step``. A region's part the blobs
-        leave uncovered counts as a missed part of the piece only on them (not a pocket of the board); by
-        default everywhere.
+        Pixels that may be pale print: darker than the board, or off its colour, by ``cfg.step``. A region's
+        part the blobs leave uncovered counts as a missed part of the piece only within 2 px of them (not a
+        pocket of the board); by default everywhere.
 
     Returns
     -------
@@ -287,10 +293,12 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
 def _thick_missed(labels: np.ndarray, regions: np.ndarray, piece: np.ndarray, cfg: CutEdgeConfig,
                   print_like: np.ndarray | None = None) -> np.ndarray:
     """Per region, whether the blobs leave a thick part of it uncovered (an opening of radius ``cfg.thick``
-    keeps at least ``cfg.min_part`` px) where it is ``print_like``: a pale tab, not the rim or halo round a
-    blob, nor a pocket of the board."""
-    missed = (labels == 0) & piece[regions] & (True if print_like is None else print_like)
+    keeps at least ``cfg.min_part`` px), most of it ``print_like``: a pale tab, not the rim or halo round a
+    blob, nor a pocket of the board (pale print is noisy: pixel by pixel it leaves holes in the part)."""
+    missed = (labels == 0) & piece[regions]
     thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.thick)) > 0
+    if print_like is not None:
+        thick &= cv2.dilate((print_like & missed).astype(np.uint8), disk(2)) > 0
     return np.bincount(regions[thick], minlength=len(piece)) >= cfg.min_part
 
 
@@ -298,16 +306,16 @@ def _fills(inside: np.ndarray, blob_area: np.ndarray, region_area: float, typica
            cfg: CutEdgeConfig, missed: bool = False) -> bool:
     """Whether a piece region becomes one blob, from the pixels each overlapping blob has ``inside`` it and
     their areas: when no blob covers it, or when every blob lies inside it and together they cover less
-    than ``cfg.agree`` of it, leave a thick part of it uncovered (``missed``) or are one blob with fragments
-    (each under ``cfg.low`` typical blobs) beside it: a piece whose pale print the colour missed, or that
-    the print cut apart."""
+    than ``cfg.agree`` of it, leave a thick part of it uncovered (``missed``), are one blob with fragments
+    (each under ``cfg.low`` typical blobs) beside it, or are several in a region of one piece's size
+    (``cfg.one``): a piece whose pale print the colour missed, or that the print cut apart."""
     if not len(inside):
         return True
     if not np.all(inside >= cfg.inside * blob_area):
         return False
     fragments = np.sort(blob_area)[:-1]
     return bool(inside.sum() < cfg.agree * region_area or missed
-                or (len(fragments) and fragments.max() < cfg.low * typical))
+                or (len(fragments) and (fragments.max() < cfg.low * typical or region_area <= cfg.one * typical)))
 
 
 def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, piece: np.ndarray,
