@@ -49,9 +49,7 @@ def test_config_checks_its_values():
 def test_white_pieces_that_the_colour_finds_are_left_as_they_were():
     truth = _pieces()
     seg = segment(_white_on_lid(truth))
-    out = with_cut_edges(seg)
-    assert out.labels is seg.labels and out.mended is None
-    assert out.enclosed[truth > 0].mean() > 0.98 and out.enclosed[truth == 0].mean() < 0.05
+    assert with_cut_edges(seg) is seg
 
 
 def test_lines_follow_the_cut_edge_not_the_noise():

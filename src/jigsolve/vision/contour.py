@@ -76,7 +76,7 @@ def resample_open(points: np.ndarray, n: int) -> np.ndarray:
 
 def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | None = None, band: int = 3,
                    plain_spread: float = 6.0, on_lid: bool = False, shadow_chroma: float = 6.0,
-                   local: float = 0.0, enclosed: np.ndarray | None = None) -> np.ndarray:
+                   local: float = 0.0) -> np.ndarray:
     """Closed sub-pixel boundary of one blob, counter-clockwise on screen.
 
     Parameters
@@ -109,9 +109,6 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
         inside (a Gaussian-weighted mean over this many px) instead of to the
         piece's median, so that a pale tab beside dark print keeps its edge
         (blobs the cut edges made or mended, :mod:`jigsolve.vision.cut_edge`).
-    enclosed : ndarray (h, w) of bool, optional
-        On a lid, the pixels inside a piece's cut edge (``Segmentation.enclosed``): a shadow falls outside
-        it, so grey print there is piece.
 
     Returns
     -------
@@ -125,8 +122,7 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
     depth = max(band, int(0.08 * np.sqrt(m.sum())))
     deep = erode_disk(m, depth).astype(bool)
     if lab is not None and deep.sum() > 50 and ring_out.any():
-        img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma,
-                                 enclosed)
+        img = _colour_axis_image(distance, lab, m, k, ring_out, deep, plain_spread, on_lid, shadow_chroma)
         if img is not None:
             return _finish(img, outer, 0.5, 0.0)
     # A printed piece: halfway in colour distance between the background and the piece.
@@ -142,8 +138,7 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
 
 
 def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: np.ndarray, ring_out: np.ndarray,
-                       deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float,
-                       enclosed: np.ndarray | None = None) -> np.ndarray | None:
+                       deep: np.ndarray, plain_spread: float, on_lid: bool, shadow_chroma: float) -> np.ndarray | None:
     """For a plain piece, each pixel's place along the colour axis from background (0) to piece (1), all but
     the band round the edge forced to the piece; None for a printed piece (its colours spread too much)."""
     inside = [lab[..., c][deep] for c in range(3)]   # channel by channel: contiguous, twice as fast to median
@@ -166,7 +161,6 @@ def _colour_axis_image(distance: np.ndarray, lab: np.ndarray, m: np.ndarray, k: 
         # edge itself is left to the colour axis.
         delta = lab - bg
         shadow = (delta[..., 0] < 0) & (np.hypot(delta[..., 1], delta[..., 2]) < shadow_chroma)
-        shadow &= True if enclosed is None else ~enclosed
         mid = 0.5 * (float(np.median(distance[ring_out])) + float(np.median(distance[deep])))
         clearly_piece = cv2.erode(m, k).astype(bool) & ~shadow & (distance > mid)
         img[clearly_piece] = np.maximum(img[clearly_piece], 1.0)

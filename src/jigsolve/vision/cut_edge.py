@@ -61,10 +61,13 @@ class CutEdgeConfig:
         ... the board flooded for that test through gaps wider than ``2 leak_seal + 1`` only,
     faint : float
         ... and only where the colour distance is under this many times the Otsu threshold.
+    missed_thick : int
+        A part of a piece region the colour missed counts when an opening of this radius keeps ``min_part``
+        px of it (a pale corner is thinner than a blob's leak).
     step : float
-        A part of a piece region the colour missed is pale print where it is this much darker than the
-        board (CIELAB L) or this far from the board's own colour field (the colour distance): the far
-        board lies under it but for 0.06 % of its pixels (a generated lid, uneven light included).
+        ... and is pale print where it is this much darker than the board (CIELAB L) or this far from the
+        board's own colour field (the colour distance): the far board lies under it but for 0.06 % of its
+        pixels (a generated lid, uneven light included).
     min_part : int
         Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
     """
@@ -86,11 +89,13 @@ class CutEdgeConfig:
     thick: int = 8
     leak_seal: int = 7
     faint: float = 2.0
+    missed_thick: int = 6
     step: float = 3.0
     min_part: int = 400
 
     def __post_init__(self) -> None:
-        check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal"), whole=("clear",),
+        check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick"),
+                      whole=("clear",),
                       positive=("strength", "weak", "high", "one"))
         if not (0 < self.inside <= 1 and 0 < self.agree <= 1 and 0 < self.leak <= 1):
             raise ValueError(f"CutEdgeConfig.inside, agree and leak must be over 0 and at most 1, got "
@@ -180,8 +185,8 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     Returns
     -------
     Segmentation
-        With new ``labels`` where the cue changed anything, ``mended`` marking the blobs it made or
-        changed, and ``enclosed`` what the board's flood cannot reach (the pieces inside their cut edges).
+        With new ``labels`` where the cue changed anything, and ``mended`` marking the blobs it made or
+        changed.
     """
     if not cfg.enabled or not is_scanner_lid(seg.background) or seg.labels.max() == 0:
         return seg
@@ -196,9 +201,9 @@ def with_cut_edges(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> S
     print_like = (seg.lab[..., 0] < seg.background[0] - cfg.step) | (seg.distance > cfg.step)
     labels = mended(seg.labels, np.asarray(regions, np.int32), open_board, typical, cfg, print_like)
     if labels is seg.labels:
-        return replace(seg, enclosed=~board)
+        return seg
     labels = relabelled(labels, cfg.min_part)
-    return replace(seg, labels=labels, mended=changed_blobs(seg.labels, labels), enclosed=~board)
+    return replace(seg, labels=labels, mended=changed_blobs(seg.labels, labels))
 
 
 def changed_blobs(before: np.ndarray, after: np.ndarray) -> np.ndarray:
@@ -292,11 +297,11 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
 
 def _thick_missed(labels: np.ndarray, regions: np.ndarray, piece: np.ndarray, cfg: CutEdgeConfig,
                   print_like: np.ndarray | None = None) -> np.ndarray:
-    """Per region, whether the blobs leave a thick part of it uncovered (an opening of radius ``cfg.thick``
+    """Per region, whether the blobs leave a thick part of it uncovered (an opening of radius ``cfg.missed_thick``
     keeps at least ``cfg.min_part`` px), most of it ``print_like``: a pale tab, not the rim or halo round a
     blob, nor a pocket of the board (pale print is noisy: pixel by pixel it leaves holes in the part)."""
     missed = (labels == 0) & piece[regions]
-    thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.thick)) > 0
+    thick = cv2.morphologyEx(missed.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick)) > 0
     if print_like is not None:
         thick &= cv2.dilate((print_like & missed).astype(np.uint8), disk(2)) > 0
     return np.bincount(regions[thick], minlength=len(piece)) >= cfg.min_part

@@ -294,11 +294,11 @@ def blobs_of(seg, rgb: np.ndarray, source: str, image_index: int, cfg: VisionCon
         mended = seg.mended is not None and bool(seg.mended[lab])   # by the cut edges: its print may be pale
         boundary = None
         if not touches:
-            try:   # a mended blob's extent is its cut edge's: pale print in it is no shadow
+            # on a lid, the edge of pale print lies halfway to the print just inside; a mended blob's extent
+            # is its cut edge's, so pale print in it is no shadow
+            try:
                 boundary = piece_boundary(seg.distance[Y0:Y1, X0:X1], mask, seg.lab[Y0:Y1, X0:X1],
-                                          on_lid=lid and not mended, local=3.0 if mended else 0.0,
-                                          enclosed=None if seg.enclosed is None else seg.enclosed[Y0:Y1, X0:X1]
-                                          ) + (X0, Y0)
+                                          on_lid=lid and not mended, local=3.0 if mended or lid else 0.0) + (X0, Y0)
             except ValueError:
                 boundary = None
         if boundary is None:

@@ -528,7 +528,6 @@ class Segmentation:
     background: np.ndarray  # (3,) Lab, the margins' median
     specks: int            # blobs removed as dust
     mended: np.ndarray | None = None   # (labels.max() + 1,) bool: blobs the cut edges made or changed
-    enclosed: np.ndarray | None = None  # (h, w) bool: on a lid, inside some piece's cut edge (no shadow there)
 
 
 def contrast(seg: Segmentation) -> tuple[float, float]:
