@@ -42,7 +42,7 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
 def test_config_checks_its_values():
     with pytest.raises(ValueError, match="CutEdgeConfig.radius"):
         CutEdgeConfig(radius=0)
-    with pytest.raises(ValueError, match="inside, agree and leak"):
+    with pytest.raises(ValueError, match="inside, agree, leak, near and whole"):
         CutEdgeConfig(leak=1.5)
 
 
@@ -89,14 +89,20 @@ def test_a_leak_into_the_board_is_cut_off_and_a_missed_piece_added():
     assert _iou(second, truth == 2) > 0.97
 
 
-def test_a_blob_that_agrees_with_its_cut_edge_is_left_as_it_was():
+def test_a_blob_a_little_inside_its_cut_edge_takes_the_edge_and_a_larger_one_is_left_as_it_was():
+    # The colour 2 px inside the edge all round (pale print there): within a region of one piece's size the
+    # cut edge is the piece's; a region over CutEdgeConfig.one typical blobs is left to the colour.
     truth = _pieces()
     lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
     board = board_flood(lines, float((truth == 1).sum()))
     _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
     colour = truth.astype(np.int32)
     colour[cv2.erode(truth, np.ones((5, 5), np.uint8)) == 0] = 0   # the colour a little inside the edge
-    assert mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum())) is colour
+    out = mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum()))
+    for k in (1, 2):
+        assert _iou(out == out[180, 150 + 250 * (k - 1)], truth == k) > max(0.97, _iou(colour == k, truth == k))
+    assert mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum()),
+                  CutEdgeConfig(one=0.5)) is colour
 
 
 def test_dark_boards_and_the_switch_leave_the_segmentation_alone():
@@ -151,7 +157,7 @@ def test_a_pale_tab_beside_dark_print_keeps_its_edge():
 
 def test_a_piece_the_print_cut_in_two_is_joined_in_its_cut_edge():
     # The colour found the first piece as two halves, each half a piece (over the fragments' 0.3): the cut
-    # edge's region is one piece's size, so the halves are one blob; the second piece is left as it was.
+    # edge's region is one piece's size, so the halves are one blob.
     truth = _pieces()
     lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
     typical = float((truth == 2).sum())
@@ -165,7 +171,7 @@ def test_a_piece_the_print_cut_in_two_is_joined_in_its_cut_edge():
     out = mended(colour, np.asarray(regions, np.int32), board, typical)
     assert out[180, 100] == out[180, 200] > 0
     assert _iou(out == out[180, 100], truth == 1) > 0.95
-    assert np.array_equal(out == out[180, 400], colour == 2)
+    assert out[180, 400] not in (0, out[180, 100])
     assert mended(colour, np.asarray(regions, np.int32), board, typical, CutEdgeConfig(one=0.5)) is colour
 
 

@@ -52,7 +52,10 @@ class CutEdgeConfig:
         ... and the region replaces the blobs only when they cover less than this fraction of it,
     one : float
         ... or when it is at most this many typical blobs (one piece's size: two are over twice the
-        smallest piece) and holds several of them: the print cut one piece apart.
+        smallest piece) and holds several of them (the print cut one piece apart) or one that nearly
+        agrees with it (``near``, ``whole``: pale print at its edge, which only the cut edge shows),
+    near, whole : float
+        ... one blob covering this fraction of the region, and lying this fraction of itself inside it.
     leak, thick : float, int
         A colour blob with more than ``leak`` of its area in the board's flood, in parts at least
         ``2 thick + 1`` px thick and ``low`` typical blobs large, beside a piece region, has leaked into the
@@ -85,6 +88,8 @@ class CutEdgeConfig:
     inside: float = 0.9
     agree: float = 0.7
     one: float = 1.3
+    near: float = 0.9
+    whole: float = 0.98
     leak: float = 0.15
     thick: int = 8
     leak_seal: int = 7
@@ -97,9 +102,9 @@ class CutEdgeConfig:
         check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick"),
                       whole=("clear",),
                       positive=("strength", "weak", "high", "one"))
-        if not (0 < self.inside <= 1 and 0 < self.agree <= 1 and 0 < self.leak <= 1):
-            raise ValueError(f"CutEdgeConfig.inside, agree and leak must be over 0 and at most 1, got "
-                             f"{self.inside}, {self.agree}, {self.leak}")
+        if not all(0 < v <= 1 for v in (self.inside, self.agree, self.leak, self.near, self.whole)):
+            raise ValueError(f"CutEdgeConfig.inside, agree, leak, near and whole must be over 0 and at most 1, "
+                             f"got {self.inside}, {self.agree}, {self.leak}, {self.near}, {self.whole}")
 
 
 def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
@@ -251,8 +256,8 @@ def mended(labels: np.ndarray, regions: np.ndarray, open_board: np.ndarray, typi
     image border (a dark strip at a scan's edge). A blob beside a piece
     region with over ``cfg.leak`` of itself in the open board loses that part (and its parts become blobs
     of their own). Then a piece region that no blob covers, or whose blobs all lie inside it (``cfg.inside``)
-    and cover less than ``cfg.agree`` of it, or are one blob and fragments, or several in a region of one
-    piece's size, becomes one blob (:func:`_fills`).
+    and cover less than ``cfg.agree`` of it, or are one blob and fragments, or in a region of one piece's
+    size are several or one that nearly agrees with it, becomes one blob (:func:`_fills`).
     Every other blob is left as it was.
 
     Parameters
@@ -312,15 +317,19 @@ def _fills(inside: np.ndarray, blob_area: np.ndarray, region_area: float, typica
     """Whether a piece region becomes one blob, from the pixels each overlapping blob has ``inside`` it and
     their areas: when no blob covers it, or when every blob lies inside it and together they cover less
     than ``cfg.agree`` of it, leave a thick part of it uncovered (``missed``), are one blob with fragments
-    (each under ``cfg.low`` typical blobs) beside it, or are several in a region of one piece's size
-    (``cfg.one``): a piece whose pale print the colour missed, or that the print cut apart."""
+    (each under ``cfg.low`` typical blobs) beside it, or, in a region of one piece's size (``cfg.one``),
+    are several or one that nearly agrees with it (``cfg.near``, ``cfg.whole``): a piece whose pale print
+    the colour missed, or that the print cut apart."""
     if not len(inside):
         return True
     if not np.all(inside >= cfg.inside * blob_area):
         return False
     fragments = np.sort(blob_area)[:-1]
+    near = inside.sum() >= cfg.near * region_area and inside.sum() >= cfg.whole * blob_area.sum()
+    if region_area <= cfg.one * typical and (len(fragments) or near):
+        return True
     return bool(inside.sum() < cfg.agree * region_area or missed
-                or (len(fragments) and (fragments.max() < cfg.low * typical or region_area <= cfg.one * typical)))
+                or (len(fragments) and fragments.max() < cfg.low * typical))
 
 
 def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, piece: np.ndarray,
