@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/vision.py --part synthetic --pieces 1000 --seeds 4
     .venv/bin/python benchmarks/vision.py --part smoothing
     .venv/bin/python benchmarks/vision.py --part real
+    .venv/bin/python benchmarks/vision.py --part pictured [--board white]   # solve.py's pictured puzzles
 
 Synthetic sets and real-scan overlays go to bench-out/vision/ (git-ignored).
 Ends with one JSON line holding every number printed.
@@ -123,6 +124,34 @@ def smoothing(px: float, seed: int = 1) -> dict:
     return result
 
 
+# the pictured cases of benchmarks/solve.py --part picture (template-cut and --similar, 150 px, 3 seeds each)
+PICTURED = [(5, 6, {"template": True}), (5, 10, {"template": True}), (10, 10, {"template": True}),
+            (6, 8, {"similar": True}), (8, 13, {"similar": True})]
+
+
+def pictured(background: str, seeds: int = 3) -> dict:
+    """Vision alone on the pictured puzzles of ``benchmarks/solve.py --part picture`` on one board: pieces
+    found, pieces with all four sides right, corners within 1.5 % and over 5 % of a side."""
+    errors, found, truth, classes = [], 0, 0, 0
+    for rows, cols, kw in PICTURED:
+        for picture in ("astronaut", "coffee"):
+            for seed in range(seeds):
+                out = OUT / f"pictured_{rows}x{cols}_{picture}_{background}_{seed}"
+                shutil.rmtree(out, ignore_errors=True)
+                synth = make_synth(SynthConfig(cut=CutConfig(rows, cols, **kw), scan=ScanConfig(
+                    px=150, per_sheet=30, picture=picture, background=background), seed=seed))
+                synth.write(out, workers=2)
+                acc = vision_accuracy(extract_pieces(collect_inputs([str(out)])[0]).solution, synth.truth,
+                                      truth_dir=out)
+                errors.append(acc.corner_errors)
+                found, truth, classes = found + acc.found, truth + acc.truth_pieces, classes + acc.classes_right
+                print(f"  {out.name}: {acc.found} of {acc.truth_pieces} found, {acc.classes_right} with four sides "
+                      f"right, corners within 1.5 %: {acc.corners_within:.3f}", flush=True)
+    e = np.concatenate(errors)
+    return {"background": background, "truth_pieces": truth, "found": found, "four_sides_right": classes,
+            "corners_within_1.5pct": round(float((e < 0.015).mean()), 4), "corners_over_5pct": int((e > 0.05).sum())}
+
+
 def real(folders: list[str]) -> dict:
     out = {}
     for folder in folders:
@@ -153,7 +182,8 @@ def real(folders: list[str]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="vision benchmark")
-    ap.add_argument("--part", choices=["all", "synthetic", "smoothing", "real"], default="all")
+    ap.add_argument("--part", choices=["all", "synthetic", "smoothing", "real", "pictured"], default="all")
+    ap.add_argument("--board", default="white", help="--part pictured: the board (default: white, a scanner lid)")
     ap.add_argument("--pieces", type=int, default=1000, help="synthetic pieces in all, over --seeds sets")
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--folders", default=",".join(REAL), help="real folders, comma-separated")
@@ -186,6 +216,10 @@ def main() -> None:
         for px, rows in report["smoothing"].items():
             for name, r in rows.items():
                 print(f"smoothing {px} {name}: {r}")
+    if args.part in ("all", "pictured"):
+        r = report["pictured"] = pictured(args.board)
+        print(f"pictured on {args.board}: {r['found']} of {r['truth_pieces']} found, {r['four_sides_right']} with four "
+              f"sides right, corners within 1.5 %: {r['corners_within_1.5pct']}, over 5 %: {r['corners_over_5pct']}")
     if args.part in ("all", "real"):
         print("real scans:")
         report["real"] = real([f for f in args.folders.split(",") if f])
