@@ -39,6 +39,14 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return float((a & b).sum() / max(1, (a | b).sum()))
 
 
+def _drawn_cut_edges(truth: np.ndarray, typical: float) -> tuple[np.ndarray, np.ndarray]:
+    """The board's flood and the piece regions when every piece's cut edge is drawn as a line."""
+    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    board = board_flood(lines, typical)
+    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    return board, regions
+
+
 def test_config_checks_its_values():
     with pytest.raises(ValueError, match="CutEdgeConfig.radius"):
         CutEdgeConfig(radius=0)
@@ -73,15 +81,13 @@ def test_without_a_cut_edge_nothing_is_added():
 
 def test_a_leak_into_the_board_is_cut_off_and_a_missed_piece_added():
     truth = _pieces()
-    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
     typical = float((truth == 1).sum())
-    board = board_flood(lines, typical)
-    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    board, regions = _drawn_cut_edges(truth, typical)
     colour = np.zeros_like(truth, np.int32)
     colour[truth == 1] = 1
     colour[0:120, 0:90] = 1                  # the first piece's blob leaked into the board, up to the border
     # the second piece: the colour found nothing of it
-    out = mended(colour, np.asarray(regions, np.int32), board, typical)
+    out = mended(colour, regions, board, typical)
     first = out == out[180, 150]
     assert _iou(first, truth == 1) > 0.97
     second = out == out[180, 400]
@@ -93,15 +99,13 @@ def test_a_blob_a_little_inside_its_cut_edge_takes_the_edge_and_a_larger_one_is_
     # The colour 2 px inside the edge all round (pale print there): within a region of one piece's size the
     # cut edge is the piece's; a region over CutEdgeConfig.one typical blobs is left to the colour.
     truth = _pieces()
-    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
-    board = board_flood(lines, float((truth == 1).sum()))
-    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    board, regions = _drawn_cut_edges(truth, float((truth == 1).sum()))
     colour = truth.astype(np.int32)
     colour[cv2.erode(truth, np.ones((5, 5), np.uint8)) == 0] = 0   # the colour a little inside the edge
-    out = mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum()))
+    out = mended(colour, regions, board, float((truth == 1).sum()))
     for k in (1, 2):
         assert _iou(out == out[180, 150 + 250 * (k - 1)], truth == k) > max(0.97, _iou(colour == k, truth == k))
-    assert mended(colour, np.asarray(regions, np.int32), board, float((truth == 1).sum()),
+    assert mended(colour, regions, board, float((truth == 1).sum()),
                   CutEdgeConfig(one=0.5)) is colour
 
 
@@ -159,20 +163,18 @@ def test_a_piece_the_print_cut_in_two_is_joined_in_its_cut_edge():
     # The colour found the first piece as two halves, each half a piece (over the fragments' 0.3): the cut
     # edge's region is one piece's size, so the halves are one blob.
     truth = _pieces()
-    lines = cv2.morphologyEx((truth > 0).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
     typical = float((truth == 2).sum())
-    board = board_flood(lines, typical)
-    _, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    board, regions = _drawn_cut_edges(truth, typical)
     colour = np.zeros_like(truth, np.int32)
     inner = cv2.erode(truth, np.ones((5, 5), np.uint8))
     colour[(inner == 1) & (np.arange(truth.shape[1]) < 145)] = 1
     colour[(inner == 1) & (np.arange(truth.shape[1]) > 155)] = 3
     colour[inner == 2] = 2
-    out = mended(colour, np.asarray(regions, np.int32), board, typical)
+    out = mended(colour, regions, board, typical)
     assert out[180, 100] == out[180, 200] > 0
     assert _iou(out == out[180, 100], truth == 1) > 0.95
     assert out[180, 400] not in (0, out[180, 100])
-    assert mended(colour, np.asarray(regions, np.int32), board, typical, CutEdgeConfig(one=0.5)) is colour
+    assert mended(colour, regions, board, typical, CutEdgeConfig(one=0.5)) is colour
 
 
 def test_grey_print_beside_dark_print_on_a_lid_is_no_shadow():
