@@ -531,6 +531,32 @@ def test_a_complete_grid_with_dear_matings_is_doubtful(tmp_path):
     assert any("doubtful" in m and "placed matings cost over 0.5" in m for m in strict.messages), strict.messages
 
 
+def test_a_lone_dear_mating_passes_only_when_its_sides_have_no_typical_mate_elsewhere(tmp_path):
+    """One dear mating may be a misread side (it matches nothing well); one costing over 3 times a mate its
+    side has elsewhere is a piece out of place (a --similar 8 x 13 on the lid had a block of pieces a row out
+    of place and one dear mating, 5.2 medians against 0.78 elsewhere)."""
+    from jigsolve.assemble.sides import PairCost
+    from jigsolve.assemble.solve import believable_matings, dear_matings
+    from jigsolve.match import all_pairs
+
+    cfg = AssemblyConfig()
+    assert believable_matings([{"ratio": 3.8, "elsewhere": 1.69}], 187, cfg) == ([], True)
+    assert believable_matings([{"ratio": 3.8, "elsewhere": None}], 187, cfg) == ([], True)
+    lone = [{"ratio": 5.2, "elsewhere": 0.78}]
+    assert believable_matings(lone, 187, cfg) == (lone, False)
+    assert believable_matings(lone, 187, AssemblyConfig(mate_elsewhere=10.0)) == ([], True)
+    assert believable_matings([{"ratio": 3.8, "elsewhere": 2.0}] * 2, 187, cfg) == ([], False)
+    _, pa = _written(tmp_path / "a", CutConfig(4, 6), 24, seed=6)
+    right = assemble(pa, AssemblyConfig())
+    cand = all_pairs(pa)
+    cost = PairCost(pa, cand)
+    inner = [cell for cell in right.cells if 0 < cell[0] < 3 and 0 < cell[1] < 5]
+    swapped = dict(right.cells)
+    swapped[inner[0]], swapped[inner[-1]] = right.cells[inner[-1]], right.cells[inner[0]]
+    dear = dear_matings(swapped, cost, 3.0, cand)
+    assert any(d["ratio"] > 3 * d["elsewhere"] for d in dear)     # the swapped pieces' true mates, cheap
+
+
 def test_every_mating_carries_its_margin_and_loops(tmp_path):
     """solution.json says how sure each mating is: a right grid's matings are each side's best with every loop
     closed; two interior pieces swapped leave matings whose margin is under 1 or whose loops stay open."""

@@ -12,7 +12,7 @@ from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
-from .confidence import puzzle_confidence
+from .confidence import puzzle_confidence, side_margin
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
@@ -45,6 +45,9 @@ class AssemblyConfig:
     doubt_share : float
         A whole grid is doubtful too when more of its matings than this share (and more than one) cost over
         ``doubt`` median best scores: not complete (exit 1), the matings listed under ``dear_matings``.
+    mate_elsewhere : float
+        ... or when one of them costs over this many times what a side of it could mate elsewhere (its best
+        other candidate, listed as ``elsewhere``): that side is placed wrong, not misread by vision.
     frame_free : {'auto', 'on', 'off'}
         Assemble without a frame, as clusters grown from the surest matings (:mod:`.clusters`): 'auto' when
         no frame can be built (fragments, part of a box), 'on' always, 'off' never.
@@ -86,6 +89,7 @@ class AssemblyConfig:
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
     doubt: float = 3.0
     doubt_share: float = 0.01
+    mate_elsewhere: float = 3.0
     frame_free: str = "auto"
     misread_strip_share: float = 0.1
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
@@ -101,7 +105,7 @@ class AssemblyConfig:
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, at_least_one=("seed_min",),
-                      positive=("ambiguous_below", "doubt", "doubt_share", "seed_share"))
+                      positive=("ambiguous_below", "doubt", "doubt_share", "seed_share", "mate_elsewhere"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
                for g in self.grids):
             raise ValueError(f"AssemblyConfig.grids must be (rows, cols) pairs of whole numbers, got {self.grids!r}")
@@ -645,15 +649,46 @@ def _check_eliminated(st: AssemblyState, pid: int, cell: tuple[int, int]) -> Non
         st.messages.append(f"piece {pid} put in the last free cell {cell} by elimination")
 
 
-def dear_matings(cells: dict, cost: PairCost, doubt: float) -> list[dict]:
+def dear_matings(cells: dict, cost: PairCost, doubt: float, cand: Candidates | None = None) -> list[dict]:
     """The placed matings that can mate but cost over ``doubt`` times the median best score, dearest first:
-    each side (piece, side) and the ratio."""
+    each side (piece, side) and the ratio; with ``cand``, also ``elsewhere``: the cheaper of the two sides'
+    best other candidates, in median best scores (None when neither has one)."""
     out = []
     for a, b, _ in adjacent_matings(cells):
         c = cost(a, b)
         if doubt * cost.median_best < c < BIG:
-            out.append({"a": list(a), "b": list(b), "ratio": round(c / cost.median_best, 2)})
+            d = {"a": list(a), "b": list(b), "ratio": round(c / cost.median_best, 2)}
+            if cand is not None:
+                other = min(side_margin(cand, cost.index, a, b, c), side_margin(cand, cost.index, b, a, c)) * c
+                d["elsewhere"] = round(other / cost.median_best, 3) if np.isfinite(other) else None
+            out.append(d)
     return sorted(out, key=lambda d: -d["ratio"])
+
+
+def believable_matings(dear: list[dict], matings: int, cfg: AssemblyConfig) -> tuple[list[dict], bool]:
+    """Whether a grid's dear matings (:func:`dear_matings`, with ``elsewhere``) leave it believable.
+
+    One dear mating, or ``cfg.doubt_share`` of ``matings``, may be a side vision misread, which matches
+    nothing well; not one costing over ``cfg.mate_elsewhere`` times what a side of it could mate elsewhere:
+    that side is placed wrong.
+
+    Returns
+    -------
+    (list of dict, bool)
+        The dear matings with a far cheaper mate elsewhere, and whether the grid is believable.
+    """
+    misplaced = [d for d in dear
+                 if d.get("elsewhere") is not None and d["ratio"] > cfg.mate_elsewhere * d["elsewhere"]]
+    return misplaced, not misplaced and len(dear) <= max(1, cfg.doubt_share * matings)
+
+
+def _doubtful_message(dear: list[dict], elsewhere: bool, cfg: AssemblyConfig) -> str:
+    """The line naming the dear matings that make a grid doubtful (those with a far cheaper mate elsewhere
+    when ``elsewhere``)."""
+    pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
+    why = f" and over {cfg.mate_elsewhere:g} times a mate a side of each has elsewhere" if elsewhere else ""
+    return (f"{len(dear)} placed matings cost over {cfg.doubt:g} times a typical one{why} (pieces {pairs}): the "
+            "solution is doubtful there")
 
 
 def finish_stage(st: AssemblyState) -> Assembly:
@@ -671,12 +706,10 @@ def finish_stage(st: AssemblyState) -> Assembly:
     if impossible:
         st.messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a "
                            "flat side inside): the solution is wrong there")
-    dear = dear_matings(cells, cost, st.cfg.doubt)
-    believable = len(dear) <= max(1, st.cfg.doubt_share * sum(1 for _ in adjacent_matings(cells)))
+    dear = dear_matings(cells, cost, st.cfg.doubt, st.cand)
+    misplaced, believable = believable_matings(dear, sum(1 for _ in adjacent_matings(cells)), st.cfg)
     if not believable:
-        pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
-        st.messages.append(f"{len(dear)} placed matings cost over {st.cfg.doubt:g} times a typical one (pieces "
-                           f"{pairs}): the solution is doubtful there")
+        st.messages.append(_doubtful_message(misplaced or dear, bool(misplaced), st.cfg))
     filled = not empty and not impossible and not st.doubtful and believable   # whatever was left over
     complete = filled and not st.unplaced
     cand = st.cand
