@@ -532,7 +532,7 @@ def test_a_complete_grid_with_dear_matings_is_doubtful(tmp_path):
 
 
 def test_a_lone_dear_mating_passes_only_when_its_sides_have_no_typical_mate_elsewhere(tmp_path):
-    """One dear mating may be a misread side (it matches nothing well); one costing over 3 times a mate its
+    """One dear mating may be a misread side (it matches nothing well); one costing over 4 times a mate its
     side has elsewhere is a piece out of place (a --similar 8 x 13 on the lid had a block of pieces a row out
     of place and one dear mating, 5.2 medians against 0.78 elsewhere)."""
     from jigsolve.assemble.sides import PairCost
@@ -554,7 +554,7 @@ def test_a_lone_dear_mating_passes_only_when_its_sides_have_no_typical_mate_else
     swapped = dict(right.cells)
     swapped[inner[0]], swapped[inner[-1]] = right.cells[inner[-1]], right.cells[inner[0]]
     dear = dear_matings(swapped, cost, 3.0, cand)
-    assert any(d["ratio"] > 3 * d["elsewhere"] for d in dear)     # the swapped pieces' true mates, cheap
+    assert any(d["ratio"] > 4 * d["elsewhere"] for d in dear)     # the swapped pieces' true mates, cheap
 
 
 def test_every_mating_carries_its_margin_and_loops(tmp_path):

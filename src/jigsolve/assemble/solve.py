@@ -89,7 +89,7 @@ class AssemblyConfig:
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
     doubt: float = 3.0
     doubt_share: float = 0.01
-    mate_elsewhere: float = 3.0
+    mate_elsewhere: float = 4.0
     frame_free: str = "auto"
     misread_strip_share: float = 0.1
     clusters: ClusterConfig = field(default_factory=ClusterConfig)
