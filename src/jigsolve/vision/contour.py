@@ -108,7 +108,8 @@ def piece_boundary(distance: np.ndarray, blob: np.ndarray, lab: np.ndarray | Non
         For a printed piece, over 0: the iso-line halfway to the print just
         inside (a Gaussian-weighted mean over this many px) instead of to the
         piece's median, so that a pale tab beside dark print keeps its edge
-        (blobs the cut edges made or mended, :mod:`jigsolve.vision.cut_edge`).
+        (every printed piece on a scanner lid, and the blobs the cut edges
+        made or mended, :mod:`jigsolve.vision.cut_edge`).
 
     Returns
     -------
