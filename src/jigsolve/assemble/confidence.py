@@ -15,6 +15,15 @@ from .interior import adjacent_matings, loop_closure, loop_unit
 from .sides import BIG, PairCost
 
 
+def best_other(cand: Candidates, index: dict, side: tuple[int, int], mate: tuple[int, int]) -> float:
+    """The score of ``side``'s best candidate other than ``mate`` (the matching stage's, II-B 7); inf when it
+    has none."""
+    i, j = index.get(side), index.get(mate)
+    if i is None:
+        return float("inf")
+    return float(next((score for k, score in cand.for_side(i)[:2] if k != j), np.inf))
+
+
 def side_margin(cand: Candidates, index: dict, side: tuple[int, int], mate: tuple[int, int], cost: float) -> float:
     """The score of ``side``'s best candidate other than ``mate``, over ``cost`` (the mating's).
 
@@ -34,11 +43,7 @@ def side_margin(cand: Candidates, index: dict, side: tuple[int, int], mate: tupl
         Above 1 when ``mate`` is ``side``'s best; inf when ``side`` has no other candidate (or the mating
         costs nothing).
     """
-    i, j = index.get(side), index.get(mate)
-    if i is None:
-        return float("inf")
-    other = next((score for k, score in cand.for_side(i)[:2] if k != j), np.inf)
-    return float(other / cost) if cost > 0 else float("inf")
+    return best_other(cand, index, side, mate) / cost if cost > 0 else float("inf")
 
 
 def _blocks(cells: dict, cost: PairCost, unit: float) -> dict:

@@ -12,7 +12,7 @@ from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
-from .confidence import puzzle_confidence, side_margin
+from .confidence import best_other, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
@@ -659,7 +659,7 @@ def dear_matings(cells: dict, cost: PairCost, doubt: float, cand: Candidates | N
         if doubt * cost.median_best < c < BIG:
             d = {"a": list(a), "b": list(b), "ratio": round(c / cost.median_best, 2)}
             if cand is not None:
-                other = min(side_margin(cand, cost.index, a, b, c), side_margin(cand, cost.index, b, a, c)) * c
+                other = min(best_other(cand, cost.index, a, b), best_other(cand, cost.index, b, a))
                 d["elsewhere"] = round(other / cost.median_best, 3) if np.isfinite(other) else None
             out.append(d)
     return sorted(out, key=lambda d: -d["ratio"])
