@@ -28,6 +28,7 @@ from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.synth.scan import apply_pose
 from jigsolve.vision import VisionConfig, collect_inputs, extract_pieces
 from jigsolve.evaluate import vision_accuracy
+from solve import PICTURE_CASES   # benchmarks/solve.py's pictured cases, the script's own folder
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
@@ -124,16 +125,11 @@ def smoothing(px: float, seed: int = 1) -> dict:
     return result
 
 
-# the pictured cases of benchmarks/solve.py --part picture (template-cut and --similar, 150 px, 3 seeds each)
-PICTURED = [(5, 6, {"template": True}), (5, 10, {"template": True}), (10, 10, {"template": True}),
-            (6, 8, {"similar": True}), (8, 13, {"similar": True})]
-
-
 def pictured(background: str, seeds: int = 3) -> dict:
     """Vision alone on the pictured puzzles of ``benchmarks/solve.py --part picture`` on one board: pieces
     found, pieces with all four sides right, corners within 1.5 % and over 5 % of a side."""
     errors, found, truth, classes = [], 0, 0, 0
-    for rows, cols, kw in PICTURED:
+    for rows, cols, kw in PICTURE_CASES:
         for picture in ("astronaut", "coffee"):
             for seed in range(seeds):
                 out = OUT / f"pictured_{rows}x{cols}_{picture}_{background}_{seed}"
