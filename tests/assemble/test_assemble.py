@@ -307,6 +307,10 @@ def test_similar_pieces_need_the_loop_closure(tmp_path):
     asm = assemble(pieces)
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
     assert asm.solution.stats["assembly"]["whole_grid"]["kept"]
+    # the 6 x 5 turn of the whole grid filled in a worker process meanwhile: the same placements and costs
+    two = assemble(pieces, workers=2)
+    assert repr(two.solution.puzzles) == repr(asm.solution.puzzles)
+    assert two.solution.stats["assembly"]["whole_grid"] == asm.solution.stats["assembly"]["whole_grid"]
 
 
 @pytest.mark.slow

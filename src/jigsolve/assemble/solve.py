@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field, replace
 
@@ -10,6 +11,7 @@ import numpy as np
 from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
+from ..parallel import process_pool
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import best_other, puzzle_confidence
@@ -178,25 +180,39 @@ def grid_order(rows: int, cols: int) -> list[tuple[int, int]]:
 
 
 def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[int], flats: dict, cost: PairCost,
-                    cand: Candidates, beam: BeamConfig, progress=None, zigzag: bool = True) -> tuple[dict, float]:
+                    cand: Candidates, beam: BeamConfig, progress=None, zigzag: bool = True,
+                    workers: int = 1) -> tuple[dict, float]:
     """:func:`beam_fill` over the whole grid, scanned row by row and, on the grid turned a quarter, column by
     column; the cheaper wins.  With pieces missing, which cells a row-major scan reaches before their
     neighbours matters (a piece whose only present neighbour comes later is placed blind).  ``zigzag``:
     the first two rows column by column (:func:`grid_order`), else plainly row by row, which is what
-    the sets with pieces missing were measured with (zigzag put one of toystory-back-48's 33 wrong)."""
+    the sets with pieces missing were measured with (zigzag put one of toystory-back-48's 33 wrong).
+    ``workers`` over 1: the turned grid is filled in a worker process meanwhile (the same answer)."""
+    shapes = ((rows, cols),) if rows == cols else ((rows, cols), (cols, rows))   # a square turned is the same
+    args = (frame_ids, interior, flats, cost, cand, beam, zigzag)
+    with contextlib.ExitStack() as stack:
+        turned = None
+        if len(shapes) == 2 and workers > 1:
+            turned = stack.enter_context(process_pool(1)).submit(_oriented_beam, cols, rows, *args)
+        results = [_oriented_beam(rows, cols, *args, progress=progress)]
+        if len(shapes) == 2:
+            results.append(turned.result() if turned is not None else _oriented_beam(cols, rows, *args,
+                                                                                     progress=progress))
     best = None
-    for R, C in ((rows, cols), (cols, rows)):
-        order = grid_order(R, C) if zigzag else [(r, k) for r in range(R) for k in range(C)]
-        cells, c = beam_fill({}, order, grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
+    for (R, C), (cells, c) in zip(shapes, results):
         if (R, C) != (rows, cols):
             # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
             # (c, R - 1 - r) and each piece's orientation advances by one.
             cells = {(k, R - 1 - r): (pid, (o + 1) % 4) for (r, k), (pid, o) in cells.items()}
         if best is None or c < best[1]:
             best = (cells, c)
-        if rows == cols:
-            break  # a square grid turned a quarter is the same problem
     return best
+
+
+def _oriented_beam(R: int, C: int, frame_ids, interior, flats, cost, cand, beam, zigzag, progress=None):
+    """:func:`whole_grid_beam`'s fill of an R x C grid as it stands (a module function: a worker can run it)."""
+    order = grid_order(R, C) if zigzag else [(r, k) for r in range(R) for k in range(C)]
+    return beam_fill({}, order, grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
 
 
 def _grid_from_longer_runs(runs: tuple[int, ...], n_pieces: int) -> tuple[int, int] | None:
@@ -327,6 +343,7 @@ class AssemblyState:
     whole_grid: dict | None = None
     seeded: dict | None = None     # the fill around the surest clusters: its cost against the beam's, kept or not
     doubtful: list = field(default_factory=list)    # pieces put by elimination that fit poorly
+    workers: int = 1             # processes the stages may use
 
 
 def match_stage(st: AssemblyState, workers: int, matching, dask_address=None) -> None:
@@ -442,7 +459,7 @@ def fill_stage(st: AssemblyState, progress) -> None:
         st.messages.append(f"{len(seq) - len(st.frame_ids)} of {len(seq)} frame cells have no piece: "
                            "frame and interior are filled together")
         st.cells, st.beam_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
-                                                 st.beam_cfg, progress, zigzag=False)
+                                                 st.beam_cfg, progress, zigzag=False, workers=st.workers)
         st.frame_cells = {cell: st.cells[cell] for cell, _ in seq if cell in st.cells}
     else:
         frame = st.frame
@@ -472,7 +489,7 @@ def whole_grid_stage(st: AssemblyState, progress) -> None:
         return
     seq = frame_cell_sequence(R, C)
     other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
-                                        replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress)
+                                        replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress, workers=st.workers)
     other, _ = repair_by_swaps(other, st.cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
     mine, theirs = grid_cost(st.cells, st.cost, st.beam_cfg), grid_cost(other, st.cost, st.beam_cfg)
     st.whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
@@ -990,7 +1007,7 @@ def assemble(pieces: list[Piece], cfg: AssemblyConfig = AssemblyConfig(), worker
         Pieces that cannot be placed are listed in ``unplaced`` with the reason; ``complete`` is True when
         every cell of the grid is filled and no piece is left over.
     """
-    st = AssemblyState(list(pieces), cfg, rejected, stats)
+    st = AssemblyState(list(pieces), cfg, rejected, stats, workers=workers)
     t0 = time.perf_counter()
     match_stage(st, workers, matching, dask_address)
     st.timings["match"] = time.perf_counter() - t0
