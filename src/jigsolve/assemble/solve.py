@@ -188,18 +188,35 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
     the first two rows column by column (:func:`grid_order`), else plainly row by row, which is what
     the sets with pieces missing were measured with (zigzag put one of toystory-back-48's 33 wrong).
     ``workers`` over 1: the turned grid is filled in a worker process meanwhile (the same answer)."""
-    shapes = ((rows, cols),) if rows == cols else ((rows, cols), (cols, rows))   # a square turned is the same
+    shapes = whole_grid_shapes(rows, cols)
     args = (frame_ids, interior, flats, cost, cand, beam, zigzag)
     with contextlib.ExitStack() as stack:
         turned = None
         if len(shapes) == 2 and workers > 1:
-            turned = stack.enter_context(process_pool(1)).submit(_oriented_beam, cols, rows, *args)
-        results = [_oriented_beam(rows, cols, *args, progress=progress)]
+            turned = stack.enter_context(process_pool(1)).submit(oriented_beam, *shapes[1], *args)
+        results = [oriented_beam(*shapes[0], *args, progress=progress)]
         if len(shapes) == 2:
-            results.append(turned.result() if turned is not None else _oriented_beam(cols, rows, *args,
-                                                                                     progress=progress))
+            results.append(turned.result() if turned is not None else oriented_beam(*shapes[1], *args,
+                                                                                    progress=progress))
+    return best_turn(rows, cols, results)
+
+
+def whole_grid_shapes(rows: int, cols: int) -> tuple[tuple[int, int], ...]:
+    """The grids :func:`whole_grid_beam` fills: rows x cols and, unless square (the same problem), cols x rows."""
+    return ((rows, cols),) if rows == cols else ((rows, cols), (cols, rows))
+
+
+def oriented_beam(R: int, C: int, frame_ids, interior, flats, cost, cand, beam, zigzag, progress=None):
+    """:func:`whole_grid_beam`'s fill of an R x C grid as it stands (a module function: a worker can run it)."""
+    order = grid_order(R, C) if zigzag else [(r, k) for r in range(R) for k in range(C)]
+    return beam_fill({}, order, grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
+
+
+def best_turn(rows: int, cols: int, results: list[tuple[dict, float]]) -> tuple[dict, float]:
+    """The cheaper of the fills of :func:`whole_grid_shapes` (``results``, in its order; the first on a tie),
+    a turned one turned back a quarter into rows x cols."""
     best = None
-    for (R, C), (cells, c) in zip(shapes, results):
+    for (R, C), (cells, c) in zip(whole_grid_shapes(rows, cols), results):
         if (R, C) != (rows, cols):
             # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
             # (c, R - 1 - r) and each piece's orientation advances by one.
@@ -207,12 +224,6 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
         if best is None or c < best[1]:
             best = (cells, c)
     return best
-
-
-def _oriented_beam(R: int, C: int, frame_ids, interior, flats, cost, cand, beam, zigzag, progress=None):
-    """:func:`whole_grid_beam`'s fill of an R x C grid as it stands (a module function: a worker can run it)."""
-    order = grid_order(R, C) if zigzag else [(r, k) for r in range(R) for k in range(C)]
-    return beam_fill({}, order, grid_allowed(R, C, frame_ids, interior, flats), cost, cand, beam, progress)
 
 
 def _grid_from_longer_runs(runs: tuple[int, ...], n_pieces: int) -> tuple[int, int] | None:
@@ -481,15 +492,35 @@ def fill_stage(st: AssemblyState, progress) -> None:
         st.messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
 
 
-def whole_grid_stage(st: AssemblyState, progress) -> None:
-    """For ambiguous shapes, also fill frame and interior together and keep the cheaper grid."""
+def wants_whole_grid(st: AssemblyState) -> bool:
+    """Whether :func:`whole_grid_stage` fills the whole grid: ambiguous shapes, no frame gaps, not too many."""
+    cfg = st.cfg
+    return bool(not st.gaps and st.loops and cfg.whole_grid_kbest and len(st.pieces) <= cfg.whole_grid_limit
+                and st.frame_ids and st.interior)
+
+
+def start_whole_grid(st: AssemblyState, pool) -> list:
+    """The whole grid's fills (:func:`whole_grid_shapes`) submitted to ``pool`` to run beside the frame-first
+    fill, when :func:`whole_grid_stage` will want them: their futures (none otherwise)."""
+    if not wants_whole_grid(st):
+        return []
+    args = (st.frame_ids, st.interior, st.flats, st.cost, st.cand,
+            replace(st.beam_cfg, kbest=st.cfg.whole_grid_kbest), True)
+    return [pool.submit(oriented_beam, R, C, *args) for R, C in whole_grid_shapes(st.rows, st.cols)]
+
+
+def whole_grid_stage(st: AssemblyState, progress, pending: list = ()) -> None:
+    """For ambiguous shapes, also fill frame and interior together and keep the cheaper grid; ``pending``:
+    its fills already started (:func:`start_whole_grid`)."""
     cfg, R, C = st.cfg, st.rows, st.cols
-    if not (not st.gaps and st.loops and cfg.whole_grid_kbest and len(st.pieces) <= cfg.whole_grid_limit
-            and st.frame_ids and st.interior):
+    if not wants_whole_grid(st):
         return
     seq = frame_cell_sequence(R, C)
-    other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
-                                        replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress, workers=st.workers)
+    if pending:
+        other, other_cost = best_turn(R, C, [f.result() for f in pending])
+    else:
+        other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
+                                            replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress)
     other, _ = repair_by_swaps(other, st.cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
     mine, theirs = grid_cost(st.cells, st.cost, st.beam_cfg), grid_cost(other, st.cost, st.beam_cfg)
     st.whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
@@ -1032,8 +1063,13 @@ def grid_solve(st: AssemblyState, progress) -> Assembly:
         return failed
     st.timings["frame"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    fill_stage(st, progress)
-    whole_grid_stage(st, progress)
+    with contextlib.ExitStack() as stack:
+        # with workers, the whole grid is filled in them while this process fills the frame-first interior
+        pool = stack.enter_context(process_pool(min(st.workers, 2))) if st.workers > 1 and wants_whole_grid(st) \
+            else None
+        pending = start_whole_grid(st, pool) if pool is not None else []
+        fill_stage(st, progress)
+        whole_grid_stage(st, progress, pending)
     st.timings["interior"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     seeded_stage(st, progress)
