@@ -141,7 +141,7 @@ def estimate_background(lab: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -
     ndarray (3,)
         Lab.
     """
-    return np.median(margin_pixels(lab, cfg.margin_fraction), axis=0)
+    return np.median(margin_pixels(lab, cfg.margin_fraction), axis=0, overwrite_input=True)
 
 
 def is_scanner_lid(background: np.ndarray, min_lightness: float = 85.0, max_chroma: float = 8.0) -> bool:
@@ -367,7 +367,8 @@ def board_noise(lift: np.ndarray, dist: np.ndarray, threshold: float, erode: int
     """
     k = disk(erode)
     far = cv2.erode((dist < 0.25 * threshold).astype(np.uint8), k, iterations=4).astype(bool)
-    return float(np.percentile(lift[far], 99.9)) if far.any() else 0.0
+    # the selection is a copy of its own: the percentile may reorder it in place (the same value, one copy less)
+    return float(np.percentile(lift[far], 99.9, overwrite_input=True)) if far.any() else 0.0
 
 
 def faint_print(lab: np.ndarray, field: np.ndarray, dist: np.ndarray, mask: np.ndarray, threshold: float,
@@ -548,7 +549,8 @@ def contrast(seg: Segmentation) -> tuple[float, float]:
     """
     d, t = seg.distance[::2, ::2], seg.threshold   # a regular subsample: the same median and percentile
     above, below = d[d > t], d[d < 0.5 * t]
-    return (float(np.median(above)) if above.size else 0.0, float(np.percentile(below, 99)) if below.size else 0.0)
+    return (float(np.median(above, overwrite_input=True)) if above.size else 0.0,
+            float(np.percentile(below, 99, overwrite_input=True)) if below.size else 0.0)
 
 
 def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentation:
