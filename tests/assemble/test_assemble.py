@@ -64,6 +64,26 @@ def test_fit_rigid_with_and_without_mirror():
     assert np.linalg.det(Tm[:, :2]) == pytest.approx(-1.0)
 
 
+def test_fit_rigid_many_recovers_each_motion_of_a_batch():
+    # 50 quadrilaterals, each moved by its own rotation (or reflection, every third) and shift: every motion found
+    from jigsolve.assemble.pose import fit_rigid_many
+
+    rng = np.random.default_rng(0)
+    src = rng.uniform(0, 100, (50, 4, 2))
+    th = rng.uniform(-np.pi, np.pi, 50)
+    mirror = np.arange(50) % 3 == 0
+    R = np.stack([np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]) for a in th])
+    R[mirror] = R[mirror] @ np.diag([-1.0, 1.0])
+    t = rng.uniform(-50, 50, (50, 2))
+    dst = src @ np.swapaxes(R, 1, 2) + t[:, None]
+    T = fit_rigid_many(src, dst, mirror)
+    np.testing.assert_allclose(T[:, :, :2], R, atol=1e-9)
+    np.testing.assert_allclose(T[:, :, 2], t, atol=1e-7)
+    # a reflection asked of points that were rotated: the best reflection, not the rotation
+    wrong = fit_rigid_many(src[:1], src[:1] @ R[1].T, np.array([True]))
+    assert np.linalg.det(wrong[0, :, :2]) == pytest.approx(-1.0)
+
+
 @pytest.mark.parametrize("back", [False, True])
 def test_synthetic_puzzle_is_solved_perfectly(tmp_path, back):
     synth = make_synth(SynthConfig(cut=CutConfig(5, 7), scan=ScanConfig(px=150, per_sheet=12, back=back), seed=5))

@@ -15,16 +15,39 @@ from ..model import Piece
 
 def fit_rigid(src: np.ndarray, dst: np.ndarray, mirror: bool = False) -> np.ndarray:
     """2 x 3 least-squares rigid motion (a reflection when ``mirror``) taking ``src`` points onto ``dst``."""
-    a, b = src - src.mean(axis=0), dst - dst.mean(axis=0)
-    u, _, vt = np.linalg.svd(a.T @ b)
-    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    want = -1.0 if mirror else 1.0
-    D = np.diag([1.0, want * d])
-    R = vt.T @ D @ u.T
-    if np.linalg.det(R) * want < 0:  # guard: the wanted handedness
-        R = vt.T @ np.diag([1.0, -want * d]) @ u.T
-    t = dst.mean(axis=0) - R @ src.mean(axis=0)
-    return np.hstack([R, t[:, None]])
+    return fit_rigid_many(np.asarray(src, float)[None], np.asarray(dst, float)[None], np.array([mirror]))[0]
+
+
+def fit_rigid_many(src: np.ndarray, dst: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """:func:`fit_rigid` of many point sets at once (Kabsch: the SVD of each cross-covariance).
+
+    Parameters
+    ----------
+    src, dst : ndarray (n, k, 2)
+        n sets of k corresponding points, px.
+    mirror : ndarray (n,) of bool
+        Which sets want a reflection (a back scan) instead of a rotation.
+
+    Returns
+    -------
+    ndarray (n, 2, 3)
+        Each set's least-squares motion [R | t], dst ~ src R^T + t.
+    """
+    ms, md = src.mean(axis=1), dst.mean(axis=1)
+    u, _, vt = np.linalg.svd(np.swapaxes(src - ms[:, None], 1, 2) @ (dst - md[:, None]))
+    v, ut = np.swapaxes(vt, 1, 2), np.swapaxes(u, 1, 2)
+    d = np.sign(np.linalg.det(v @ ut))
+    d[d == 0] = 1.0
+    want = np.where(mirror, -1.0, 1.0)
+    D = np.zeros((len(src), 2, 2))
+    D[:, 0, 0], D[:, 1, 1] = 1.0, want * d
+    R = v @ D @ ut
+    wrong = np.linalg.det(R) * want < 0   # guard: the wanted handedness
+    if wrong.any():
+        D[wrong, 1, 1] *= -1.0
+        R[wrong] = v[wrong] @ D[wrong] @ ut[wrong]
+    t = md - (R @ ms[:, :, None])[:, :, 0]
+    return np.concatenate([R, t[:, :, None]], axis=2)
 
 
 def common_corners(piece: Piece) -> np.ndarray:
@@ -73,6 +96,8 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     dict
         piece id -> 2 x 3 transform from its source pixels into the assembled picture.
     """
+    if not cells:
+        return {}
     corner_of = {}
     for (_r, _c), (pid, o) in cells.items():
         p = pieces[pid]
@@ -85,23 +110,22 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     heights = [np.linalg.norm(q[1] - q[0]) for q in corner_of.values()] + \
         [np.linalg.norm(q[2] - q[3]) for q in corner_of.values()]
     px, py = (float(np.median(widths)), float(np.median(heights))) if corner_of else (pitch, pitch)
-    vertex = {}
-    for (r, c) in cells:
-        for (dr, dc) in ((0, 0), (1, 0), (1, 1), (0, 1)):
-            vertex[(r + dr, c + dc)] = np.array([(c + dc) * px, (r + dr) * py], float)
-    keys = {(r, c): [(r, c), (r + 1, c), (r + 1, c + 1), (r, c + 1)] for (r, c) in cells}
-    transforms = {}
+    # The grid's vertices (where four pieces meet) indexed once; each cell's four, in its corners' order.
+    keys = {(r + dr, c + dc) for (r, c) in cells for dr, dc in ((0, 0), (1, 0), (1, 1), (0, 1))}
+    index = {k: i for i, k in enumerate(sorted(keys))}
+    at = np.array([[index[(r + dr, c + dc)] for dr, dc in ((0, 0), (1, 0), (1, 1), (0, 1))] for (r, c) in cells],
+                  int).reshape(-1, 4)
+    vertex = np.array([(c * px, r * py) for r, c in sorted(keys)], float).reshape(-1, 2)
+    ids = [pid for pid, _ in cells.values()]
+    src = np.array([corner_of[pid] for pid in ids], float).reshape(-1, 4, 2)
+    back = np.array([pieces[pid].back for pid in ids], bool)
+    count = np.bincount(at.ravel(), minlength=len(vertex))[:, None]
+    T = np.zeros((0, 2, 3))
     for _ in range(max(1, iterations)):
-        for cell, (pid, _) in cells.items():
-            dst = np.array([vertex[k] for k in keys[cell]])
-            transforms[pid] = fit_rigid(corner_of[pid], dst, mirror=pieces[pid].back)
-        sums: dict = {}
-        for cell, (pid, _) in cells.items():
-            T = transforms[pid]
-            mapped = corner_of[pid] @ T[:, :2].T + T[:, 2]
-            for k, v in zip(keys[cell], mapped):
-                acc = sums.setdefault(k, [np.zeros(2), 0])
-                acc[0] += v
-                acc[1] += 1
-        vertex = {k: s / n for k, (s, n) in sums.items()}
+        T = fit_rigid_many(src, vertex[at], back)
+        mapped = src @ np.swapaxes(T[:, :, :2], 1, 2) + T[:, None, :, 2]
+        sums = np.zeros_like(vertex)
+        np.add.at(sums, at.ravel(), mapped.reshape(-1, 2))
+        vertex = sums / np.maximum(count, 1)
+    transforms = dict(zip(ids, T))
     return {pid: with_scale(T, pieces[pid]) for pid, T in transforms.items()}
