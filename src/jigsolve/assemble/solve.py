@@ -11,7 +11,7 @@ import numpy as np
 from ..config import check_numbers
 from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
-from ..parallel import process_pool
+from ..parallel import Forked
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
 from .confidence import best_other, puzzle_confidence
@@ -190,14 +190,11 @@ def whole_grid_beam(rows: int, cols: int, frame_ids: list[int], interior: list[i
     ``workers`` over 1: the turned grid is filled in a worker process meanwhile (the same answer)."""
     shapes = whole_grid_shapes(rows, cols)
     args = (frame_ids, interior, flats, cost, cand, beam, zigzag)
-    with contextlib.ExitStack() as stack:
-        turned = None
-        if len(shapes) == 2 and workers > 1:
-            turned = stack.enter_context(process_pool(1)).submit(oriented_beam, *shapes[1], *args)
-        results = [oriented_beam(*shapes[0], *args, progress=progress)]
-        if len(shapes) == 2:
-            results.append(turned.result() if turned is not None else oriented_beam(*shapes[1], *args,
-                                                                                    progress=progress))
+    if len(shapes) == 2 and workers > 1:
+        with Forked([(oriented_beam, (*shapes[1], *args))]) as turned:
+            results = [oriented_beam(*shapes[0], *args, progress=progress), *turned.results(progress)]
+    else:
+        results = [oriented_beam(R, C, *args, progress=progress) for R, C in shapes]
     return best_turn(rows, cols, results)
 
 
@@ -499,25 +496,23 @@ def wants_whole_grid(st: AssemblyState) -> bool:
                 and st.frame_ids and st.interior)
 
 
-def start_whole_grid(st: AssemblyState, pool) -> list:
-    """The whole grid's fills (:func:`whole_grid_shapes`) submitted to ``pool`` to run beside the frame-first
-    fill, when :func:`whole_grid_stage` will want them: their futures (none otherwise)."""
-    if not wants_whole_grid(st):
-        return []
+def start_whole_grid(st: AssemblyState) -> Forked:
+    """The whole grid's fills (:func:`whole_grid_shapes`) started in child processes, to run beside the
+    frame-first fill (:func:`whole_grid_stage` collects them)."""
     args = (st.frame_ids, st.interior, st.flats, st.cost, st.cand,
             replace(st.beam_cfg, kbest=st.cfg.whole_grid_kbest), True)
-    return [pool.submit(oriented_beam, R, C, *args) for R, C in whole_grid_shapes(st.rows, st.cols)]
+    return Forked([(oriented_beam, (R, C, *args)) for R, C in whole_grid_shapes(st.rows, st.cols)])
 
 
-def whole_grid_stage(st: AssemblyState, progress, pending: list = ()) -> None:
-    """For ambiguous shapes, also fill frame and interior together and keep the cheaper grid; ``pending``:
-    its fills already started (:func:`start_whole_grid`)."""
+def whole_grid_stage(st: AssemblyState, progress, started: Forked | None = None) -> None:
+    """For ambiguous shapes, also fill frame and interior together and keep the cheaper grid; ``started``:
+    its fills already under way (:func:`start_whole_grid`)."""
     cfg, R, C = st.cfg, st.rows, st.cols
     if not wants_whole_grid(st):
         return
     seq = frame_cell_sequence(R, C)
-    if pending:
-        other, other_cost = best_turn(R, C, [f.result() for f in pending])
+    if started is not None:
+        other, other_cost = best_turn(R, C, started.results(progress))
     else:
         other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
                                             replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress)
@@ -1065,11 +1060,9 @@ def grid_solve(st: AssemblyState, progress) -> Assembly:
     t0 = time.perf_counter()
     with contextlib.ExitStack() as stack:
         # with workers, the whole grid is filled in them while this process fills the frame-first interior
-        pool = stack.enter_context(process_pool(min(st.workers, 2))) if st.workers > 1 and wants_whole_grid(st) \
-            else None
-        pending = start_whole_grid(st, pool) if pool is not None else []
+        started = stack.enter_context(start_whole_grid(st)) if st.workers > 1 and wants_whole_grid(st) else None
         fill_stage(st, progress)
-        whole_grid_stage(st, progress, pending)
+        whole_grid_stage(st, progress, started)
     st.timings["interior"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     seeded_stage(st, progress)
