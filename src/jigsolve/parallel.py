@@ -78,8 +78,8 @@ class Forked:
             try:
                 kind, k, *rest = self.queue.get(timeout=0.5)
             except queue_module.Empty:
-                for k, p in enumerate(self.processes):
-                    if k not in out and not p.is_alive() and self.queue.empty():
+                for j, p in enumerate(self.processes):
+                    if j not in out and not p.is_alive() and self.queue.empty():
                         raise RuntimeError(f"a worker process ended without its result (exit code "
                                            f"{p.exitcode})") from None
                 continue

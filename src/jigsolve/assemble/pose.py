@@ -96,8 +96,6 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     dict
         piece id -> 2 x 3 transform from its source pixels into the assembled picture.
     """
-    if not cells:
-        return {}
     corner_of = {}
     for (_r, _c), (pid, o) in cells.items():
         p = pieces[pid]
@@ -120,7 +118,6 @@ def fit_poses(cells: dict[tuple[int, int], tuple[int, int]], pieces: dict[int, P
     src = np.array([corner_of[pid] for pid in ids], float).reshape(-1, 4, 2)
     back = np.array([pieces[pid].back for pid in ids], bool)
     count = np.bincount(at.ravel(), minlength=len(vertex))[:, None]
-    T = np.zeros((0, 2, 3))
     for _ in range(max(1, iterations)):
         T = fit_rigid_many(src, vertex[at], back)
         mapped = src @ np.swapaxes(T[:, :, :2], 1, 2) + T[:, None, :, 2]
