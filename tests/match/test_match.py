@@ -224,6 +224,30 @@ def test_prefilters_keep_every_true_mate_of_scanned_pieces(tmp_path):
     assert cand.pairs_scored < cand.pairs_total  # and the filters do remove pairs
 
 
+def _side(bump: float, frays: int = 0) -> np.ndarray:
+    """A side 100 px long with a bump ``bump`` px high; ``frays`` notches 12 px deep bitten into it (an outline
+    that runs into print of the board's colour): the same corners, a longer arclength."""
+    x = np.linspace(0, 100, 64)
+    y = bump * np.exp(-((x - 50) / 12) ** 2)
+    for k in range(frays):
+        y = y - 12 * np.exp(-((x - 15 - 25 * k) / 1.5) ** 2)
+    return np.stack([x, y], axis=1)
+
+
+def test_the_length_prefilter_compares_corner_spans_not_frayed_arclengths():
+    from jigsolve.match.prefilter import length_compatible, side_chords, side_descriptors
+
+    sides = np.stack([_side(30), _side(-30, frays=3)])
+    arc, depth = side_descriptors(sides)
+    chord = side_chords(sides)
+    assert arc[1] > 1.15 * arc[0]          # the frayed blank is over 12 % longer along its outline
+    assert abs(chord[1] - chord[0]) < 1e-9  # and spans the same corners
+    assert length_compatible(chord[0], chord[1], arc[0], arc[1], depth[0], depth[1])
+    short = _side(-30)[:52]                  # a side whose corners lie 18 % closer together does not pass
+    arc_s, depth_s = side_descriptors(short[None])
+    assert not length_compatible(chord[0], side_chords(short[None])[0], arc[0], arc_s[0], depth[0], depth_s[0])
+
+
 def test_counter_depth_of_plain_and_shouldered_sides():
     from jigsolve.match.prefilter import counter_depth, either_kind
 

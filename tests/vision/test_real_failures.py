@@ -48,6 +48,37 @@ def test_without_the_white_print_cue_the_pieces_fall_apart(owl_scan):
     assert len(_fragments(res)) >= 10   # the parts beyond the white print, each rejected as too small
 
 
+def _fraying(outline) -> float:
+    """An outline's length over that of its moving average over 31 points: 1.15-1.2 for a whole piece's turns."""
+    pts = np.asarray(outline, float)
+    k = 15
+    padded = np.concatenate([pts[-k:], pts, pts[:k]])
+    smooth = np.stack([np.convolve(padded[:, i], np.ones(2 * k + 1) / (2 * k + 1), "valid") for i in range(2)], 1)
+
+    def length(p):
+        return float(np.linalg.norm(np.diff(np.vstack([p, p[:1]]), axis=0), axis=1).sum())
+
+    return length(pts) / length(smooth)
+
+
+@pytest.fixture(scope="module")
+def owl_cracks(shared_data):
+    # owl-300 05.jpg: where white print meets black print at the cut, their blend is the board's colour
+    return str(shared_data / "owl-300" / "05.jpg")
+
+
+def test_cracks_where_white_print_meets_dark_print_are_sealed(owl_cracks):
+    res = extract_pieces([owl_cracks])
+    assert len(res.solution.pieces) == 40
+    assert max(_fraying(p.outline) for p in res.solution.pieces) < 1.22
+
+
+@pytest.mark.slow
+def test_without_the_seal_the_outlines_fray_into_the_print(owl_cracks):
+    res = extract_pieces([owl_cracks], VisionConfig(segment=SegmentConfig(seal_radius=0)))
+    assert sum(_fraying(p.outline) > 1.22 for p in res.solution.pieces) >= 3   # 4 measured, up to 1.29
+
+
 @pytest.fixture
 def shining_crop(shared_data, tmp_path):
     # shining-500 05.jpg: a corner piece of the puzzle, its outer corner rounded (radius about 0.3 of its size)

@@ -25,7 +25,8 @@ from ..model import Piece
 from .picture import (PictureConfig, colour_distance, evident_matings, median_of, mutual_fraction,
                       pair_colour_distance_of, picture_informative, seam_compatibility, seam_gradients, table_colours,
                       table_strips)
-from .prefilter import PrefilterConfig, compatible, counter_depth, either_kind, side_descriptors
+from .prefilter import (PrefilterConfig, compatible, counter_depth, either_kind, length_compatible, side_chords,
+                        side_descriptors)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class SideTable:
     arclength: np.ndarray  # (K,) px
     depth: np.ndarray      # (K,) farthest distance of the side from its chord, px
     either: np.ndarray     # (K,) bool: matched as a tab and as a blank, whatever is_tab says (see prefilter)
+    chord: np.ndarray      # (K,) distance between the side's corners, px
 
     @classmethod
     def from_pieces(cls, pieces: list[Piece], prefilter: PrefilterConfig = PrefilterConfig()) -> "SideTable":
@@ -77,7 +79,7 @@ class SideTable:
         arclength, depth = side_descriptors(pts)
         return cls(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
                    np.array([r[2] for r in rows]), pts, arclength, depth,
-                   either_kind(depth, counter_depth(pts), prefilter))
+                   either_kind(depth, counter_depth(pts), prefilter), side_chords(pts))
 
     @property
     def can_be_tab(self) -> np.ndarray:
@@ -463,15 +465,15 @@ def best_scores_against(points: np.ndarray, is_tab: np.ndarray, piece_id: int, t
     """
     pts = np.asarray(points, float)
     length, depth = side_descriptors(pts)
+    chord = side_chords(pts)
     out = np.full(len(pts), np.inf)
     other = table.piece != piece_id
     for k in range(len(pts)):
         ids = np.flatnonzero(other & (table.can_be_blank if is_tab[k] else table.can_be_tab))
         if not len(ids):
             continue
-        mean = 0.5 * (length[k] + table.arclength[ids])
-        ok = ((np.abs(length[k] - table.arclength[ids]) <= cfg.prefilter.max_length_difference * mean)
-              & (np.abs(depth[k] - table.depth[ids]) <= cfg.prefilter.max_depth_difference * mean))
+        ok = length_compatible(chord[k], table.chord[ids], length[k], table.arclength[ids], depth[k],
+                               table.depth[ids], cfg.prefilter)
         if not ok.any():
             continue
         ids = ids[ok]

@@ -1,12 +1,13 @@
 """Cheap pre-filters on side pairs (Burdea & Wolfson, II-B: tab against blank, lengths).
 
-Only a tab can mate a blank (flat sides never mate); two mating sides have
-nearly the same arclength and the tab sticks out about as far as the blank
-goes in.  Both measures are in pixels, compared relative to the sides' mean
-length; the thresholds leave a margin over the differences measured on true
-mates: none is removed on simulated scans (``benchmarks/matching.py``), and
-on the real toystory-48, with rounded cardboard corners, its solved matings
-differ by up to 6.8 % in length and 2.4 % in depth (5 % had cut true mates).
+Only a tab can mate a blank (flat sides never mate); two mating sides span
+nearly the same distance between their corners (the chord) and the tab
+sticks out about as far as the blank goes in.  Both measures are in pixels,
+compared relative to the sides' mean arclength.  The chord, not the
+arclength, is compared because an outline that frays into print of the
+board's colour gains length there, and its corners do not move.  The
+thresholds leave a margin over the differences measured on true mates
+(``benchmarks/matching.py`` on simulated scans, and docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ class PrefilterConfig:
     """The cheap pre-filters of II-B 7: sides whose lengths or depths differ by more than these fractions of the
     mean side are not scored."""
 
-    max_length_difference: float = 0.12  # |L_a - L_b| / mean L
+    max_length_difference: float = 0.12  # |chord_a - chord_b| / mean chord
     max_depth_difference: float = 0.08   # |depth_a - depth_b| / mean L
     # A side that also bulges the other way across its chord, by at least this fraction of its depth, is
     # matched both as a tab and as a blank: a blank whose shoulders stick out farther than its hollow goes
@@ -52,6 +53,33 @@ def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / L[:, None]
     depth = np.abs(((points - a[:, None, :]) * normal[:, None, :]).sum(axis=2)).max(axis=1)
     return arclength, depth
+
+
+def side_chords(points: np.ndarray) -> np.ndarray:
+    """The distance between each side's two corners (its first and last sample), px, of sides (K, n, 2)."""
+    return np.linalg.norm(points[:, -1] - points[:, 0], axis=1)
+
+
+def length_compatible(chord_a: np.ndarray, chord_b: np.ndarray, arc_a: np.ndarray, arc_b: np.ndarray,
+                      depth_a: np.ndarray, depth_b: np.ndarray, cfg: PrefilterConfig = PrefilterConfig()) -> np.ndarray:
+    """Whether sides a and b (arrays that broadcast) pass the length and depth pre-filters.
+
+    Parameters
+    ----------
+    chord_a, chord_b : ndarray
+        The sides' chords (:func:`side_chords`), px.
+    arc_a, arc_b : ndarray
+        Their arclengths, px: the depths are compared relative to their mean.
+    depth_a, depth_b : ndarray
+        Their depths (:func:`side_descriptors`), px.
+    cfg : PrefilterConfig
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    ok = np.abs(chord_a - chord_b) <= cfg.max_length_difference * 0.5 * (chord_a + chord_b)
+    return ok & (np.abs(depth_a - depth_b) <= cfg.max_depth_difference * 0.5 * (arc_a + arc_b))
 
 
 def counter_depth(points: np.ndarray) -> np.ndarray:
@@ -92,10 +120,8 @@ def compatible(table, tabs: np.ndarray, blanks: np.ndarray, cfg: PrefilterConfig
     Returns
     -------
     ndarray (len(tabs), len(blanks)) of bool
-        Different pieces, lengths and depths within the pre-filters' fractions of the mean side.
+        Chords and depths within the pre-filters' fractions (:func:`length_compatible`).
     """
-    la, lb = table.arclength[tabs][:, None], table.arclength[blanks][None, :]
-    mean = 0.5 * (la + lb)
-    ok = np.abs(la - lb) <= cfg.max_length_difference * mean
-    da, db = table.depth[tabs][:, None], table.depth[blanks][None, :]
-    return ok & (np.abs(da - db) <= cfg.max_depth_difference * mean)
+    a, b = (np.asarray(tabs)[:, None], np.asarray(blanks)[None, :])
+    return length_compatible(table.chord[a], table.chord[b], table.arclength[a], table.arclength[b],
+                             table.depth[a], table.depth[b], cfg)

@@ -42,6 +42,9 @@ class SegmentConfig:
     tint_noise: float = 1.5            # ... and this many times the board's own variation (99.9th percentile),
     tint_erode: int = 2                # ... less this many px at its rim (the blur of the cut); used only where
     #                                    white print is within the low threshold of the board's colour
+    seal_radius: int = 3               # ... and where it is used, the mask closed by a disc this wide (px): the
+    #                                    blend of white and dark print looks like the board, and with the pale
+    #                                    mask's rim dropped it cracks a piece from its cut inwards; 0: never
     faint_noise: float = 3.0           # print in the board's colour: below the low threshold, but this many times
     #                                    the board's own variation from it (lighter or of another hue), joins a
     #                                    piece where it is a thick region beside it; 0: never
@@ -584,6 +587,8 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     mask = hysteresis_mask(dist, cfg.low_fraction * t, t)
     if cfg.tint_floor > 0 and white_hides(bg, cfg.low_fraction * t):
         mask |= tinted_mask(lab, field, dist, t, cfg)
+        if cfg.seal_radius > 0:
+            mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disk(cfg.seal_radius)).astype(bool)
     mask |= faint_print(lab, field, dist, mask, t, cfg.low_fraction * t, cfg)
     del field
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
