@@ -801,7 +801,8 @@ def _add_solve(sub) -> None:
                    help="the pieces are mixed from K puzzles, each solved in its own grid (default: one, unless "
                    "the frame pieces close several frames; more than four corner pieces are needed for that)")
     v.add_argument("--kbest", type=int_in(1, 100_000), default=200, help="partial solutions kept by the beam search "
-                   "(the paper's KBEST; default: %(default)s)")
+                   "(the paper's KBEST; default: %(default)s; an interior that then holds a mating that cannot be "
+                   "is filled again keeping 800, unless KBEST is already as wide)")
     v.add_argument("--loop-closure", default="auto", choices=("auto", "on", "off"),
                    help="check every 2 x 2 block of pieces for a consistent pose and also fill the whole grid at "
                    "once (for similar shapes); auto: when the side scores are ambiguous (default: %(default)s)")

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -461,6 +463,36 @@ def test_the_stages_one_at_a_time(small_synth, tmp_path):
     elimination_stage(st)
     asm = finish_stage(st)
     assert asm.complete and score(asm.solution, small_synth.truth, truth_dir=tmp_path).perfect
+
+
+def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_synth, tmp_path):
+    """owl-300: with a few misread pieces the beam at KBEST 200 kept a scrambled interior; one holding a mating
+    that cannot be is filled again with ``wider_kbest`` and the cheaper grid kept."""
+    from jigsolve.assemble.interior import count_big, grid_cost
+    from jigsolve.assemble.solve import AssemblyState, fill_stage, frame_stage, grid_stage, match_stage, wider_fill
+
+    small_synth.write(tmp_path)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    st = AssemblyState(pieces, AssemblyConfig(), (), None)
+    match_stage(st, 1, None)
+    grid_stage(st)
+    frame_stage(st)
+    fill_stage(st, None)
+    assert st.wider is None and not count_big(st.cells, st.cost)   # a clean interior is not filled again
+    right = dict(st.cells)
+    # an interior piece turned, so that it meets a neighbour tab against tab or blank against blank
+    inside = [c for c in right if 0 < c[0] < st.rows - 1 and 0 < c[1] < st.cols - 1]
+    cell, turned = next((c, (right[c][0], (right[c][1] + k) % 4)) for c in inside for k in (1, 2, 3)
+                        if count_big({**right, c: (right[c][0], (right[c][1] + k) % 4)}, st.cost))
+    st.cells[cell] = turned
+    wider_fill(st, None)
+    assert st.wider["kbest"] == 800 and st.wider["kept"] and st.cells == right
+    assert st.wider["cost_after"] == pytest.approx(grid_cost(right, st.cost, st.beam_cfg), abs=1e-6)
+    st.cells[cell] = turned
+    st.wider = None
+    st.cfg = replace(st.cfg, wider_kbest=st.beam_cfg.kbest)          # not wider than the beam: left as it is
+    wider_fill(st, None)
+    assert st.wider is None and st.cells[cell] == turned
 
 
 def test_a_frame_piece_the_grid_left_out_is_listed_not_lost(small_synth, tmp_path):

@@ -38,6 +38,10 @@ class AssemblyConfig:
         Up to ``whole_grid_limit`` pieces, also fill frame and interior together with this KBEST and keep the
         cheaper answer (0: never): similar shapes do not tell the frame alone, and a wrong frame often shows no
         sign, while filled with the interior the loop closure pins it down.
+    wider_kbest : int
+        When the frame-first interior holds a mating that cannot be, it is filled again keeping this many
+        partial solutions, and the cheaper fill is kept (0, or not above the beam's KBEST: never). With a few
+        misread pieces the right grid holds such a mating too, and a narrower beam loses it to a scrambled one.
     loop_closure : {'auto', 'on', 'off'}
         The 2 x 2 loop closure and the whole-grid try; 'auto': on when fewer than ``ambiguous_below`` of the
         sides are their best candidate's best (where the scores separate the mates they only cost time).
@@ -86,6 +90,7 @@ class AssemblyConfig:
     repair: bool = True
     whole_grid_kbest: int = 600
     whole_grid_limit: int = 600
+    wider_kbest: int = 800
     loop_closure: str = "auto"
     ambiguous_below: float = 0.95
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
@@ -349,6 +354,7 @@ class AssemblyState:
     frame_cells: dict = field(default_factory=dict)
     beam_cost: float = 0.0
     whole_grid: dict | None = None
+    wider: dict | None = None
     seeded: dict | None = None     # the fill around the surest clusters: its cost against the beam's, kept or not
     doubtful: list = field(default_factory=list)    # pieces put by elimination that fit poorly
     workers: int = 1             # processes the stages may use
@@ -484,9 +490,27 @@ def fill_stage(st: AssemblyState, progress) -> None:
                                     "without it (a piece of another puzzle?)"})
         st.cells, st.beam_cost = fill_interior(st.frame_cells, st.interior, R, C, st.cost, st.cand, st.beam_cfg,
                                                progress)
+        wider_fill(st, progress)
     st.cells, swaps = repair_by_swaps(st.cells, st.cost, set(st.frame_cells)) if st.cfg.repair else (st.cells, 0)
     if swaps:
         st.messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
+
+
+def wider_fill(st: AssemblyState, progress) -> None:
+    """The frame-first interior filled again with ``cfg.wider_kbest`` partial solutions when it holds a mating
+    that cannot be; the cheaper grid kept (owl-300: the right grid held two such matings, misread pieces, and
+    lost to scrambled ones at KBEST 200)."""
+    k = st.cfg.wider_kbest
+    if k <= st.beam_cfg.kbest or not count_big(st.cells, st.cost):
+        return
+    cells, beam_cost = fill_interior(st.frame_cells, st.interior, st.rows, st.cols, st.cost, st.cand,
+                                     replace(st.beam_cfg, kbest=k), progress)
+    before, after = grid_cost(st.cells, st.cost, st.beam_cfg), grid_cost(cells, st.cost, st.beam_cfg)
+    st.wider = {"kbest": k, "cost_before": round(before, 6), "cost_after": round(after, 6), "kept": after < before}
+    st.messages.append(f"the interior held a mating that cannot be: filled again keeping {k} partial solutions, "
+                       f"cost {after:.4f} against {before:.4f}: {'kept' if after < before else 'not kept'}")
+    if after < before:
+        st.cells, st.beam_cost = cells, beam_cost
 
 
 def wants_whole_grid(st: AssemblyState) -> bool:
@@ -760,7 +784,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
             "frame_cost": round(frame.cost, 6) if frame else None, "frame_runs": list(frame.runs) if frame else None,
             "interior_cost": round(st.beam_cost, 6),
             "total_cost": round(total_cost(cells, cost), 6), "impossible_matings": impossible,
-            "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid,
+            "grid_cost": round(grid_cost(cells, cost, st.beam_cfg), 6), "whole_grid": st.whole_grid, "wider": st.wider,
             "seeded": st.seeded, "grid_complete": filled,
             "mutual_best_fraction": round(cost.mutual_fraction, 4), "loop_closure": st.loops, "picture": cand.picture,
             "breakpoints_repaired": st.repaired, "doubtful": st.doubtful, "dear_matings": dear,
