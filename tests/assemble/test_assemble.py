@@ -465,19 +465,27 @@ def test_the_stages_one_at_a_time(small_synth, tmp_path):
     assert asm.complete and score(asm.solution, small_synth.truth, truth_dir=tmp_path).perfect
 
 
-def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_synth, tmp_path):
-    """owl-300: with a few misread pieces the beam at KBEST 200 kept a scrambled interior; one holding a mating
-    that cannot be is filled again with ``wider_kbest`` and the cheaper grid kept."""
-    from jigsolve.assemble.interior import count_big, grid_cost
-    from jigsolve.assemble.solve import AssemblyState, fill_stage, frame_stage, grid_stage, match_stage, wider_fill
+def _filled_state(synth, folder):
+    """The assembly's state of ``synth``'s scans after the frame and the interior: (state, pieces)."""
+    from jigsolve.assemble.solve import AssemblyState, fill_stage, frame_stage, grid_stage, match_stage
 
-    small_synth.write(tmp_path)
-    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
+    synth.write(folder)
+    pieces = list(extract_pieces(collect_inputs([str(folder)])[0]).solution.pieces)
     st = AssemblyState(pieces, AssemblyConfig(), (), None)
     match_stage(st, 1, None)
     grid_stage(st)
     frame_stage(st)
     fill_stage(st, None)
+    return st, pieces
+
+
+def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_synth, tmp_path):
+    """owl-300: with a few misread pieces the beam at KBEST 200 kept a scrambled interior; one holding a mating
+    that cannot be is filled again with ``wider_kbest`` and the cheaper grid kept."""
+    from jigsolve.assemble.interior import count_big, grid_cost
+    from jigsolve.assemble.solve import wider_fill
+
+    st, _ = _filled_state(small_synth, tmp_path)
     assert st.wider is None and not count_big(st.cells, st.cost)   # a clean interior is not filled again
     right = dict(st.cells)
     # an interior piece turned, so that it meets a neighbour tab against tab or blank against blank
@@ -498,16 +506,9 @@ def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_sy
 def test_a_frame_piece_the_grid_left_out_is_listed_not_lost(small_synth, tmp_path):
     """With frame and interior filled together the beam may leave a frame piece out (animals-513's corner
     piece 116, once no corner cell was free): it is unplaced with its reason, never silently dropped."""
-    from jigsolve.assemble.solve import AssemblyState, elimination_stage, fill_stage, frame_stage, grid_stage
-    from jigsolve.assemble.solve import match_stage
+    from jigsolve.assemble.solve import elimination_stage
 
-    small_synth.write(tmp_path)
-    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0]).solution.pieces)
-    st = AssemblyState(pieces, AssemblyConfig(), (), None)
-    match_stage(st, 1, None)
-    grid_stage(st)
-    frame_stage(st)
-    fill_stage(st, None)
+    st, pieces = _filled_state(small_synth, tmp_path)
     corner = next(cell for cell in ((0, 0), (0, st.cols - 1)) if cell in st.cells)
     pid, _ = st.cells.pop(corner)
     st.cells[corner] = st.cells.pop((1, 1))       # its cell taken by an interior piece: nowhere for it to go
