@@ -41,7 +41,7 @@ class BreakpointRepairConfig:
 
     enabled: bool = True
     suspect_ratio: float = 2.0     # a side whose best candidate scores above this x the median best (or has none)
-                                   # makes its piece a suspect (3 left owl-300's pieces 233 and 239 misread)
+                                   # makes its piece a suspect (a misread side may still find a mate at 2-3)
     alternatives: int = 40         # next-best choices of breakpoints tried per suspect
     corners: CornerConfig = field(default_factory=_looser_corners)   # how those choices are made
     accept_ratio: float = 0.7      # a choice is taken when its sides' mean best score is below this x the piece's

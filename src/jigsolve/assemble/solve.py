@@ -498,8 +498,8 @@ def fill_stage(st: AssemblyState, progress) -> None:
 
 def wider_fill(st: AssemblyState, progress) -> None:
     """The frame-first interior filled again with ``cfg.wider_kbest`` partial solutions when it holds a mating
-    that cannot be; the cheaper grid kept (owl-300: the right grid held two such matings, misread pieces, and
-    lost to scrambled ones at KBEST 200)."""
+    that cannot be; the cheaper grid kept (with a few misread pieces the right grid holds such matings too, and
+    a narrow beam drops it for scrambled ones)."""
     k = st.cfg.wider_kbest
     if k <= st.beam_cfg.kbest or not count_big(st.cells, st.cost):
         return

@@ -3,7 +3,8 @@
 Only a tab can mate a blank (flat sides never mate); two mating sides span
 nearly the same distance between their corners (the chord) and the tab
 sticks out about as far as the blank goes in.  Both measures are in pixels,
-compared relative to the sides' mean arclength.  The chord, not the
+the chords compared relative to their mean, the depths relative to the
+sides' mean arclength.  The chord, not the
 arclength, is compared because an outline that frays into print of the
 board's colour gains length there, and its corners do not move.  The
 thresholds leave a margin over the differences measured on true mates
@@ -20,7 +21,7 @@ from ..config import check_numbers
 
 @dataclass(frozen=True)
 class PrefilterConfig:
-    """The cheap pre-filters of II-B 7: sides whose lengths or depths differ by more than these fractions of the
+    """The cheap pre-filters of II-B 7: sides whose chords or depths differ by more than these fractions of the
     mean side are not scored."""
 
     max_length_difference: float = 0.12  # |chord_a - chord_b| / mean chord
