@@ -7,7 +7,8 @@ from jigsolve.assemble import AssemblyConfig, assemble, solve_atsp_exact, solve_
 from jigsolve.assemble.frame import frame_sides, grid_from_counts, tour_cost
 from jigsolve.assemble.pose import fit_rigid
 from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation
-from jigsolve.assemble.interior import BeamConfig
+from jigsolve.assemble.interior import BeamConfig, count_big
+from jigsolve.assemble.sides import BIG
 from jigsolve.match import MatchConfig
 from jigsolve.score import score, score_fragments
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
@@ -482,7 +483,7 @@ def _filled_state(synth, folder):
 def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_synth, tmp_path):
     """owl-300: with a few misread pieces the beam at KBEST 200 kept a scrambled interior; one holding a mating
     that cannot be is filled again with ``wider_kbest`` and the cheaper grid kept."""
-    from jigsolve.assemble.interior import count_big, grid_cost
+    from jigsolve.assemble.interior import grid_cost
     from jigsolve.assemble.solve import wider_fill
 
     st, _ = _filled_state(small_synth, tmp_path)
@@ -501,6 +502,33 @@ def test_an_interior_holding_an_impossible_mating_is_filled_again_wider(small_sy
     st.cfg = replace(st.cfg, wider_kbest=st.beam_cfg.kbest)          # not wider than the beam: left as it is
     wider_fill(st, None)
     assert st.wider is None and st.cells[cell] == turned
+
+
+def test_matings_that_cannot_be_say_why(small_synth, tmp_path):
+    """owl-300's right grid held two matings "that cannot mate" whose sides were tab and blank: the pre-filter
+    had set them aside (a misread corner). Each is now counted by its reason."""
+    from jigsolve.assemble.solve import _impossible_message
+
+    st, _ = _filled_state(small_synth, tmp_path)
+    cost, kinds = st.cost, st.cost.kinds
+    sides = [(p, k) for p in kinds for k in range(4)]
+    flat = next(x for x in sides if kinds[x[0]][x[1]] == "flat")
+    tabs = [x for x in sides if kinds[x[0]][x[1]] == "tab"]
+    blanks = [x for x in sides if kinds[x[0]][x[1]] == "blank"]
+    assert cost.why_not(flat, tabs[0]) == "flat"
+    assert cost.why_not(*next((a, b) for a in tabs for b in tabs if a[0] != b[0] and cost(a, b) >= BIG)) == "kinds"
+    unscored = next((a, b) for a in tabs for b in blanks if a[0] != b[0] and cost(a, b) >= BIG)
+    assert cost.why_not(*unscored) == "unscored"
+    cost.reject(tabs[0], blanks[0])
+    assert cost.why_not(tabs[0], blanks[0]) == "verified"
+    cells = dict(st.cells)
+    inside = [c for c in cells if 0 < c[0] < st.rows - 1 and 0 < c[1] < st.cols - 1]
+    turned = next(t for t in ({**cells, c: (cells[c][0], (cells[c][1] + k) % 4)} for c in inside for k in (1, 2, 3))
+                  if count_big(t, cost))
+    n = count_big(turned, cost)
+    text = _impossible_message(turned, cost, n)
+    assert text.startswith(f"{n} placed matings cannot mate (") and "vision misread those sides" in text
+    assert "tab against tab" in text or "too unlike" in text
 
 
 def test_a_frame_piece_the_grid_left_out_is_listed_not_lost(small_synth, tmp_path):

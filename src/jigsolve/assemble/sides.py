@@ -122,6 +122,20 @@ class PairCost:
         j = self.best_mate[i]
         return int(self.table.piece[j]), int(self.table.side[j])
 
+    def why_not(self, a: tuple[int, int], b: tuple[int, int]) -> str:
+        """Why sides ``a`` and ``b`` cannot mate (their cost is BIG): 'flat', 'kinds' (tab against tab, blank
+        against blank), 'verified' (ruled out by the verification loop) or 'unscored' (the pre-filters set
+        them aside, or neither is among the other's candidates: sides too unlike, or misread)."""
+        i, j = self.index.get(a), self.index.get(b)
+        if i is None or j is None:
+            return "flat"
+        key = (a, b) if a <= b else (b, a)
+        if key in self.overrides or (self.confirmed and (self.confirmed.get(a, b) != b
+                                                          or self.confirmed.get(b, a) != a)):
+            return "verified"
+        kinds_fit = any(self.tab_pos[t] >= 0 and self.blank_pos[u] >= 0 for t, u in ((i, j), (j, i)))
+        return "unscored" if kinds_fit else "kinds"
+
     def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
         """Feedback from verification (Fig. 1): fix the cost of one mating."""
         self.overrides[(a, b) if a <= b else (b, a)] = value

@@ -758,6 +758,23 @@ def _doubtful_message(dear: list[dict], elsewhere: bool, cfg: AssemblyConfig) ->
             "solution is doubtful there")
 
 
+_WHY_NOT = {"kinds": "tab against tab or blank against blank", "flat": "a flat side inside",
+            "verified": "ruled out by the verification",
+            "unscored": "sides too unlike in span or depth to be scored, or not among each other's candidates"}
+
+
+def _impossible_message(cells: dict, cost: PairCost, impossible: int) -> str:
+    """The placed matings that cannot mate, counted by why (:meth:`PairCost.why_not`)."""
+    why: dict[str, int] = {}
+    for a, b, _ in adjacent_matings(cells):
+        if cost(a, b) >= BIG:
+            reason = cost.why_not(a, b)
+            why[reason] = why.get(reason, 0) + 1
+    parts = "; ".join(f"{n} {_WHY_NOT[r]}" for r, n in sorted(why.items(), key=lambda kv: -kv[1]))
+    return (f"{impossible} placed matings cannot mate ({parts}): the solution is wrong there, or vision misread "
+            "those sides")
+
+
 def finish_stage(st: AssemblyState) -> Assembly:
     """Poses fitted to the cells, the checks (empty cells, impossible matings) and the solution."""
     R, C, cells, cost, frame = st.rows, st.cols, st.cells, st.cost, st.frame
@@ -771,8 +788,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
         st.messages.append(f"{empty} of {R * C} cells left empty")
     impossible = count_big(cells, cost)
     if impossible:
-        st.messages.append(f"{impossible} placed matings cannot mate (tab against tab, blank against blank, or a "
-                           "flat side inside): the solution is wrong there")
+        st.messages.append(_impossible_message(cells, cost, impossible))
     dear = dear_matings(cells, cost, st.cfg.doubt, st.cand)
     misplaced, believable = believable_matings(dear, sum(1 for _ in adjacent_matings(cells)), st.cfg)
     if not believable:
