@@ -526,7 +526,7 @@ def test_matings_that_cannot_be_say_why(small_synth, tmp_path):
     turned = next(t for t in ({**cells, c: (cells[c][0], (cells[c][1] + k) % 4)} for c in inside for k in (1, 2, 3))
                   if count_big(t, cost))
     n = count_big(turned, cost)
-    text = _impossible_message(turned, cost, n)
+    text = _impossible_message(turned, cost)
     assert text.startswith(f"{n} placed matings cannot mate (") and "vision misread those sides" in text
     assert "tab against tab" in text or "too unlike" in text
 

@@ -61,7 +61,7 @@ class PairCost:
         key = (a, b) if a <= b else (b, a)
         if key in self.overrides:
             return self.overrides[key]
-        if self.confirmed and (self.confirmed.get(a, b) != b or self.confirmed.get(b, a) != a):
+        if self.confirmed and self._vetoed(a, b):
             return BIG  # one of the two sides is verified to mate another side
         # The beam asks for the same matings over and over: keep answers as Python floats.
         hit = self._cache.get(key)
@@ -74,9 +74,16 @@ class PairCost:
         if i is None or j is None:  # a flat side
             return BIG
         # Either way round that the kinds allow (both, for two sides of either kind; one was scored).
-        s = min((self._score(t, u) for t, u in ((i, j), (j, i)) if self.tab_pos[t] >= 0 and self.blank_pos[u] >= 0),
-                default=np.inf)   # none: tab against tab, blank against blank
+        s = min((self._score(t, u) for t, u in self._tab_blank(i, j)), default=np.inf)   # none: tab against tab...
         return float(s) if np.isfinite(s) else BIG
+
+    def _tab_blank(self, i: int, j: int) -> list[tuple[int, int]]:
+        """The ways round, (tab, blank) as table rows, that the kinds of sides ``i`` and ``j`` allow."""
+        return [(t, u) for t, u in ((i, j), (j, i)) if self.tab_pos[t] >= 0 and self.blank_pos[u] >= 0]
+
+    def _vetoed(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
+        """Whether side ``a`` or ``b`` is verified to mate another side (:meth:`confirm`)."""
+        return self.confirmed.get(a, b) != b or self.confirmed.get(b, a) != a
 
     def _score(self, tab: int, blank: int) -> float:
         if self.dense is not None:
@@ -92,8 +99,7 @@ class PairCost:
         key = (a, b)
         if key not in self._motions:
             i, j = self.index.get(a), self.index.get(b)
-            if i is None or j is None or not ((self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0)
-                                              or (self.tab_pos[j] >= 0 and self.blank_pos[i] >= 0)):
+            if i is None or j is None or not self._tab_blank(i, j):
                 self._motions[key] = None
             elif self.tab_pos[i] >= 0 and self.blank_pos[j] >= 0:
                 _, theta, t = procrustes_2d(self.table.points[i], self.table.points[j][::-1])
@@ -129,12 +135,9 @@ class PairCost:
         i, j = self.index.get(a), self.index.get(b)
         if i is None or j is None:
             return "flat"
-        key = (a, b) if a <= b else (b, a)
-        if key in self.overrides or (self.confirmed and (self.confirmed.get(a, b) != b
-                                                          or self.confirmed.get(b, a) != a)):
+        if ((a, b) if a <= b else (b, a)) in self.overrides or self._vetoed(a, b):
             return "verified"
-        kinds_fit = any(self.tab_pos[t] >= 0 and self.blank_pos[u] >= 0 for t, u in ((i, j), (j, i)))
-        return "unscored" if kinds_fit else "kinds"
+        return "unscored" if self._tab_blank(i, j) else "kinds"
 
     def set(self, a: tuple[int, int], b: tuple[int, int], value: float) -> None:
         """Feedback from verification (Fig. 1): fix the cost of one mating."""

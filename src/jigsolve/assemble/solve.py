@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections import Counter
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -763,15 +764,11 @@ _WHY_NOT = {"kinds": "tab against tab or blank against blank", "flat": "a flat s
             "unscored": "sides too unlike in span or depth to be scored, or not among each other's candidates"}
 
 
-def _impossible_message(cells: dict, cost: PairCost, impossible: int) -> str:
+def _impossible_message(cells: dict, cost: PairCost) -> str:
     """The placed matings that cannot mate, counted by why (:meth:`PairCost.why_not`)."""
-    why: dict[str, int] = {}
-    for a, b, _ in adjacent_matings(cells):
-        if cost(a, b) >= BIG:
-            reason = cost.why_not(a, b)
-            why[reason] = why.get(reason, 0) + 1
-    parts = "; ".join(f"{n} {_WHY_NOT[r]}" for r, n in sorted(why.items(), key=lambda kv: -kv[1]))
-    return (f"{impossible} placed matings cannot mate ({parts}): the solution is wrong there, or vision misread "
+    why = Counter(cost.why_not(a, b) for a, b, _ in adjacent_matings(cells) if cost(a, b) >= BIG)
+    parts = "; ".join(f"{n} {_WHY_NOT[r]}" for r, n in why.most_common())
+    return (f"{why.total()} placed matings cannot mate ({parts}): the solution is wrong there, or vision misread "
             "those sides")
 
 
@@ -788,7 +785,7 @@ def finish_stage(st: AssemblyState) -> Assembly:
         st.messages.append(f"{empty} of {R * C} cells left empty")
     impossible = count_big(cells, cost)
     if impossible:
-        st.messages.append(_impossible_message(cells, cost, impossible))
+        st.messages.append(_impossible_message(cells, cost))
     dear = dear_matings(cells, cost, st.cfg.doubt, st.cand)
     misplaced, believable = believable_matings(dear, sum(1 for _ in adjacent_matings(cells)), st.cfg)
     if not believable:

@@ -123,6 +123,6 @@ def compatible(table, tabs: np.ndarray, blanks: np.ndarray, cfg: PrefilterConfig
     ndarray (len(tabs), len(blanks)) of bool
         Chords and depths within the pre-filters' fractions (:func:`length_compatible`).
     """
-    a, b = (np.asarray(tabs)[:, None], np.asarray(blanks)[None, :])
+    a, b = np.asarray(tabs)[:, None], np.asarray(blanks)[None, :]
     return length_compatible(table.chord[a], table.chord[b], table.arclength[a], table.arclength[b],
                              table.depth[a], table.depth[b], cfg)
