@@ -445,6 +445,27 @@ def test_corners_far_from_the_count_give_way_to_the_counts_grid():
     assert not _grid_near_count(st, SimpleNamespace(rows=2, cols=3), 20)    # 8 of 14: too short
 
 
+@pytest.mark.parametrize("runs, rows, cols, counts_grid", [((17, 31, 7, 25), 19, 33, True),
+                                                            ((25, 17, 25, 17), 19, 27, False)])
+def test_a_frame_cycle_whose_opposite_runs_differ_gives_way_to_the_counts_grid(monkeypatch, runs, rows, cols,
+                                                                               counts_grid):
+    """animals-513 with 87 of its 88 frame pieces: the cycle's runs 17, 31, 7, 25 make 19 x 33, near enough
+    to 513 cells to pass the count test, but opposite runs differ, so no rectangle holds that cycle; the grid
+    of the count (19 x 27, one frame piece short) is taken.  A rectangular cycle keeps its own grid."""
+    from types import SimpleNamespace
+
+    from jigsolve.assemble import solve
+    from jigsolve.assemble.frame import Frame
+
+    frame = Frame(tuple(range(87)), rows, cols, 1.0, True, runs)
+    monkeypatch.setattr(solve, "_frame_cycle", lambda *args: frame)
+    st = solve.AssemblyState([None] * 513, AssemblyConfig(), (), None, frame_ids=list(range(87)),
+                             flats={p: [0] if p < 87 else [] for p in range(513)},
+                             cost=SimpleNamespace(mutual_fraction=1.0))
+    assert solve.frame_stage(st) is None
+    assert (st.rows, st.cols, st.gaps) == ((19, 27, True) if counts_grid else (rows, cols, False))
+
+
 def test_the_stages_one_at_a_time(small_synth, tmp_path):
     """assemble() is its stages in order: each can be run and checked alone on the state it hands on."""
     from jigsolve.assemble.solve import (AssemblyState, elimination_stage, fill_stage, finish_stage, frame_stage,

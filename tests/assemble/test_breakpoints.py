@@ -124,3 +124,57 @@ def test_many_repairs_are_summed_up_in_one_line():
     many = _repair_message([{"piece": p, "before": 10.0 + p, "after": 1.0} for p in range(20, 0, -1)])
     assert many.startswith("breakpoints moved on 20 pieces (their sides' best matings 20.5 -> 1 x the median")
     assert many.endswith(": " + ", ".join(map(str, range(1, 21)))) and len(many) < 250
+
+
+def _side(kind, bulge):
+    from jigsolve.model import Side
+
+    x = np.linspace(0.0, 200.0, 64)
+    return Side(kind, points=np.stack([x, bulge * np.exp(-((x - 100) / 25) ** 2)], axis=1))
+
+
+@pytest.mark.parametrize("own, new, kept", [
+    (["tab", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("tab", 40), ("blank", -40)], True),
+    (["tab", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("flat", 2), ("blank", -40)], True),
+    (["tab", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("flat", 12), ("blank", -40)], False),
+    (["tab", "blank", "tab", "blank"], [("tab", 40), ("flat", 2), ("flat", 2), ("blank", -40)], False),
+    (["flat", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("tab", 40), ("blank", -40)], False),
+    (["flat", "blank", "tab", "blank"], [("flat", 2), ("flat", 2), ("tab", 40), ("blank", -40)], False),
+])
+def test_new_breakpoints_keep_the_frame_or_give_an_interior_piece_one_straight_side(own, new, kept):
+    from jigsolve.assemble.breakpoints import _frame_kept
+
+    # 2 px off a 200 px chord is a cut frame side; 12 px (0.06) passes vision's flat test but not this one
+    assert _frame_kept(own, [_side(k, b) for k, b in new], BreakpointRepairConfig()) is kept
+
+
+@pytest.fixture
+def trapezoid_crop(shared_data, tmp_path):
+    # animals-513 06.jpg: an edge piece cut as a trapezoid (its top side slants 20 degrees); vision puts two
+    # corners on tab necks and reads it as interior, so the frame lacked it (issue 19: 81 of 88 frame pieces)
+    from jigsolve.files import write_image
+    from jigsolve.vision import read_image
+
+    out = tmp_path / "trapezoid.png"
+    write_image(out, read_image(str(shared_data / "animals-513" / "06.jpg"))[2700:3060, 270:600])
+    return str(out)
+
+
+TRAPEZOID_CORNERS = np.array([[64, 176], [64, 275], [266, 266], [260, 98]])   # crop px, by eye
+
+
+def test_a_trapezoid_frame_piece_read_as_interior_may_become_an_edge_piece(trapezoid_crop):
+    from jigsolve.assemble.breakpoints import _frame_kept
+    from jigsolve.vision.pipeline import VisionConfig
+
+    cfg = BreakpointRepairConfig()
+    [piece] = extract_pieces([trapezoid_crop]).solution.pieces
+
+    def farthest(corners):
+        return max(float(np.min(np.hypot(*(corners - c).T))) for c in TRAPEZOID_CORNERS)
+
+    assert piece.kind == "interior" and farthest(piece.corners) > 50
+    right = [c for c in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives)
+             if farthest(c.corners) < 10]
+    assert right and [s.kind for s in right[0].sides].count("flat") == 1
+    assert _frame_kept([s.kind for s in piece.sides], right[0].sides, cfg)

@@ -12,7 +12,9 @@ looser rectangle tests than vision's) are scored against every other
 piece's sides, and a choice is taken when its sides match
 like true mates and much better than the piece's own.  Two neighbours with
 wrong corners hide each other's true side, so the repair runs again on the
-new scores while it mends pieces, with more choices each round.
+new scores while it mends pieces, with more choices each round.  A choice keeps
+the piece's flat sides, except that an interior piece may gain one that runs
+straight: a frame piece cut as a trapezoid whose corners vision put on tab necks.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from ..match import Candidates, MatchConfig
 from ..match.candidates import best_scores_against
 from ..model import Piece
 from ..vision.corners import CornerConfig
+from ..vision.sides import chord_deviation
 from ..config import check_numbers
 
 
@@ -48,6 +51,8 @@ class BreakpointRepairConfig:
     accept_below: float = 2.0      # ... and below this x the median best: its sides match like true mates
     max_suspects: int = 40         # more suspects than this and than ``max_suspect_share`` of the pieces: not a
     max_suspect_share: float = 0.25  # few bad corners (pieces missing, another puzzle mixed in), leave them
+    new_flat_deviation: float = 0.03  # a choice may give an interior piece one flat side that strays no more
+                                      # than this fraction of its chord from it
     rounds: int = 3                # repairs on the new scores while one mends pieces; round k tries k x
                                    # ``alternatives`` choices (those left are the hard ones, and few)
 
@@ -69,6 +74,17 @@ def _median_best(cand: Candidates) -> float | None:
     """The median over the sides of their best candidate's score; None when no side has one."""
     finite = cand.best_score[np.isfinite(cand.best_score)]
     return float(np.median(finite)) if len(finite) else None
+
+
+def _frame_kept(kinds: list[str], new_sides, cfg: BreakpointRepairConfig) -> bool:
+    """Whether new breakpoints keep the piece's flat sides, or give an interior piece one that runs straight as
+    a cut frame side does (a trapezoid frame piece read as interior, animals-513); a flat side is never lost."""
+    new_flat = [s for s in new_sides if s.kind == "flat"]
+    if len(new_flat) == kinds.count("flat"):
+        return True
+    if kinds.count("flat") or len(new_flat) != 1:
+        return False
+    return chord_deviation(new_flat[0].points) <= cfg.new_flat_deviation
 
 
 def suspects(cand: Candidates, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> list[int]:
@@ -136,8 +152,8 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
         own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median)
         choice = None
         for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives):
-            if sum(s.kind == "flat" for s in alt.sides) != kinds.count("flat"):
-                continue   # a frame piece stays one, an interior piece too: the frame's count is kept
+            if not _frame_kept(kinds, alt.sides, cfg):
+                continue
             m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], pid, cand,
                               match_cfg, median)
             if m < min(cfg.accept_ratio * own, cfg.accept_below) and (choice is None or m < choice[0]):
