@@ -651,7 +651,8 @@ def test_a_lone_dear_mating_passes_only_when_its_sides_have_no_typical_mate_else
     lone = [{"ratio": 5.2, "elsewhere": 0.78}]
     assert believable_matings(lone, 187, cfg) == (lone, False)
     assert believable_matings(lone, 187, AssemblyConfig(mate_elsewhere=10.0)) == ([], True)
-    assert believable_matings([{"ratio": 3.8, "elsewhere": 2.0}] * 2, 187, cfg) == ([], False)
+    two = [{"ratio": 3.8, "elsewhere": 2.0, "blocked": True}] * 2
+    assert believable_matings(two, 187, cfg) == (two, False)
     _, pa = _written(tmp_path / "a", CutConfig(4, 6), 24, seed=6)
     right = assemble(pa, AssemblyConfig())
     cand = all_pairs(pa)
@@ -661,6 +662,47 @@ def test_a_lone_dear_mating_passes_only_when_its_sides_have_no_typical_mate_else
     swapped[inner[0]], swapped[inner[-1]] = right.cells[inner[-1]], right.cells[inner[0]]
     dear = dear_matings(swapped, cost, 3.0, cand)
     assert any(d["ratio"] > 4 * d["elsewhere"] for d in dear)     # the swapped pieces' true mates, cheap
+    assert sum(d["blocked"] for d in dear) >= 2                    # ... and they would rather mate them
+
+
+def test_dear_matings_no_side_would_rather_leave_are_believable_up_to_a_share():
+    """Template-cut pictured puzzles on white: a right grid holds two to five matings over 3 medians whose
+    sides have better candidates only among sides placed in still better matings (a stable matching); a wrong
+    grid holds blocked ones, a side of which a candidate would rather mate (docs/benchmarks.md, 2026-12-24)."""
+    from jigsolve.assemble.solve import believable_matings
+
+    cfg = AssemblyConfig()
+    free = [{"ratio": 3.6, "elsewhere": 2.8, "blocked": False}, {"ratio": 3.3, "elsewhere": 1.4, "blocked": False}]
+    assert believable_matings(free, 85, cfg) == ([], True)
+    one = [*free, {"ratio": 5.1, "elsewhere": 1.5, "blocked": True}]
+    assert believable_matings(one, 85, cfg) == ([], True)              # one blocked may be a misread side
+    many = free * 5                                                     # 10 of 85: over 5 %, blocked or not
+    assert believable_matings(many, 85, cfg) == (many, False)
+    blocked = [dict(d, blocked=True) for d in free]
+    assert believable_matings(blocked, 85, cfg) == (blocked, False)
+
+
+def test_a_blocking_pair_is_a_candidate_that_would_rather_mate_the_side():
+    from types import SimpleNamespace
+
+    from jigsolve.assemble.confidence import blocking_pair
+
+    # sides: 0 = (1, 0) placed against 1 = (2, 0) at cost 5; its candidate 2 = (3, 0) would cost 1 with it
+    table = SimpleNamespace(piece=np.array([1, 2, 3, 4]), side=np.array([0, 0, 0, 0]))
+    costs = {frozenset({(1, 0), (2, 0)}): 5.0, frozenset({(1, 0), (3, 0)}): 1.0, frozenset({(3, 0), (4, 0)}): 0.5}
+    cand = SimpleNamespace(table=table, for_side=lambda i: [(1, 0.1), (2, 0.2)])
+
+    class Cost:
+        index = {(p, 0): p - 1 for p in (1, 2, 3, 4)}
+
+        def __call__(self, a, b):
+            return costs.get(frozenset({a, b}), 99.0)
+
+    cost = Cost()
+    assert not blocking_pair(cand, cost, {(3, 0): (4, 0)}, (1, 0), (2, 0))   # 3 holds a mate at 0.5 < 1
+    assert blocking_pair(cand, cost, {}, (1, 0), (2, 0))                      # 3 is free: it would rather
+    costs[frozenset({(3, 0), (4, 0)})] = 2.0
+    assert blocking_pair(cand, cost, {(3, 0): (4, 0)}, (1, 0), (2, 0))       # 1 < 2: it would rather too
 
 
 def test_every_mating_carries_its_margin_and_loops(tmp_path):

@@ -24,6 +24,52 @@ def best_other(cand: Candidates, index: dict, side: tuple[int, int], mate: tuple
     return float(next((score for k, score in cand.for_side(i)[:2] if k != j), np.inf))
 
 
+def placed_mates(cells: dict) -> dict:
+    """(piece, side) -> the (piece, side) it is placed against, both ways, for every adjacent pair of ``cells``."""
+    out = {}
+    for a, b, _ in adjacent_matings(cells):
+        out[a], out[b] = b, a
+    return out
+
+
+def blocking_pair(cand: Candidates, cost: PairCost, mates: dict, side: tuple[int, int], mate: tuple[int, int],
+                  look: int = 5) -> bool:
+    """Whether ``side`` (placed against ``mate``) and one of its ``look`` best candidates would rather mate
+    each other: the candidate costs less with ``side`` than ``side``'s mating does and than its own (a side
+    left free, or of a piece left out, has none).  A grid without such pairs is a stable matching of its sides:
+    a dear mating in it is the best its sides can do, a sign of a misread or ambiguous side, not of a misplaced
+    one.
+
+    Parameters
+    ----------
+    cand : Candidates
+    cost : PairCost
+    mates : dict
+        :func:`placed_mates` of the grid.
+    side, mate : (piece, side)
+    look : int
+        Candidates of ``side`` looked at, best first.
+
+    Returns
+    -------
+    bool
+    """
+    i = cost.index.get(side)
+    if i is None:
+        return False
+    here = cost(side, mate)
+    t = cand.table
+    for k, _ in cand.for_side(i)[:look]:
+        other = (int(t.piece[k]), int(t.side[k]))
+        if other == mate:
+            continue
+        c = cost(side, other)
+        theirs = mates.get(other)
+        if c < here and (theirs is None or c < cost(other, theirs)):
+            return True
+    return False
+
+
 def side_margin(cand: Candidates, index: dict, side: tuple[int, int], mate: tuple[int, int], cost: float) -> float:
     """The score of ``side``'s best candidate other than ``mate``, over ``cost`` (the mating's).
 

@@ -15,7 +15,7 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from ..parallel import Forked
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
-from .confidence import best_other, puzzle_confidence
+from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
@@ -51,7 +51,10 @@ class AssemblyConfig:
         scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``.
     doubt_share : float
         A whole grid is doubtful too when more of its matings than this share (and more than one) cost over
-        ``doubt`` median best scores: not complete (exit 1), the matings listed under ``dear_matings``.
+        ``doubt`` median best scores and have a side with a partner that would rather mate it (a blocking
+        pair): not complete (exit 1), the matings listed under ``dear_matings``.
+    dear_share : float
+        ... or more than this share of them (and more than two) cost over ``doubt``, blocked or not.
     mate_elsewhere : float
         ... or when one of them costs over this many times what a side of it could mate elsewhere (its best
         other candidate, listed as ``elsewhere``): that side is placed wrong, not misread by vision.
@@ -97,6 +100,7 @@ class AssemblyConfig:
     breakpoints: BreakpointRepairConfig = field(default_factory=BreakpointRepairConfig)
     doubt: float = 3.0
     doubt_share: float = 0.01
+    dear_share: float = 0.05
     mate_elsewhere: float = 4.0
     frame_free: str = "auto"
     misread_strip_share: float = 0.1
@@ -113,7 +117,8 @@ class AssemblyConfig:
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, at_least_one=("seed_min",),
-                      positive=("ambiguous_below", "doubt", "doubt_share", "seed_share", "mate_elsewhere"))
+                      positive=("ambiguous_below", "doubt", "doubt_share", "dear_share", "seed_share",
+                                "mate_elsewhere"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
                for g in self.grids):
             raise ValueError(f"AssemblyConfig.grids must be (rows, cols) pairs of whole numbers, got {self.grids!r}")
@@ -723,8 +728,10 @@ def _check_eliminated(st: AssemblyState, pid: int, cell: tuple[int, int]) -> Non
 def dear_matings(cells: dict, cost: PairCost, doubt: float, cand: Candidates | None = None) -> list[dict]:
     """The placed matings that can mate but cost over ``doubt`` times the median best score, dearest first:
     each side (piece, side) and the ratio; with ``cand``, also ``elsewhere``: the cheaper of the two sides'
-    best other candidates, in median best scores (None when neither has one)."""
+    best other candidates, in median best scores (None when neither has one), and ``blocked``: whether a side
+    of it and a candidate would rather mate each other (:func:`.confidence.blocking_pair`)."""
     out = []
+    mates = placed_mates(cells) if cand is not None else {}
     for a, b, _ in adjacent_matings(cells):
         c = cost(a, b)
         if doubt * cost.median_best < c < BIG:
@@ -732,32 +739,46 @@ def dear_matings(cells: dict, cost: PairCost, doubt: float, cand: Candidates | N
             if cand is not None:
                 other = min(best_other(cand, cost.index, a, b), best_other(cand, cost.index, b, a))
                 d["elsewhere"] = round(other / cost.median_best, 3) if np.isfinite(other) else None
+                d["blocked"] = blocking_pair(cand, cost, mates, a, b) or blocking_pair(cand, cost, mates, b, a)
             out.append(d)
     return sorted(out, key=lambda d: -d["ratio"])
 
 
 def believable_matings(dear: list[dict], matings: int, cfg: AssemblyConfig) -> tuple[list[dict], bool]:
-    """Whether a grid's dear matings (:func:`dear_matings`, with ``elsewhere``) leave it believable.
+    """Whether a grid's dear matings (:func:`dear_matings`, with ``elsewhere`` and ``blocked``) leave it believable.
 
-    One dear mating, or ``cfg.doubt_share`` of ``matings``, may be a side vision misread, which matches
-    nothing well; not one costing over ``cfg.mate_elsewhere`` times what a side of it could mate elsewhere:
-    that side is placed wrong.
+    A dear mating may be a side vision misread, which matches nothing well, or a seam the picture and the shapes
+    leave ambiguous: up to ``cfg.dear_share`` of ``matings`` (two at least) are believable when their sides
+    have no partner that would rather mate them (not ``blocked``); one blocked, or ``cfg.doubt_share`` of
+    ``matings``, may be misread too.  Not one may cost over ``cfg.mate_elsewhere`` times what a side of it
+    could mate elsewhere: that side is placed wrong.
 
     Returns
     -------
     (list of dict, bool)
-        The dear matings with a far cheaper mate elsewhere, and whether the grid is believable.
+        The dear matings that make the grid doubtful (those with a far cheaper mate elsewhere, else the
+        blocked ones, else all), none when it is believable; and whether it is.
     """
     misplaced = [d for d in dear
                  if d.get("elsewhere") is not None and d["ratio"] > cfg.mate_elsewhere * d["elsewhere"]]
-    return misplaced, not misplaced and len(dear) <= max(1, cfg.doubt_share * matings)
+    blocked = [d for d in dear if d.get("blocked", True)]
+    if misplaced:
+        return misplaced, False
+    if len(blocked) > max(1, cfg.doubt_share * matings):
+        return blocked, False
+    return (dear, False) if len(dear) > max(2, cfg.dear_share * matings) else ([], True)
 
 
-def _doubtful_message(dear: list[dict], elsewhere: bool, cfg: AssemblyConfig) -> str:
-    """The line naming the dear matings that make a grid doubtful (those with a far cheaper mate elsewhere
-    when ``elsewhere``)."""
+def _doubtful_message(dear: list[dict], cfg: AssemblyConfig) -> str:
+    """The line naming the dear matings that make a grid doubtful, and why: a far cheaper mate elsewhere, a
+    side that another would rather mate, or only how many they are."""
     pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
-    why = f" and over {cfg.mate_elsewhere:g} times a mate a side of each has elsewhere" if elsewhere else ""
+    if all(d.get("elsewhere") is not None and d["ratio"] > cfg.mate_elsewhere * d["elsewhere"] for d in dear):
+        why = f" and over {cfg.mate_elsewhere:g} times a mate a side of each has elsewhere"
+    elif all(d.get("blocked") for d in dear):
+        why = ", each with a side that a side placed elsewhere would rather mate"
+    else:
+        why = ""
     return (f"{len(dear)} placed matings cost over {cfg.doubt:g} times a typical one{why} (pieces {pairs}): the "
             "solution is doubtful there")
 
@@ -790,9 +811,9 @@ def finish_stage(st: AssemblyState) -> Assembly:
     if impossible:
         st.messages.append(_impossible_message(cells, cost))
     dear = dear_matings(cells, cost, st.cfg.doubt, st.cand)
-    misplaced, believable = believable_matings(dear, sum(1 for _ in adjacent_matings(cells)), st.cfg)
+    flagged, believable = believable_matings(dear, sum(1 for _ in adjacent_matings(cells)), st.cfg)
     if not believable:
-        st.messages.append(_doubtful_message(misplaced or dear, bool(misplaced), st.cfg))
+        st.messages.append(_doubtful_message(flagged, st.cfg))
     filled = not empty and not impossible and not st.doubtful and believable   # whatever was left over
     complete = filled and not st.unplaced
     cand = st.cand
