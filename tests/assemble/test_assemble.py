@@ -727,6 +727,9 @@ def test_every_mating_carries_its_margin_and_loops(tmp_path):
     moved = {swapped[inner[0]][0], swapped[inner[-1]][0]}
     unsure = [m for m in wrong["matings"] if m["margin"] is None or m["margin"] < 1.0]
     assert unsure and all(m["a"][0] in moved or m["b"][0] in moved for m in unsure)
+    dear = [m for m in wrong["matings"] if m["cost"] is not None and m["cost"] > 3.0]
+    assert dear and any(m["blocked"] for m in dear)                      # the moved pieces' mates would rather
+    assert all("blocked" not in m for m in conf[0]["matings"])           # only dear matings say
 
 
 def test_the_beams_window_finds_the_same_neighbours_as_walking_back(tmp_path, small_synth, monkeypatch):

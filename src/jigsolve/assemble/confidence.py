@@ -126,15 +126,16 @@ def puzzle_confidence(cells: dict, cost: PairCost, cand: Candidates, doubt: floa
     dict
         ``matings``: per adjacent pair, the two sides ``a``, ``b`` as [piece, side], ``cost`` in median best
         scores (null for a mating that cannot be), ``margin`` (the lower of its two sides'), ``loops`` as
-        [closed, blocks] of the 2 x 2 blocks holding it; and the puzzle's ``matings`` count, ``sure`` (share
-        with a margin over 1 and every loop closed), ``dear`` and ``impossible`` counts, ``loops_closed`` as
-        [closed, blocks].
+        [closed, blocks] of the 2 x 2 blocks holding it, for a dear one ``blocked`` (:func:`blocking_pair`); and
+        the puzzle's ``matings`` count, ``sure`` (share with a margin over 1 and every loop closed), ``dear``
+        and ``impossible`` counts, ``loops_closed`` as [closed, blocks].
     """
     index = cost.index
     unit = loop_unit(cost)
     blocks = _blocks(cells, cost, unit)
     where = {pid: cell for cell, (pid, _) in cells.items()}
     rows, sure, dear, impossible = [], 0, 0, 0
+    mates = placed_mates(cells)
     for a, b, _ in adjacent_matings(cells):
         c = cost(a, b)
         (ra, ca), (rb, cb) = where[a[0]], where[b[0]]
@@ -146,8 +147,11 @@ def puzzle_confidence(cells: dict, cost: PairCost, cand: Candidates, doubt: floa
         impossible += c >= BIG
         dear += doubt * cost.median_best < c < BIG
         sure += margin > 1.0 and closed == len(held)
-        rows.append({"a": list(a), "b": list(b), "cost": round(c / cost.median_best, 3) if c < BIG else None,
-                     "margin": round(margin, 3) if np.isfinite(margin) else None, "loops": [closed, len(held)]})
+        row = {"a": list(a), "b": list(b), "cost": round(c / cost.median_best, 3) if c < BIG else None,
+               "margin": round(margin, 3) if np.isfinite(margin) else None, "loops": [closed, len(held)]}
+        if doubt * cost.median_best < c < BIG:
+            row["blocked"] = blocking_pair(cand, cost, mates, a, b) or blocking_pair(cand, cost, mates, b, a)
+        rows.append(row)
     n = len(rows)
     closed_all = sum(e <= doubt for e in blocks.values())
     return {"matings": rows, "count": n, "sure": round(sure / n, 4) if n else 1.0, "dear": dear,

@@ -182,8 +182,9 @@ def _flagged_matings(result, cfg: GuideConfig) -> list[dict]:
             if a[0] not in puzzle_of or (cost is not None and cost <= cfg.doubt):
                 continue
             kind = "impossible" if cost is None else "dear"
+            blocked = ", and one of them and a side placed elsewhere would fit each other better"
             why = ("the two sides cannot mate (their shapes do not fit)" if cost is None else
-                   f"the two sides fit poorly: {cost:g} times a typical mating")
+                   f"the two sides fit poorly: {cost:g} times a typical mating" + (blocked if m.get("blocked") else ""))
             out.append({"a": a[0], "b": b[0], "sides": [a[1], b[1]], "puzzle": puzzle_of[a[0]], "kind": kind,
                         "reason": why})
     return out
