@@ -74,24 +74,27 @@ def test_the_suspect_limit_grows_with_the_pieces():
     assert suspect_limit(48, cfg) == cfg.max_suspects and suspect_limit(500, cfg) == int(500 * cfg.max_suspect_share)
 
 
+def _crop(scan, rows: slice, cols: slice, out) -> str:
+    from jigsolve.files import write_image
+    from jigsolve.vision import read_image
+
+    write_image(out, read_image(str(scan))[rows, cols])
+    return str(out)
+
+
 @pytest.fixture
 def chamfered_crop(shared_data, tmp_path):
     # feather-300 02.jpg: a piece whose top-right corner is cut on a slant, a blunt turn of about 130 degrees
     # that rounds to 150-160 over the corner arm; vision puts that corner on the top blank's shoulder, and
     # before, the repair's choices did not hold the true one (issue 19: the wrong cells round pieces 51 and 112)
-    from jigsolve.files import write_image
-    from jigsolve.vision import read_image
-
-    out = tmp_path / "chamfered.png"
-    write_image(out, read_image(str(shared_data / "feather-300" / "02.jpg"))[760:1360, 0:562])
-    return str(out)
+    return _crop(shared_data / "feather-300" / "02.jpg", slice(760, 1360), slice(0, 562), tmp_path / "chamfered.png")
 
 
 TRUE_CORNERS = np.array([[373, 431], [378, 192], [159, 157], [144, 426]])   # crop px, by eye
 
 
-def _farthest_corner(choice) -> float:
-    return max(float(np.min(np.hypot(*(choice.corners - c).T))) for c in TRUE_CORNERS)
+def _farthest_corner(choice, truth=TRUE_CORNERS) -> float:
+    return max(float(np.min(np.hypot(*(np.asarray(choice.corners) - c).T))) for c in truth)
 
 
 def _choices(crop, corners):
@@ -152,12 +155,7 @@ def test_new_breakpoints_keep_the_frame_or_give_an_interior_piece_one_straight_s
 def trapezoid_crop(shared_data, tmp_path):
     # animals-513 06.jpg: an edge piece cut as a trapezoid (its top side slants 20 degrees); vision puts two
     # corners on tab necks and reads it as interior, so the frame lacked it (issue 19: 81 of 88 frame pieces)
-    from jigsolve.files import write_image
-    from jigsolve.vision import read_image
-
-    out = tmp_path / "trapezoid.png"
-    write_image(out, read_image(str(shared_data / "animals-513" / "06.jpg"))[2700:3060, 270:600])
-    return str(out)
+    return _crop(shared_data / "animals-513" / "06.jpg", slice(2700, 3060), slice(270, 600), tmp_path / "trap.png")
 
 
 TRAPEZOID_CORNERS = np.array([[64, 176], [64, 275], [266, 266], [260, 98]])   # crop px, by eye
@@ -169,12 +167,8 @@ def test_a_trapezoid_frame_piece_read_as_interior_may_become_an_edge_piece(trape
 
     cfg = BreakpointRepairConfig()
     [piece] = extract_pieces([trapezoid_crop]).solution.pieces
-
-    def farthest(corners):
-        return max(float(np.min(np.hypot(*(corners - c).T))) for c in TRAPEZOID_CORNERS)
-
-    assert piece.kind == "interior" and farthest(piece.corners) > 50
+    assert piece.kind == "interior" and _farthest_corner(piece, TRAPEZOID_CORNERS) > 50
     right = [c for c in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives)
-             if farthest(c.corners) < 10]
+             if _farthest_corner(c, TRAPEZOID_CORNERS) < 10]
     assert right and [s.kind for s in right[0].sides].count("flat") == 1
     assert _frame_kept([s.kind for s in piece.sides], right[0].sides, cfg)
