@@ -101,7 +101,8 @@ def synthetic(rows: int, cols: int, seed: int, px: float = 250.0, similar: bool 
     sc = score(asm.solution, synth.truth, truth_dir=out)
     frame_heuristic_same = None
     if asm.frame is not None and frame_check:   # matches again: off where the peak memory is measured
-        cost = PairCost(pieces, all_pairs(pieces))
+        mended = list(asm.solution.pieces)    # with the repair's breakpoints, as the frame cycle had them
+        cost = PairCost(mended, all_pairs(mended))
         frame = list(asm.frame.cycle)
         M = frame_costs(frame, cost)
         exact_cost = tour_cost(M, list(range(len(frame))))
