@@ -463,7 +463,9 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
     # The runs between the corners set the grid; far from the piece count, some corner is no corner
     # (animals-513: a 13 x 13 grid for 513 pieces); with opposite runs unequal, the cycle is wrong somewhere.
     far = not 0.8 <= R * C / n <= 1.25
-    if (far or not rectangular(st.frame.runs)) and not _grid_near_count(st, st.frame, n) and far:
+    if not far and rectangular(st.frame.runs):
+        return None
+    if not _grid_near_count(st, st.frame, n) and far:
         st.messages.append(f"the frame's corners make a {R} x {C} grid, {R * C} cells for {n} pieces: "
                            "some corner pieces are probably wrong; give the grid with rows and cols")
     return None
