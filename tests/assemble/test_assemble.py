@@ -729,6 +729,7 @@ def test_every_mating_carries_its_margin_and_loops(tmp_path):
     assert unsure and all(m["a"][0] in moved or m["b"][0] in moved for m in unsure)
     dear = [m for m in wrong["matings"] if m["cost"] is not None and m["cost"] > 3.0]
     assert dear and any(m["blocked"] for m in dear)                      # the moved pieces' mates would rather
+    assert wrong["blocked"] == sum(m["blocked"] for m in dear) and conf[0]["blocked"] == 0
     assert all("blocked" not in m for m in conf[0]["matings"])           # only dear matings say
 
 

@@ -20,5 +20,5 @@ def test_the_report_summarises_and_links_rather_than_stacking_every_image(solved
     thumbs = [s for s in images if s.startswith("data:image/jpeg;base64,")]
     assert len(thumbs) == len(result.sources) and all(len(t) < 200_000 for t in thumbs)
     assert not any(s.startswith(("overlay_", "assembly_map_")) for s in images)
-    assert "2 x 2 loops closed" in page and "Frame cycle" in page and "Timings" in page
+    assert "2 x 2 loops closed" in page and "dear and blocked" in page and "Frame cycle" in page and "Timings" in page
     assert len(page) < 500_000

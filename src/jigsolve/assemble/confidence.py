@@ -128,7 +128,7 @@ def puzzle_confidence(cells: dict, cost: PairCost, cand: Candidates, doubt: floa
         scores (null for a mating that cannot be), ``margin`` (the lower of its two sides'), ``loops`` as
         [closed, blocks] of the 2 x 2 blocks holding it, for a dear one ``blocked`` (:func:`blocking_pair`); and
         the puzzle's ``matings`` count, ``sure`` (share with a margin over 1 and every loop closed), ``dear``
-        and ``impossible`` counts, ``loops_closed`` as [closed, blocks].
+        (of them ``blocked``) and ``impossible`` counts, ``loops_closed`` as [closed, blocks].
     """
     index = cost.index
     unit = loop_unit(cost)
@@ -155,7 +155,8 @@ def puzzle_confidence(cells: dict, cost: PairCost, cand: Candidates, doubt: floa
     n = len(rows)
     closed_all = sum(e <= doubt for e in blocks.values())
     return {"matings": rows, "count": n, "sure": round(sure / n, 4) if n else 1.0, "dear": dear,
-            "impossible": impossible, "loops_closed": [closed_all, len(blocks)]}
+            "blocked": sum(bool(r.get("blocked")) for r in rows), "impossible": impossible,
+            "loops_closed": [closed_all, len(blocks)]}
 
 
 def _holds(top: tuple[int, int], x: tuple[int, int], y: tuple[int, int]) -> bool:

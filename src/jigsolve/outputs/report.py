@@ -59,8 +59,9 @@ def _puzzles(sol, info: dict) -> str:
         c = conf[k] if k < len(conf) else {}
         closed = c.get("loops_closed") or ["", ""]
         rows.append([k + 1, f"{pz.rows} x {pz.cols}", len(pz.placements), c.get("sure", ""), c.get("dear", ""),
-                     c.get("impossible", ""), f"{closed[0]} of {closed[1]}"])
-    head = ("puzzle", "grid", "placed", "sure matings (share)", "dear", "impossible", "2 x 2 loops closed")
+                     c.get("blocked", ""), c.get("impossible", ""), f"{closed[0]} of {closed[1]}"])
+    head = ("puzzle", "grid", "placed", "sure matings (share)", "dear", "dear and blocked", "impossible",
+            "2 x 2 loops closed")
     return _table(rows, head) if rows else ""
 
 
