@@ -344,3 +344,14 @@ def test_tart_blanks_classed_tabs_find_their_true_tabs(shared_data):
         assert cand.table.either[i] and cand.table.either[j]
         assert cand.for_side(i)[0][0] == j and cand.for_side(j)[0][0] == i
         assert off(a, b) == BIG
+
+
+def test_a_sides_depth_over_its_chord_is_how_far_it_strays_from_straight():
+    """The breakpoint repair takes a new flat side by it (depth over chord, 0 for a straight side)."""
+    from jigsolve.match.prefilter import side_chords, side_descriptors
+
+    x = np.linspace(0, 200, 101)
+    bump = np.stack([x, 30 * np.exp(-((x - 100) / 20) ** 2)], axis=1)   # a tab 30 px out on a 200 px chord
+    sides = np.stack([np.stack([x, np.zeros_like(x)], axis=1), bump, bump * [1, -1]])   # straight, tab, blank
+    _, depth = side_descriptors(sides)
+    np.testing.assert_allclose(depth / side_chords(sides), [0.0, 0.15, 0.15], atol=1e-9)

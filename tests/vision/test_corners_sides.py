@@ -5,7 +5,7 @@ import pytest
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision.contour import resample_closed, resample_open, signed_area
 from jigsolve.vision.corners import find_breakpoints
-from jigsolve.vision.sides import chord_deviation, classify_side, split_sides
+from jigsolve.vision.sides import classify_side, split_sides
 
 
 @pytest.fixture(scope="module")
@@ -61,16 +61,6 @@ def test_flat_side_and_equal_arclength():
     assert classify_side(line, quad) == "flat"
     r = resample_open(np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 7.0]]), 11)
     np.testing.assert_allclose(np.linalg.norm(np.diff(r, axis=0), axis=1), 1.0)
-
-
-def test_chord_deviation_is_the_farthest_point_over_the_chord():
-    x = np.linspace(0, 200, 101)
-    assert chord_deviation(np.stack([x, np.zeros_like(x)], axis=1)) == 0.0
-    bump = np.stack([x, 30 * np.exp(-((x - 100) / 20) ** 2)], axis=1)   # a tab 30 px out on a 200 px chord
-    assert chord_deviation(bump) == pytest.approx(0.15)
-    assert chord_deviation(bump * [1, -1]) == pytest.approx(0.15)      # a blank as far in
-    with pytest.raises(ValueError, match="zero length"):
-        chord_deviation(np.array([[1.0, 1.0], [5.0, 3.0], [1.0, 1.0]]))
 
 
 def test_no_corners_in_a_circle():

@@ -25,9 +25,9 @@ import numpy as np
 
 from ..match import Candidates, MatchConfig
 from ..match.candidates import best_scores_against
+from ..match.prefilter import side_chords, side_descriptors
 from ..model import Piece
 from ..vision.corners import CornerConfig
-from ..vision.sides import chord_deviation
 from ..config import check_numbers
 
 
@@ -84,7 +84,8 @@ def _frame_kept(kinds: list[str], new_sides, cfg: BreakpointRepairConfig) -> boo
         return True
     if kinds.count("flat") or len(new_flat) != 1:
         return False
-    return chord_deviation(new_flat[0].points) <= cfg.new_flat_deviation
+    points = np.asarray(new_flat[0].points, float)[None]
+    return float(side_descriptors(points)[1][0] / side_chords(points)[0]) <= cfg.new_flat_deviation
 
 
 def suspects(cand: Candidates, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> list[int]:

@@ -32,12 +32,12 @@ def placed_mates(cells: dict) -> dict:
     return out
 
 
-def blocking_pair(cand: Candidates, cost: PairCost, mates: dict, side: tuple[int, int], mate: tuple[int, int],
+def blocking_pair(cand: Candidates, cost: PairCost, mates: dict, a: tuple[int, int], b: tuple[int, int],
                   look: int = 5) -> bool:
-    """Whether ``side`` (placed against ``mate``) and one of its ``look`` best candidates would rather mate
-    each other: the candidate costs less with ``side`` than ``side``'s mating does and than its own (a side
-    left free, or of a piece left out, has none).  A grid without such pairs is a stable matching of its sides:
-    a dear mating in it is the best its sides can do, a sign of a misread or ambiguous side, not of a misplaced
+    """Whether a side of the placed mating ``a``-``b`` and one of its ``look`` best candidates would rather mate
+    each other: the candidate costs less with that side than the mating does and than its own (a side left
+    free, or of a piece left out, has none).  A grid without such pairs is a stable matching of its sides: a
+    dear mating in it is the best its sides can do, a sign of a misread or ambiguous side, not of a misplaced
     one.
 
     Parameters
@@ -46,14 +46,20 @@ def blocking_pair(cand: Candidates, cost: PairCost, mates: dict, side: tuple[int
     cost : PairCost
     mates : dict
         :func:`placed_mates` of the grid.
-    side, mate : (piece, side)
+    a, b : (piece, side)
     look : int
-        Candidates of ``side`` looked at, best first.
+        Candidates of each side looked at, best first.
 
     Returns
     -------
     bool
     """
+    return _side_blocked(cand, cost, mates, a, b, look) or _side_blocked(cand, cost, mates, b, a, look)
+
+
+def _side_blocked(cand: Candidates, cost: PairCost, mates: dict, side: tuple[int, int], mate: tuple[int, int],
+                  look: int) -> bool:
+    """:func:`blocking_pair` for ``side`` alone."""
     i = cost.index.get(side)
     if i is None:
         return False
@@ -150,7 +156,7 @@ def puzzle_confidence(cells: dict, cost: PairCost, cand: Candidates, doubt: floa
         row = {"a": list(a), "b": list(b), "cost": round(c / cost.median_best, 3) if c < BIG else None,
                "margin": round(margin, 3) if np.isfinite(margin) else None, "loops": [closed, len(held)]}
         if doubt * cost.median_best < c < BIG:
-            row["blocked"] = blocking_pair(cand, cost, mates, a, b) or blocking_pair(cand, cost, mates, b, a)
+            row["blocked"] = blocking_pair(cand, cost, mates, a, b)
         rows.append(row)
     n = len(rows)
     closed_all = sum(e <= doubt for e in blocks.values())

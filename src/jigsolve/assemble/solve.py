@@ -741,7 +741,7 @@ def dear_matings(cells: dict, cost: PairCost, doubt: float, cand: Candidates | N
             if cand is not None:
                 other = min(best_other(cand, cost.index, a, b), best_other(cand, cost.index, b, a))
                 d["elsewhere"] = round(other / cost.median_best, 3) if np.isfinite(other) else None
-                d["blocked"] = blocking_pair(cand, cost, mates, a, b) or blocking_pair(cand, cost, mates, b, a)
+                d["blocked"] = blocking_pair(cand, cost, mates, a, b)
             out.append(d)
     return sorted(out, key=lambda d: -d["ratio"])
 
@@ -761,8 +761,7 @@ def believable_matings(dear: list[dict], matings: int, cfg: AssemblyConfig) -> t
         The dear matings that make the grid doubtful (those with a far cheaper mate elsewhere, else the
         blocked ones, else all), none when it is believable; and whether it is.
     """
-    misplaced = [d for d in dear
-                 if d.get("elsewhere") is not None and d["ratio"] > cfg.mate_elsewhere * d["elsewhere"]]
+    misplaced = [d for d in dear if _misplaced(d, cfg)]
     blocked = [d for d in dear if d.get("blocked", True)]
     if misplaced:
         return misplaced, False
@@ -771,11 +770,16 @@ def believable_matings(dear: list[dict], matings: int, cfg: AssemblyConfig) -> t
     return (dear, False) if len(dear) > max(2, cfg.dear_share * matings) else ([], True)
 
 
+def _misplaced(dear: dict, cfg: AssemblyConfig) -> bool:
+    """Whether a dear mating costs over ``cfg.mate_elsewhere`` times what a side of it could mate elsewhere."""
+    return dear.get("elsewhere") is not None and dear["ratio"] > cfg.mate_elsewhere * dear["elsewhere"]
+
+
 def _doubtful_message(dear: list[dict], cfg: AssemblyConfig) -> str:
     """The line naming the dear matings that make a grid doubtful, and why: a far cheaper mate elsewhere, a
     side that another would rather mate, or only how many they are."""
     pairs = ", ".join(f"{d['a'][0]}-{d['b'][0]}" for d in dear[:8]) + (" ..." if len(dear) > 8 else "")
-    if all(d.get("elsewhere") is not None and d["ratio"] > cfg.mate_elsewhere * d["elsewhere"] for d in dear):
+    if all(_misplaced(d, cfg) for d in dear):
         why = f" and over {cfg.mate_elsewhere:g} times a mate a side of each has elsewhere"
     elif all(d.get("blocked") for d in dear):
         why = ", each with a side that a side placed elsewhere would rather mate"

@@ -172,6 +172,9 @@ def _placements(result) -> dict[int, dict]:
     return rec
 
 
+_BLOCKED = ", and one of them and a side placed elsewhere would fit each other better"
+
+
 def _flagged_matings(result, cfg: GuideConfig) -> list[dict]:
     """The placed matings that cannot be, or cost over ``cfg.doubt`` typical matings, with the reason."""
     puzzle_of = {pl.piece: k for k, pz in enumerate(result.solution.puzzles) for pl in pz.placements}
@@ -182,9 +185,9 @@ def _flagged_matings(result, cfg: GuideConfig) -> list[dict]:
             if a[0] not in puzzle_of or (cost is not None and cost <= cfg.doubt):
                 continue
             kind = "impossible" if cost is None else "dear"
-            blocked = ", and one of them and a side placed elsewhere would fit each other better"
             why = ("the two sides cannot mate (their shapes do not fit)" if cost is None else
-                   f"the two sides fit poorly: {cost:g} times a typical mating" + (blocked if m.get("blocked") else ""))
+                   f"the two sides fit poorly: {cost:g} times a typical mating"
+                   + (_BLOCKED if m.get("blocked") else ""))
             out.append({"a": a[0], "b": b[0], "sides": [a[1], b[1]], "puzzle": puzzle_of[a[0]], "kind": kind,
                         "reason": why})
     return out

@@ -72,38 +72,18 @@ def classify_side(side: np.ndarray, quad: np.ndarray, cfg: SideConfig = SideConf
     -------
     {'flat', 'tab', 'blank'}
     """
-    dev, L = _chord_offsets(side)
-    m = int(np.argmax(np.abs(dev)))
-    if abs(dev[m]) < cfg.flat_deviation * L:
-        return "flat"
-    inside = cv2.pointPolygonTest(quad.astype(np.float32).reshape(-1, 1, 2), tuple(map(float, side[m])), False)
-    return "blank" if inside > 0 else "tab"
-
-
-def _chord_offsets(side: np.ndarray) -> tuple[np.ndarray, float]:
-    """Each point's signed distance from the side's chord (px), and the chord's length; ValueError when zero."""
     a, b = side[0], side[-1]
     chord = b - a
     L = float(np.linalg.norm(chord))
     if L == 0:
         raise ValueError("side of zero length")
-    return (side - a) @ (np.array([-chord[1], chord[0]]) / L), L
-
-
-def chord_deviation(side: np.ndarray) -> float:
-    """How far the side strays from its chord at most, as a fraction of the chord: 0 for a straight side.
-
-    Parameters
-    ----------
-    side : ndarray (n, 2)
-        The side's points, from its first corner to its second.
-
-    Returns
-    -------
-    float
-    """
-    dev, L = _chord_offsets(np.asarray(side, float))
-    return float(np.abs(dev).max() / L)
+    normal = np.array([-chord[1], chord[0]]) / L
+    dev = (side - a) @ normal
+    m = int(np.argmax(np.abs(dev)))
+    if abs(dev[m]) < cfg.flat_deviation * L:
+        return "flat"
+    inside = cv2.pointPolygonTest(quad.astype(np.float32).reshape(-1, 1, 2), tuple(map(float, side[m])), False)
+    return "blank" if inside > 0 else "tab"
 
 
 def side_arclength(side: np.ndarray) -> float:
