@@ -172,3 +172,36 @@ def test_a_trapezoid_frame_piece_read_as_interior_may_become_an_edge_piece(trape
              if _farthest_corner(c, TRAPEZOID_CORNERS) < 10]
     assert right and [s.kind for s in right[0].sides].count("flat") == 1
     assert _frame_kept([s.kind for s in piece.sides], right[0].sides, cfg)
+
+
+@pytest.mark.slow
+def test_matchability_memo_and_bound_leave_the_value(tmp_path):
+    # Choices of one piece's breakpoints share sides: each side is scored once (the memo), and a choice whose
+    # first sides already show it worse than the bound is left with a value still at least the bound.
+    from jigsolve.assemble.breakpoints import _matchability, _median_best
+    from jigsolve.match import MatchConfig
+
+    _, pieces = _pieces(tmp_path)
+    cand = all_pairs(pieces)
+    median = _median_best(cand)
+    piece = next(p for p in pieces if p.kind == "interior")
+    choices = [piece, *other_breakpoints(piece, top=6, colours=False)]
+
+    def value(p, memo, bound=np.inf):
+        return _matchability(np.stack([s.points for s in p.sides]), [s.kind for s in p.sides], p.id, cand,
+                             MatchConfig(), median, memo, bound)
+
+    fresh = [value(p, {}) for p in choices]
+    memo: dict = {}
+    assert [value(p, memo) for p in choices] == fresh
+    assert len(memo) < 4 * len(choices)          # shared sides were scored once
+    assert fresh[0] < 2.0                        # the true corners' sides match like true mates
+    assert value(piece, {}, bound=2 * fresh[0]) == fresh[0]     # a bound above the value leaves it
+    for p, v in zip(choices[1:], fresh[1:]):
+        assert value(p, {}, bound=0.5 * v) >= 0.5 * v           # one below: at least the bound
+    with_colours = other_breakpoints(piece, top=6)
+    from jigsolve.vision.pipeline import carried_colours
+    for a, b in zip(with_colours, choices[1:]):
+        c = carried_colours(b, piece)
+        for s, t in zip(a.sides, c.sides):
+            np.testing.assert_array_equal(s.colours, t.colours)

@@ -61,13 +61,26 @@ class BreakpointRepairConfig:
 
 
 def _matchability(points: np.ndarray, kinds: list[str], piece_id: int, cand: Candidates, cfg: MatchConfig,
-                  median: float, cap: float = 20.0) -> float:
-    """Mean over a piece's tab and blank sides of its best score against all other sides, over ``median``."""
+                  median: float, memo: dict, bound: float = np.inf, cap: float = 20.0) -> float:
+    """Mean over a piece's tab and blank sides of its best score against all other sides, over ``median``.
+
+    ``memo`` keeps each side's score by its samples (a piece's choices of breakpoints share most sides).  Once
+    the sides scored show the mean at ``bound`` or more, the rest are left: the value returned is then a
+    lower bound, still at least ``bound``.
+    """
     keep = [k for k, kind in enumerate(kinds) if kind != "flat"]
     if not keep:
         return cap
-    best = best_scores_against(points[keep], np.array([kinds[k] == "tab" for k in keep]), piece_id, cand.table, cfg)
-    return float(np.mean(np.minimum(best / median, cap)))
+    keys = [(kinds[k], points[k].tobytes()) for k in keep]
+    total = 0.0
+    for k, key in sorted(zip(keep, keys), key=lambda kk: kk[1] not in memo):   # the sides known first
+        if key not in memo:
+            memo[key] = best_scores_against(points[k:k + 1], np.array([kinds[k] == "tab"]), piece_id, cand.table,
+                                            cfg)[0]
+        total += min(memo[key] / median, cap)
+        if total >= bound * len(keep):
+            return total / len(keep)
+    return float(np.mean([min(memo[key] / median, cap) for key in keys]))   # in the sides' order, as always
 
 
 def _median_best(cand: Candidates) -> float | None:
@@ -130,7 +143,7 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     the piece, and its sides' mean best score before and after, in units of
     the median best score.
     """
-    from ..vision.pipeline import VisionConfig, other_breakpoints
+    from ..vision.pipeline import VisionConfig, carried_colours, other_breakpoints
     from ..vision.sides import front_view_sides
 
     if not cfg.enabled:
@@ -150,16 +163,18 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
         if any(s.points is None for s in sides):
             continue
         kinds = [s.kind for s in sides]
-        own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median)
+        memo: dict = {}
+        own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median, memo)
         choice = None
-        for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives):
+        for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives, colours=False):
             if not _frame_kept(kinds, alt.sides, cfg):
                 continue
+            bound = min(cfg.accept_ratio * own, cfg.accept_below, choice[0] if choice else np.inf)
             m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], pid, cand,
-                              match_cfg, median)
-            if m < min(cfg.accept_ratio * own, cfg.accept_below) and (choice is None or m < choice[0]):
+                              match_cfg, median, memo, bound)
+            if m < bound:
                 choice = (m, alt)
         if choice is not None:
-            out[pid] = choice[1]
+            out[pid] = carried_colours(choice[1], piece)
             repaired.append({"piece": pid, "before": round(own, 3), "after": round(choice[0], 3)})
     return [out[p.id] for p in pieces], repaired

@@ -322,15 +322,23 @@ def _ranked(p: np.ndarray, cand: np.ndarray, ang: np.ndarray, rounded: np.ndarra
     if worst_all[best] > cfg.max_angle_error:
         raise ValueError(f"corners do not form a rectangle (an angle is {worst_all[best]:.0f} degrees off 90)")
     out: list = []
+    snapped: dict = {}   # candidate -> its refined corner and the sample nearest it: choices share corners
+
+    def snap(i: int, r: bool) -> tuple[np.ndarray, int]:
+        if (i, r) not in snapped:
+            x = refine_corner(p, i, size, spacing, cfg, r)
+            snapped[i, r] = x, int(np.argmin(np.linalg.norm(p - x, axis=1)))
+        return snapped[i, r]
+
     for k in np.argsort(-score):
         if len(out) >= top or not np.isfinite(score[k]):
             break
         if worst_all[k] > cfg.max_angle_error:
             continue
         chosen = cand[combos[k]]
-        refined = np.array([refine_corner(p, i, size, spacing, cfg, bool(r))
-                            for i, r in zip(chosen, rounded[combos[k]])])
-        split = np.array([int(np.argmin(np.linalg.norm(p - x, axis=1))) for x in refined])
+        corners = [snap(int(i), bool(r)) for i, r in zip(chosen, rounded[combos[k]])]
+        refined = np.array([x for x, _ in corners])
+        split = np.array([j for _, j in corners])
         if len(set(split.tolist())) < 4 or not np.all(np.diff(np.sort(split)) > 0):
             split = chosen
         # Keep boundary order after snapping.

@@ -19,6 +19,7 @@ from typing import Callable, Iterable
 import cv2
 import numpy as np
 from scipy.ndimage import find_objects
+from scipy.spatial import cKDTree
 
 from ..parallel import dask_client, process_pool
 from ..model import Piece, Side, Solution
@@ -411,14 +412,16 @@ def _trimmed(side: np.ndarray, start: float, end: float) -> np.ndarray:
     return side[keep] if keep.sum() >= 8 else side
 
 
-def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int = 8) -> list[Piece]:
+def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int = 8,
+                      colours: bool = True) -> list[Piece]:
     """The piece rebuilt on the next-best choices of its four breakpoints (:func:`ranked_breakpoints`).
 
     From its stored (smoothed) outline: each choice splits it into four
-    sides, classed and sampled as :func:`piece_from_blob` does; the side
-    colours are carried over from the old sides' nearest samples.  Choices
-    whose corners are the piece's own, or that make a piece no rectangular
-    puzzle has, are left out.
+    sides, classed and sampled as :func:`piece_from_blob` does; with
+    ``colours``, the side colours are carried over from the old sides
+    (:func:`carried_colours`; without, a caller that keeps few of the choices
+    carries them over for those alone).  Choices whose corners are the
+    piece's own, or that make a piece no rectangular puzzle has, are left out.
     """
     if piece.outline is None:
         return []
@@ -428,7 +431,6 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
     n_samples = len(piece.sides[0].points) if piece.sides[0].points is not None else cfg.sides.samples
     side_cfg = replace(cfg.sides, samples=n_samples)
     centroid = np.asarray(piece.centroid)
-    old = [s for s in piece.sides if s.points is not None and s.colours is not None]
     k = piece.scale   # the sides are in the common scale, the outline in source px
     own = np.asarray(piece.corners, float)
     out = []
@@ -436,29 +438,33 @@ def other_breakpoints(piece: Piece, cfg: VisionConfig = VisionConfig(), top: int
         choices = ranked_breakpoints(o, cfg.corners, top + 1)
     except ValueError:
         return []
-    colour_of = strip_of = None
-    if len(old) == 4:   # each new sample takes the colour of the old sides' nearest sample
-        old_points = np.vstack([s.points for s in old]) / k + centroid
-        old_colours = np.vstack([s.colours for s in old])
-
-        def colour_of(samples):
-            return side_colours(old_points, old_colours, samples)
-        if all(s.strip is not None for s in old):
-            old_strips = np.vstack([s.strip for s in old])
-
-            def strip_of(samples):
-                return side_colours(old_points, old_strips, samples)
     for bp in choices:
         if np.allclose(np.sort(bp.points, axis=0), np.sort(own, axis=0), atol=1.0):
             continue   # the piece's own corners
         try:
-            sides = sides_at_breakpoints(o, bp, side_cfg, centroid, colour_of, strip_of)
+            sides = sides_at_breakpoints(o, bp, side_cfg, centroid)
         except ValueError:
             continue   # no piece of a rectangular puzzle
-        out.append(rescaled(replace(piece, corners=bp.points, sides=sides, scale=1.0), k))
+        alt = rescaled(replace(piece, corners=bp.points, sides=sides, scale=1.0), k)
+        out.append(carried_colours(alt, piece) if colours else alt)
         if len(out) >= top:
             break
     return out
+
+
+def carried_colours(new: Piece, old: Piece) -> Piece:
+    """``new`` (the same piece on other breakpoints) with each side sample given the colour and colour strip
+    of ``old``'s nearest side sample; as it is when ``old`` lacks them."""
+    sides = [s for s in old.sides if s.points is not None and s.colours is not None]
+    if len(sides) != 4 or any(s.points is None for s in new.sides):
+        return new
+    points = np.vstack([s.points for s in sides])
+    near = cKDTree(points).query(np.vstack([s.points for s in new.sides]))[1]
+    cut = np.cumsum([len(s.points) for s in new.sides])[:-1]
+    colours = np.split(np.vstack([s.colours for s in sides])[near], cut)
+    strips = (np.split(np.vstack([s.strip for s in sides])[near], cut) if all(s.strip is not None for s in sides)
+              else [None] * 4)
+    return replace(new, sides=tuple(replace(s, colours=c, strip=st) for s, c, st in zip(new.sides, colours, strips)))
 
 
 def piece_size(piece: Piece) -> float:
