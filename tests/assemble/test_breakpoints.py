@@ -59,7 +59,7 @@ def test_neighbours_with_wrong_breakpoints_are_mended_in_rounds(tmp_path):
     for a, b in sorted(m for m in mates if set(m) <= interior):
         broken = [_wrong_choice(p) if p.id in (a, b) else p for p in pieces]
         _, once = repair_breakpoints(broken, all_pairs(broken))
-        mended, _, log = repair_rounds(broken, all_pairs(broken), all_pairs)
+        mended, _, log = repair_rounds(broken, all_pairs(broken), all_pairs, workers=2)   # two processes share them
         assert {r["piece"] for r in once} <= {r["piece"] for r in log} <= {a, b}
         more += len(log) > len(once)
         for r in log:   # mended back to the true corners

@@ -29,6 +29,7 @@ from ..match.prefilter import side_chords, side_descriptors
 from ..model import Piece
 from ..vision.corners import CornerConfig
 from ..config import check_numbers
+from ..parallel import Forked
 
 
 def _looser_corners() -> CornerConfig:
@@ -117,7 +118,8 @@ def suspect_limit(n_pieces: int, cfg: BreakpointRepairConfig = BreakpointRepairC
 
 
 def repair_rounds(pieces: list[Piece], cand: Candidates, rescore, match_cfg: MatchConfig = MatchConfig(),
-                  cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> tuple[list[Piece], Candidates, list]:
+                  cfg: BreakpointRepairConfig = BreakpointRepairConfig(), workers: int = 1
+                  ) -> tuple[list[Piece], Candidates, list]:
     """:func:`repair_breakpoints` again on the new scores (``rescore(pieces)`` gives them) while it mends pieces,
     at most ``cfg.rounds`` times, round k with k x ``cfg.alternatives`` choices.
 
@@ -126,7 +128,8 @@ def repair_rounds(pieces: list[Piece], cand: Candidates, rescore, match_cfg: Mat
     """
     records: dict[int, dict] = {}
     for k in range(1, cfg.rounds + 1):
-        pieces, mended = repair_breakpoints(pieces, cand, match_cfg, replace(cfg, alternatives=k * cfg.alternatives))
+        pieces, mended = repair_breakpoints(pieces, cand, match_cfg, replace(cfg, alternatives=k * cfg.alternatives),
+                                             workers)
         if not mended:
             break
         for r in mended:
@@ -136,16 +139,14 @@ def repair_rounds(pieces: list[Piece], cand: Candidates, rescore, match_cfg: Mat
 
 
 def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchConfig = MatchConfig(),
-                       cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> tuple[list[Piece], list[dict]]:
+                       cfg: BreakpointRepairConfig = BreakpointRepairConfig(), workers: int = 1
+                       ) -> tuple[list[Piece], list[dict]]:
     """Pieces with their breakpoints mended where the matching shows them wrong.
 
     Returns the pieces (repaired ones replaced) and one record per repair:
     the piece, and its sides' mean best score before and after, in units of
-    the median best score.
+    the median best score.  ``workers`` forked processes share the suspects.
     """
-    from ..vision.pipeline import VisionConfig, carried_colours, other_breakpoints
-    from ..vision.sides import front_view_sides
-
     if not cfg.enabled:
         return pieces, []
     suspect_ids = suspects(cand, cfg)
@@ -154,27 +155,54 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     median = _median_best(cand)
     assert median is not None   # there are suspects, so some side has a best candidate
     by_id = {p.id: p for p in pieces}
-    repaired, out = [], dict(by_id)
+
+    shares = [suspect_ids[k::workers] for k in range(min(workers, len(suspect_ids)))]
+    if len(shares) > 1:
+        with Forked([(_mended_share, ([by_id[p] for p in ids], cand, match_cfg, cfg, median)) for ids in shares]
+                    ) as jobs:
+            results = dict(zip((p for ids in shares for p in ids), (r for rs in jobs.results() for r in rs)))
+    else:
+        results = dict(zip(suspect_ids, _mended_share([by_id[p] for p in suspect_ids], cand, match_cfg, cfg, median)))
+    out, repaired = dict(by_id), []
     for pid in suspect_ids:
-        piece = by_id[pid]
-        if piece.back:
-            continue   # the table holds front views; a back's mirrored sides are not tried here
-        sides = front_view_sides(piece)
-        if any(s.points is None for s in sides):
-            continue
-        kinds = [s.kind for s in sides]
-        memo: dict = {}
-        own = _matchability(np.stack([s.points for s in sides]), kinds, pid, cand, match_cfg, median, memo)
-        choice = None
-        for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives, colours=False):
-            if not _frame_kept(kinds, alt.sides, cfg):
-                continue
-            bound = min(cfg.accept_ratio * own, cfg.accept_below, choice[0] if choice else np.inf)
-            m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], pid, cand,
-                              match_cfg, median, memo, bound)
-            if m < bound:
-                choice = (m, alt)
-        if choice is not None:
-            out[pid] = carried_colours(choice[1], piece)
-            repaired.append({"piece": pid, "before": round(own, 3), "after": round(choice[0], 3)})
+        result = results[pid]
+        if result is not None:
+            out[pid], record = result
+            repaired.append(record)
     return [out[p.id] for p in pieces], repaired
+
+
+def _mended_share(pieces: list[Piece], cand: Candidates, match_cfg: MatchConfig, cfg: BreakpointRepairConfig,
+                  median: float, progress=None) -> list:
+    """:func:`_mended` of each of ``pieces`` (a :class:`jigsolve.parallel.Forked` job)."""
+    return [_mended(p, cand, match_cfg, cfg, median) for p in pieces]
+
+
+def _mended(piece: Piece, cand: Candidates, match_cfg: MatchConfig, cfg: BreakpointRepairConfig,
+            median: float) -> tuple[Piece, dict] | None:
+    """A suspect piece on its best other choice of breakpoints, with the record of the repair; None when no
+    choice's sides match like true mates and much better than its own."""
+    from ..vision.pipeline import VisionConfig, carried_colours, other_breakpoints
+    from ..vision.sides import front_view_sides
+
+    if piece.back:
+        return None   # the table holds front views; a back's mirrored sides are not tried here
+    sides = front_view_sides(piece)
+    if any(s.points is None for s in sides):
+        return None
+    kinds = [s.kind for s in sides]
+    memo: dict = {}
+    own = _matchability(np.stack([s.points for s in sides]), kinds, piece.id, cand, match_cfg, median, memo)
+    choice = None
+    for alt in other_breakpoints(piece, VisionConfig(corners=cfg.corners), top=cfg.alternatives, colours=False):
+        if not _frame_kept(kinds, alt.sides, cfg):
+            continue
+        bound = min(cfg.accept_ratio * own, cfg.accept_below, choice[0] if choice else np.inf)
+        m = _matchability(np.stack([s.points for s in alt.sides]), [s.kind for s in alt.sides], piece.id, cand,
+                          match_cfg, median, memo, bound)
+        if m < bound:
+            choice = (m, alt)
+    if choice is None:
+        return None
+    return carried_colours(choice[1], piece), {"piece": piece.id, "before": round(own, 3),
+                                               "after": round(choice[0], 3)}

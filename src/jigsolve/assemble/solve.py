@@ -376,7 +376,8 @@ def match_stage(st: AssemblyState, workers: int, matching, dask_address=None) ->
 
         cand = rescore(st.pieces)
         _note_many_suspects(st, cand)
-        st.pieces, cand, st.repaired = repair_rounds(list(st.pieces), cand, rescore, cfg.match, cfg.breakpoints)
+        st.pieces, cand, st.repaired = repair_rounds(list(st.pieces), cand, rescore, cfg.match, cfg.breakpoints,
+                                                      workers)
         if st.repaired:
             st.messages.append(_repair_message(st.repaired))
         st.cand, st.cost = cand, PairCost(st.pieces, cand)
