@@ -73,6 +73,14 @@ class CutEdgeConfig:
         pixels (a generated lid, uneven light included).
     min_part : int
         Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
+    dark_board : float
+        A board darker than this (CIELAB L) is dark: there blobs are grown out to the light line round them
+        where the colour missed dark print (:func:`grown_to_rims`),
+    rim_strength : float
+        ... when that line's top-hat is over this many times the board's level along most of what it adds,
+    rim_most : float
+        ... and the region is at most this many typical blobs (under two pieces: the typical blob is small
+        where the colour misses dark print).
     """
 
     enabled: bool = True
@@ -97,6 +105,9 @@ class CutEdgeConfig:
     missed_thick: int = 6
     step: float = 3.0
     min_part: int = 400
+    dark_board: float = 15.0
+    rim_strength: float = 1.4
+    rim_most: float = 1.6
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick"),
@@ -107,12 +118,14 @@ class CutEdgeConfig:
                              f"got {self.inside}, {self.agree}, {self.leak}, {self.near}, {self.whole}")
 
 
-def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
-                   ) -> np.ndarray | None:
-    """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness.
+def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig(),
+                   dark_board: bool = False) -> np.ndarray | None:
+    """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness; on a dark board,
+    thin light lines.
 
     A white piece's cut edge is a darker line (a black top-hat finds it); where the print is darker than
-    the board, the edge is a step (Canny's edges, one pixel thin, on the lightness). Each is measured
+    the board, the edge is a step (Canny's edges, one pixel thin, on the lightness). On a black board the
+    card's grey core shows at the cut: a lighter line round dark print (a white top-hat). Each is measured
     against the board's own texture.
 
     Parameters
@@ -128,12 +141,10 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
     ndarray (h, w) of bool, or None
         The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
     """
-    img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
-    board = cv2.dilate(pieces.astype(np.uint8), disk(cfg.clear)) == 0
-    if board.sum() < 1000:
+    response = line_response(lightness, pieces, cfg, dark_board)
+    if response is None:
         return None
-    tophat = cv2.morphologyEx(img, cv2.MORPH_BLACKHAT, disk(cfg.radius))
-    level = _board_level(tophat, board, 0.5)
+    img, board, tophat, level = response
     lines = hysteresis_mask(tophat, cfg.weak * level, cfg.strength * level)
     grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
     level = _board_level(cv2.magnitude(cv2.Sobel(grey, cv2.CV_32F, 1, 0), cv2.Sobel(grey, cv2.CV_32F, 0, 1)),
@@ -144,6 +155,18 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
     long_ = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= cfg.min_extent
     long_[0] = False
     return long_[np.asarray(lab, np.int32)]
+
+
+def line_response(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig(),
+                  dark_board: bool = False) -> tuple | None:
+    """The lightness blurred, the board's own pixels, the top-hat (black on a pale board, white on a dark
+    one) and the board's level of it (:func:`cut_edge_lines`); None when too little board is seen."""
+    img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
+    board = cv2.dilate(pieces.astype(np.uint8), disk(cfg.clear)) == 0
+    if board.sum() < 1000:
+        return None
+    tophat = cv2.morphologyEx(img, cv2.MORPH_TOPHAT if dark_board else cv2.MORPH_BLACKHAT, disk(cfg.radius))
+    return img, board, tophat, _board_level(tophat, board, 0.5)
 
 
 def _board_level(response: np.ndarray, board: np.ndarray, floor: float) -> float:
@@ -361,3 +384,77 @@ def _without_leaks(labels: np.ndarray, regions: np.ndarray, board: np.ndarray, p
     if not leaked.any():
         return labels
     return relabelled(np.where(leaked[labels] & outside, 0, labels), cfg.min_part)
+
+
+def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Segmentation:
+    """On a dark board, blobs grown out to the light line round them where the colour missed a thick part.
+
+    Where a piece's print is as dark as the board, the colour distance misses that part of it (and may cut
+    the piece into several blobs), but the cut edge shows there as a lighter line (the card's core).  The
+    board is flooded from the image border through the gaps in those lines and round the blobs
+    (:func:`cut_edge_lines`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
+    in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` typical blobs, and what it
+    adds holds a part ``cfg.missed_thick`` thick and ``cfg.min_part`` px large (not only the line itself
+    round a blob the colour found whole).  Off a dark board, or where nothing grows, ``seg`` is returned as
+    it is; grown blobs are marked ``mended``.
+    """
+    if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0:
+        return seg
+    areas = np.bincount(seg.labels.ravel())
+    typical = typical_area(areas[1:])
+    lines = cut_edge_lines(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
+    if lines is None:
+        return seg
+    _, _, tophat, level = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True)
+    board = board_flood(lines | (seg.labels > 0), typical, cfg.seal, cfg.high)
+    n, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    regions = np.asarray(regions, np.int32)
+    labels, grown = seg.labels.copy(), np.zeros(len(areas), bool)
+    for r, blobs in _whole_blobs(regions, seg.labels, areas, n, cfg.rim_most * typical).items():
+        added = _thick_addition(regions, seg.labels, r, tophat >= cfg.rim_strength * level, cfg)
+        if added is not None:
+            labels[np.isin(labels, blobs)] = blobs[0]
+            labels[added] = blobs[0]
+            grown[blobs] = True
+    if not grown.any():
+        return seg
+    return replace(seg, labels=labels, mended=grown if seg.mended is None else seg.mended | grown)
+
+
+def _whole_blobs(regions: np.ndarray, labels: np.ndarray, areas: np.ndarray, n: int, most: float) -> dict:
+    """Region -> the blobs in it, for each region of at most ``most`` px that holds blobs and cuts none (every
+    blob it touches lies wholly in it)."""
+    on = labels > 0
+    key = regions[on].astype(np.int64) * len(areas) + labels[on]
+    pairs, count = np.unique(key, return_counts=True)
+    region, blob = pairs // len(areas), pairs % len(areas)
+    size = np.bincount(regions.ravel(), minlength=n)
+    cut = np.zeros(n, bool)
+    cut[region[count < areas[blob]]] = True
+    cut[0] = True
+    out: dict = {}
+    for r, b in zip(region, blob):
+        if not cut[r] and size[r] <= most:
+            out.setdefault(int(r), []).append(int(b))
+    return out
+
+
+def _thick_addition(regions: np.ndarray, labels: np.ndarray, r: int, bright: np.ndarray, cfg: CutEdgeConfig
+                    ) -> np.ndarray | None:
+    """The pixels region ``r`` adds to its blobs, as a mask of the whole scan, when they hold a part
+    ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly ``bright`` (the line
+    clearly above the board's texture: a cut edge, not specks of the board); else None."""
+    ys, xs = np.nonzero(regions == r)
+    box = (slice(ys.min(), ys.max() + 1), slice(xs.min(), xs.max() + 1))
+    region = regions[box] == r
+    added = region & (labels[box] == 0)
+    thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick))
+    if int(thick.sum()) < cfg.min_part:
+        return None
+    edge = region & ~cv2.erode(region.astype(np.uint8), disk(1)).astype(bool)
+    edge &= cv2.dilate(thick, disk(3)).astype(bool)     # the edge of what the colour missed
+    if not edge.any() or np.mean(bright[box][edge]) < 0.5:
+        return None
+    out = np.zeros(labels.shape, bool)
+    out[box] = added
+    return out

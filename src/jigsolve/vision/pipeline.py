@@ -27,7 +27,7 @@ from .colour import boundary_reading, side_colours
 from .contour import piece_boundary, resample_closed, signed_area
 from .image import DEFAULT_MAX_PIXELS, decode_image, fit_within, image_digest, read_bytes, read_image
 from .corners import CornerConfig, find_breakpoints, ranked_breakpoints
-from .cut_edge import CutEdgeConfig, with_cut_edges
+from .cut_edge import CutEdgeConfig, grown_to_rims, with_cut_edges
 from .segment import SegmentConfig, contrast, is_scanner_lid, segment
 from .shadow import ShadowConfig, scan_shadow, without_shadow
 from .twosided import TwinConfig, set_aside_backs
@@ -253,7 +253,7 @@ def image_blobs(rgb: np.ndarray, source: str, image_index: int, cfg: VisionConfi
     -------
     (blobs, specks) : (list of Blob, int)
     """
-    seg = with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge)
+    seg = grown_to_rims(with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge), cfg.cut_edge)
     return blobs_of(seg, rgb, source, image_index, cfg), seg.specks
 
 
@@ -580,7 +580,7 @@ def _scan_blobs(src: str, index: int, cfg: VisionConfig,
         rgb = decode_image(data, src, cfg.max_pixels) if data is not None else read_image(src, cfg.max_pixels)
     except ValueError as e:
         return _unreadable(e)
-    seg = with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge)
+    seg = grown_to_rims(with_cut_edges(segment(rgb, cfg.segment), cfg.cut_edge), cfg.cut_edge)
     blobs = [b if b.touches_border else replace(b, made=_make(b, cfg)) for b in blobs_of(seg, rgb, src, index, cfg)]
     return blobs, seg.specks, None, image_digest(rgb), contrast(seg)
 
