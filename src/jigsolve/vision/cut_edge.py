@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
+from scipy.ndimage import find_objects
 
 from ..config import check_numbers
 from .segment import Segmentation, border_values, disk, hysteresis_mask, is_scanner_lid, typical_area
@@ -142,14 +143,19 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
         The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
     """
     response = line_response(lightness, pieces, cfg, dark_board)
-    if response is None:
-        return None
+    return None if response is None else lines_of(response, cfg, steps=not dark_board)
+
+
+def lines_of(response: tuple, cfg: CutEdgeConfig = CutEdgeConfig(), steps: bool = True) -> np.ndarray:
+    """:func:`cut_edge_lines` from a :func:`line_response`; without the ``steps`` on a dark board, where
+    every print is lighter than the board and its steps are the colour blobs' own edges."""
     img, board, tophat, level = response
     lines = hysteresis_mask(tophat, cfg.weak * level, cfg.strength * level)
-    grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
-    level = _board_level(cv2.magnitude(cv2.Sobel(grey, cv2.CV_32F, 1, 0), cv2.Sobel(grey, cv2.CV_32F, 0, 1)),
-                         board, 1.0)
-    lines |= cv2.Canny(grey, cfg.weak * level, cfg.strength * level, L2gradient=True) > 0   # steps, 1 px thin
+    if steps:
+        grey = np.clip(img * 2.55, 0, 255).astype(np.uint8)
+        level = _board_level(cv2.magnitude(cv2.Sobel(grey, cv2.CV_32F, 1, 0), cv2.Sobel(grey, cv2.CV_32F, 0, 1)),
+                             board, 1.0)
+        lines |= cv2.Canny(grey, cfg.weak * level, cfg.strength * level, L2gradient=True) > 0   # 1 px thin
     lines = lines.astype(np.uint8)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(lines, connectivity=8)
     long_ = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= cfg.min_extent
@@ -402,19 +408,20 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
         return seg
     areas = np.bincount(seg.labels.ravel())
     typical = typical_area(areas[1:])
-    lines = cut_edge_lines(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
-    if lines is None:
+    response = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
+    if response is None:
         return seg
-    _, _, tophat, level = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True)
-    board = board_flood(lines | (seg.labels > 0), typical, cfg.seal, cfg.high)
+    board = board_flood(lines_of(response, cfg, steps=False) | (seg.labels > 0), typical, cfg.seal, cfg.high)
     n, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
     regions = np.asarray(regions, np.int32)
+    boxes = find_objects(regions)
     labels, grown = seg.labels.copy(), np.zeros(len(areas), bool)
     for r, blobs in _whole_blobs(regions, seg.labels, areas, n, cfg.rim_most * typical).items():
-        added = _thick_addition(regions, seg.labels, r, tophat >= cfg.rim_strength * level, cfg)
+        box = boxes[r - 1]
+        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
         if added is not None:
             labels[np.isin(labels, blobs)] = blobs[0]
-            labels[added] = blobs[0]
+            labels[box][added] = blobs[0]
             grown[blobs] = True
     if not grown.any():
         return seg
@@ -439,22 +446,17 @@ def _whole_blobs(regions: np.ndarray, labels: np.ndarray, areas: np.ndarray, n: 
     return out
 
 
-def _thick_addition(regions: np.ndarray, labels: np.ndarray, r: int, bright: np.ndarray, cfg: CutEdgeConfig
+def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
                     ) -> np.ndarray | None:
-    """The pixels region ``r`` adds to its blobs, as a mask of the whole scan, when they hold a part
-    ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly ``bright`` (the line
-    clearly above the board's texture: a cut edge, not specks of the board); else None."""
-    ys, xs = np.nonzero(regions == r)
-    box = (slice(ys.min(), ys.max() + 1), slice(xs.min(), xs.max() + 1))
-    region = regions[box] == r
-    added = region & (labels[box] == 0)
+    """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
+    ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly a line ``rim_strength``
+    times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture); else None."""
+    added = region & free
     thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick))
     if int(thick.sum()) < cfg.min_part:
         return None
     edge = region & ~cv2.erode(region.astype(np.uint8), disk(1)).astype(bool)
     edge &= cv2.dilate(thick, disk(3)).astype(bool)     # the edge of what the colour missed
-    if not edge.any() or np.mean(bright[box][edge]) < 0.5:
+    if not edge.any() or np.mean(tophat[edge] >= cfg.rim_strength * level) < 0.5:
         return None
-    out = np.zeros(labels.shape, bool)
-    out[box] = added
-    return out
+    return added
