@@ -70,3 +70,19 @@ def test_the_shadow_is_checked():
         ScanConfig(px=100, shadow=30)
     with pytest.raises(ValueError, match="shadow darkness"):
         ScanConfig(shadow_darkness=1.5)
+
+
+def test_the_cut_edge_shows_the_cards_core():
+    # The outermost pixels take the card's grey core: a white card's edge darker than its inside (the cue on a
+    # scanner lid), black print's lighter (the cue on a black board, as on the real scans of toystory-48)
+    from jigsolve.synth.scan import CORE_CARD, render_piece
+
+    square = np.array([[20.0, 20.0], [80.0, 20.0], [80.0, 80.0], [20.0, 80.0]])
+    cfg = ScanConfig(noise=1e-9)    # the rim on, the grain too faint to matter
+    for colour in (236.0, 8.0):
+        sheet = np.zeros((100, 100, 3), np.float32)
+        render_piece(sheet, square, np.eye(3)[:2], np.full(3, colour, np.float32), None, None, cfg,
+                     np.random.default_rng(0))
+        edge, inside = sheet[50, 21, 0], sheet[50, 50, 0]    # the first whole pixel inside
+        assert inside == pytest.approx(colour, abs=0.5)
+        assert (edge - inside) / (CORE_CARD[0] - colour) > 0.15    # a part of the way to the core

@@ -8,7 +8,7 @@ import pytest
 
 from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 from jigsolve.vision import collect_inputs, extract_pieces
-from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, mended,
+from jigsolve.vision.cut_edge import (CutEdgeConfig, board_flood, changed_blobs, cut_edge_lines, grown_to_rims, mended,
                                      with_cut_edges)
 from jigsolve.vision.pipeline import VisionConfig
 from jigsolve.vision.contour import piece_boundary, signed_area
@@ -188,3 +188,42 @@ def test_grey_print_beside_dark_print_on_a_lid_is_no_shadow():
     boundary = piece_boundary(distance, blob, lab, on_lid=True)
     assert abs(signed_area(boundary)) > 0.9 * blob.sum()      # within the band (3 px) where the print is grey
     assert boundary[:, 0].max() > 145
+
+
+def _on_black(truth: np.ndarray, dark: np.ndarray, seed: int = 0) -> np.ndarray:
+    """Pieces on a black board, bright print but where ``dark`` (as black as the board), each cut edge the
+    card's grey core fading over 1.5 px inwards (the generator's model), blur and sensor noise; RGB."""
+    rng = np.random.default_rng(seed)
+    inside = cv2.distanceTransform((truth > 0).astype(np.uint8), cv2.DIST_L2, 3)
+    grey = np.where(truth > 0, np.where(dark, 8.0, 190.0), 8.0)
+    grey = np.where(truth > 0, grey + (150.0 - grey) * 0.7 * np.exp(-inside / 1.5), grey)
+    grey = cv2.GaussianBlur(grey.astype(np.float32), (0, 0), 0.7) + rng.normal(0, 4.5, truth.shape)
+    return np.repeat(np.clip(grey, 0, 255).astype(np.uint8)[..., None], 3, axis=2)
+
+
+def test_dark_print_on_a_black_board_is_found_by_its_cut_edge():
+    truth = np.zeros((360, 820), np.uint8)
+    for k, x in enumerate((150, 400, 650)):
+        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
+        cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
+    dark = np.zeros(truth.shape, bool)
+    dark[100:261, 300:380] = True                        # the left half of the middle piece printed black
+    seg = segment(_on_black(truth, dark))
+    middle = seg.labels[180, 450]
+    assert _iou(seg.labels == middle, truth == 2) < 0.7   # the colour misses the black half
+    grown = grown_to_rims(seg)
+    assert _iou(grown.labels == grown.labels[180, 450], truth == 2) > 0.95
+    assert grown.mended[middle] and grown.mended.sum() == 1    # the whole pieces as they were
+    for k, x in ((1, 150), (3, 650)):
+        np.testing.assert_array_equal(grown.labels == grown.labels[180, x], seg.labels == seg.labels[180, x])
+    assert grown_to_rims(segment(_on_black(truth, np.zeros_like(dark)))).mended is None   # nothing to grow
+
+
+def test_the_board_texture_beside_a_real_piece_on_black_is_left_alone(shared_data):
+    # toystory-back-48 1.png: specks of the black cloth beside a piece close a region there; without the rule
+    # that the line round what a blob gains stands clearly above the board's texture, that piece grew a bump
+    from jigsolve.vision import read_image
+
+    seg = segment(read_image(str(shared_data / "toystory-back-48" / "1.png")))
+    assert grown_to_rims(seg) is seg
+    assert grown_to_rims(seg, CutEdgeConfig(rim_strength=0.0)) is not seg    # the rule is what keeps it

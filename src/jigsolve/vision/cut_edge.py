@@ -10,6 +10,10 @@ through the gaps between them, and whatever the flood cannot reach is piece.
 :func:`with_cut_edges` uses that to cut leaks from the colour blobs and to add
 the pieces (or the parts of them) the colour missed, leaving every blob that
 already agrees with its cut edge as it was.
+
+On a black board the cut edge of dark print shows the other way: a lighter
+line, the card's grey core.  :func:`grown_to_rims` grows blobs out to it
+where the colour missed a thick part of a piece, and changes nothing else.
 """
 
 from __future__ import annotations
