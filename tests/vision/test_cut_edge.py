@@ -214,7 +214,7 @@ def test_dark_print_on_a_black_board_is_found_by_its_cut_edge():
     grown = grown_to_rims(seg)
     assert _iou(grown.labels == grown.labels[180, 450], truth == 2) > 0.95
     assert grown.mended[middle] and grown.mended.sum() == 1    # the whole pieces as they were
-    for k, x in ((1, 150), (3, 650)):
+    for x in (150, 650):
         np.testing.assert_array_equal(grown.labels == grown.labels[180, x], seg.labels == seg.labels[180, x])
     assert grown_to_rims(segment(_on_black(truth, np.zeros_like(dark)))).mended is None   # nothing to grow
 
