@@ -22,7 +22,6 @@ from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
-from scipy.ndimage import find_objects
 
 from ..config import check_numbers
 from .segment import Segmentation, border_values, disk, hysteresis_mask, is_scanner_lid, typical_area
@@ -415,15 +414,18 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     response = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
     if response is None:
         return seg
-    board = board_flood(lines_of(response, cfg, steps=False) | (seg.labels > 0), typical, cfg.seal, cfg.high)
-    n, regions = cv2.connectedComponents((~board).astype(np.uint8), connectivity=4)
+    on = seg.labels > 0
+    board = board_flood(lines_of(response, cfg, steps=False) | on, typical, cfg.seal, cfg.high)
+    n, regions, stats, _ = cv2.connectedComponentsWithStats((~board).astype(np.uint8), connectivity=4)
     regions = np.asarray(regions, np.int32)
-    boxes = find_objects(regions)
-    labels, grown = seg.labels.copy(), np.zeros(len(areas), bool)
-    for r, blobs in _whole_blobs(regions, seg.labels, areas, n, cfg.rim_most * typical).items():
-        box = boxes[r - 1]
+    labels, grown = seg.labels, np.zeros(len(areas), bool)
+    for r, blobs in _whole_blobs(regions, seg.labels, on, areas, stats[:, cv2.CC_STAT_AREA],
+                                 cfg.rim_most * typical, cfg.min_part).items():
+        x, y, w, h = stats[r, :4]
+        box = (slice(y, y + h), slice(x, x + w))
         added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
         if added is not None:
+            labels = seg.labels.copy() if labels is seg.labels else labels
             labels[np.isin(labels, blobs)] = blobs[0]
             labels[box][added] = blobs[0]
             grown[blobs] = True
@@ -432,24 +434,18 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     return replace(seg, labels=labels, mended=grown if seg.mended is None else seg.mended | grown)
 
 
-def _whole_blobs(regions: np.ndarray, labels: np.ndarray, areas: np.ndarray, n: int, most: float) -> dict:
-    """Region -> the blobs in it, for each region of at most ``most`` px that holds blobs and cuts none (every
-    blob it touches lies wholly in it)."""
-    on = labels > 0
+def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas: np.ndarray, size: np.ndarray,
+                 most: float, least: int) -> dict:
+    """Region -> the blobs in it, for each region of at most ``most`` px that holds blobs, cuts none (every
+    blob it touches lies wholly in it) and adds at least ``least`` px to them; ``size``: each region's px."""
     key = regions[on].astype(np.int64) * len(areas) + labels[on]
-    pairs, count = np.unique(key, return_counts=True)
-    region, blob = pairs // len(areas), pairs % len(areas)
-    size = np.bincount(regions.ravel(), minlength=n)
-    cut = np.zeros(n, bool)
-    cut[region[count < areas[blob]]] = True
-    cut[0] = True
-    out: dict = {}
-    for r, b in zip(region, blob):
-        if not cut[r] and size[r] <= most:
-            out.setdefault(int(r), []).append(int(b))
-    return out
-
-
+    count = np.bincount(key, minlength=len(size) * len(areas)).reshape(len(size), len(areas))
+    touched = count > 0
+    whole = ~np.any(touched & (count < areas[None, :]), axis=1)
+    inside = (count * touched).sum(axis=1)
+    keep = whole & touched.any(axis=1) & (size <= most) & (size - inside >= least)
+    keep[0] = False
+    return {int(r): [int(b) for b in np.flatnonzero(touched[r])] for r in np.flatnonzero(keep)}
 def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
                     ) -> np.ndarray | None:
     """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
