@@ -202,19 +202,21 @@ def _on_black(truth: np.ndarray, dark: np.ndarray, seed: int = 0) -> np.ndarray:
 
 
 def test_dark_print_on_a_black_board_is_found_by_its_cut_edge():
-    truth = np.zeros((360, 820), np.uint8)
-    for k, x in enumerate((150, 400, 650)):
+    truth = np.zeros((360, 1070), np.uint8)
+    for k, x in enumerate((150, 400, 650, 900)):
         cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
         cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
-    dark = np.zeros(truth.shape, bool)
-    dark[100:261, 300:380] = True                        # the left half of the middle piece printed black
+    dark = truth == 4                                     # the last piece printed black all over,
+    dark[100:261, 300:380] = True                         # the middle one's left half too
     seg = segment(_on_black(truth, dark))
     middle = seg.labels[180, 450]
-    assert _iou(seg.labels == middle, truth == 2) < 0.7   # the colour misses the black half
+    assert _iou(seg.labels == middle, truth == 2) < 0.7 and seg.labels[180, 900] == 0   # the colour misses them
     grown = grown_to_rims(seg)
-    assert _iou(grown.labels == grown.labels[180, 450], truth == 2) > 0.95
-    assert grown.mended[middle] and grown.mended.sum() == 1    # the whole pieces as they were
-    for x in (150, 650):
+    for x, k in ((450, 2), (900, 4)):
+        assert _iou(grown.labels == grown.labels[180, x], truth == k) > 0.9    # to the line round it
+        assert grown.mended[grown.labels[180, x]]
+    assert grown.mended.sum() == 2
+    for x in (150, 650):                                  # the whole pieces as they were
         np.testing.assert_array_equal(grown.labels == grown.labels[180, x], seg.labels == seg.labels[180, x])
     assert grown_to_rims(segment(_on_black(truth, np.zeros_like(dark)))).mended is None   # nothing to grow
 

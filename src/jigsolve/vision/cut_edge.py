@@ -84,7 +84,9 @@ class CutEdgeConfig:
         ... when that line's top-hat is over this many times the board's level along most of what it adds,
     rim_most : float
         ... and the region is at most this many typical blobs (under two pieces: the typical blob is small
-        where the colour misses dark print).
+        where the colour misses dark print),
+    rim_least : float
+        ... and at least this many when it holds no blob (a piece wholly as dark as the board).
     """
 
     enabled: bool = True
@@ -112,6 +114,7 @@ class CutEdgeConfig:
     dark_board: float = 15.0
     rim_strength: float = 1.4
     rim_most: float = 1.6
+    rim_least: float = 0.7
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick"),
@@ -404,8 +407,9 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     (:func:`cut_edge_lines`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
     in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` typical blobs, and what it
     adds holds a part ``cfg.missed_thick`` thick and ``cfg.min_part`` px large (not only the line itself
-    round a blob the colour found whole).  Off a dark board, or where nothing grows, ``seg`` is returned as
-    it is; grown blobs are marked ``mended``.
+    round a blob the colour found whole); a region of ``cfg.rim_least`` to ``cfg.rim_most`` typical blobs that
+    holds none becomes a blob of its own (a piece wholly as dark as the board).  Off a dark board, or where
+    nothing grows, ``seg`` is returned as it is; grown and new blobs are marked ``mended``.
     """
     if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0:
         return seg
@@ -418,34 +422,42 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     board = board_flood(lines_of(response, cfg, steps=False) | on, typical, cfg.seal, cfg.high)
     n, regions, stats, _ = cv2.connectedComponentsWithStats((~board).astype(np.uint8), connectivity=4)
     regions = np.asarray(regions, np.int32)
-    labels, grown = seg.labels, np.zeros(len(areas), bool)
+    labels, grown = seg.labels, []
     for r, blobs in _whole_blobs(regions, seg.labels, on, areas, stats[:, cv2.CC_STAT_AREA],
-                                 cfg.rim_most * typical, cfg.min_part).items():
+                                 (cfg.rim_least * typical, cfg.rim_most * typical), cfg.min_part).items():
         x, y, w, h = stats[r, :4]
         box = (slice(y, y + h), slice(x, x + w))
         added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
         if added is not None:
             labels = seg.labels.copy() if labels is seg.labels else labels
-            labels[np.isin(labels, blobs)] = blobs[0]
-            labels[box][added] = blobs[0]
-            grown[blobs] = True
-    if not grown.any():
+            lab = blobs[0] if blobs else len(areas) + len(grown)   # a piece wholly as dark as the board: new
+            labels[np.isin(labels, blobs)] = lab
+            labels[box][added] = lab
+            grown += [lab, *blobs]
+    if not grown:
         return seg
-    return replace(seg, labels=labels, mended=grown if seg.mended is None else seg.mended | grown)
+    mended = np.zeros(max(len(areas), max(grown) + 1), bool)
+    mended[:len(areas)] = False if seg.mended is None else seg.mended
+    mended[grown] = True
+    return replace(seg, labels=labels, mended=mended)
 
 
 def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas: np.ndarray, size: np.ndarray,
-                 most: float, least: int) -> dict:
-    """Region -> the blobs in it, for each region of at most ``most`` px that holds blobs, cuts none (every
-    blob it touches lies wholly in it) and adds at least ``least`` px to them; ``size``: each region's px."""
+                 sizes: tuple[float, float], least: int) -> dict:
+    """Region -> the blobs in it, for each region that cuts no blob (every blob it touches lies wholly in it)
+    and adds at least ``least`` px to them, of at most ``sizes[1]`` px, or of ``sizes`` px when it holds no
+    blob; ``size``: each region's px."""
     key = regions[on].astype(np.int64) * len(areas) + labels[on]
     count = np.bincount(key, minlength=len(size) * len(areas)).reshape(len(size), len(areas))
     touched = count > 0
     whole = ~np.any(touched & (count < areas[None, :]), axis=1)
     inside = (count * touched).sum(axis=1)
-    keep = whole & touched.any(axis=1) & (size <= most) & (size - inside >= least)
+    empty = ~touched.any(axis=1)
+    keep = whole & (size <= sizes[1]) & (size - inside >= least) & (~empty | (size >= sizes[0]))
     keep[0] = False
     return {int(r): [int(b) for b in np.flatnonzero(touched[r])] for r in np.flatnonzero(keep)}
+
+
 def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
                     ) -> np.ndarray | None:
     """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
