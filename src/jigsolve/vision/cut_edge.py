@@ -414,7 +414,10 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0:
         return seg
     areas = np.bincount(seg.labels.ravel())
-    typical = typical_area(areas[1:])
+    # a piece's area from the blobs at least half the largest: on a scan of mostly dark pieces the median
+    # blob is a part of one
+    big = areas[1:][areas[1:] >= 0.5 * areas[1:].max()]
+    typical = float(np.median(big))
     response = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
     if response is None:
         return seg
