@@ -221,6 +221,22 @@ def test_dark_print_on_a_black_board_is_found_by_its_cut_edge():
     assert grown_to_rims(segment(_on_black(truth, np.zeros_like(dark)))).mended is None   # nothing to grow
 
 
+def test_a_scan_of_mostly_dark_pieces_takes_a_piece_from_its_larger_blobs():
+    # Two of three pieces printed black but for a strip: their blobs are the median one, a fifth of a piece
+    # (the last sheet of a 10 x 10 on black held such pieces); regions of whole pieces are not taken for two
+    truth = np.zeros((360, 820), np.uint8)
+    for k, x in enumerate((150, 400, 650)):
+        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
+        cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
+    dark = np.zeros(truth.shape, bool)
+    dark[:, 60:200] = dark[:, 310:450] = True
+    seg = segment(_on_black(truth, dark & (truth > 0)))
+    grown = grown_to_rims(seg)
+    for x, k in ((215, 1), (465, 2)):
+        assert _iou(seg.labels == seg.labels[180, x], truth == k) < 0.4
+        assert _iou(grown.labels == grown.labels[180, x], truth == k) > 0.9
+
+
 def test_the_board_texture_beside_a_real_piece_on_black_is_left_alone(shared_data):
     # toystory-back-48 1.png: specks of the black cloth beside a piece close a region there; without the rule
     # that the line round what a blob gains stands clearly above the board's texture, that piece grew a bump
