@@ -425,7 +425,7 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     board = board_flood(lines_of(response, cfg, steps=False) | on, typical, cfg.seal, cfg.high)
     n, regions, stats, _ = cv2.connectedComponentsWithStats((~board).astype(np.uint8), connectivity=4)
     regions = np.asarray(regions, np.int32)
-    labels, grown = seg.labels, []
+    labels, grown, fresh = seg.labels, [], len(areas)
     for r, blobs in _whole_blobs(regions, seg.labels, on, areas, stats[:, cv2.CC_STAT_AREA],
                                  (cfg.rim_least * typical, cfg.rim_most * typical), cfg.min_part).items():
         x, y, w, h = stats[r, :4]
@@ -433,7 +433,8 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
         added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
         if added is not None:
             labels = seg.labels.copy() if labels is seg.labels else labels
-            lab = blobs[0] if blobs else len(areas) + len(grown)   # a piece wholly as dark as the board: new
+            lab = blobs[0] if blobs else fresh      # a piece wholly as dark as the board: a new blob
+            fresh += not blobs
             labels[np.isin(labels, blobs)] = lab
             labels[box][added] = lab
             grown += [lab, *blobs]
@@ -450,15 +451,19 @@ def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas:
     """Region -> the blobs in it, for each region that cuts no blob (every blob it touches lies wholly in it)
     and adds at least ``least`` px to them, of at most ``sizes[1]`` px, or of ``sizes`` px when it holds no
     blob; ``size``: each region's px."""
-    key = regions[on].astype(np.int64) * len(areas) + labels[on]
-    count = np.bincount(key, minlength=len(size) * len(areas)).reshape(len(size), len(areas))
-    touched = count > 0
-    whole = ~np.any(touched & (count < areas[None, :]), axis=1)
-    inside = (count * touched).sum(axis=1)
-    empty = ~touched.any(axis=1)
-    keep = whole & (size <= sizes[1]) & (size - inside >= least) & (~empty | (size >= sizes[0]))
+    pairs, count = np.unique(regions[on].astype(np.int64) * len(areas) + labels[on], return_counts=True)
+    region, blob = pairs // len(areas), pairs % len(areas)
+    cut = np.zeros(len(size), bool)
+    cut[region[count < areas[blob]]] = True
+    inside = np.bincount(region, weights=count, minlength=len(size))
+    empty = np.bincount(region, minlength=len(size)) == 0
+    keep = ~cut & (size <= sizes[1]) & (size - inside >= least) & (~empty | (size >= sizes[0]))
     keep[0] = False
-    return {int(r): [int(b) for b in np.flatnonzero(touched[r])] for r in np.flatnonzero(keep)}
+    out: dict = {int(r): [] for r in np.flatnonzero(keep)}
+    for r, b in zip(region, blob):
+        if keep[r]:
+            out[int(r)].append(int(b))
+    return out
 
 
 def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
