@@ -86,3 +86,7 @@ def test_the_cut_edge_shows_the_cards_core():
         edge, inside = sheet[50, 21, 0], sheet[50, 50, 0]    # the first whole pixel inside
         assert inside == pytest.approx(colour, abs=0.5)
         assert (edge - inside) / (CORE_CARD[0] - colour) > 0.15    # a part of the way to the core
+        darkened_alone = np.zeros_like(sheet)
+        render_piece(darkened_alone, square, np.eye(3)[:2], np.full(3, colour, np.float32), None, None,
+                     ScanConfig(noise=1e-9, rim_core=0.0), np.random.default_rng(0))
+        assert np.array_equal(sheet, darkened_alone) == (colour > 180)   # white fronts as they always were

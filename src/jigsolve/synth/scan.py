@@ -66,9 +66,10 @@ class ScanConfig:
     sensor_noise: float = 4.5      # std of additive noise, grey levels
     lighting: float = 0.06         # peak-to-peak relative gain across the sheet
     jpeg_quality: int = 88         # JPEG round trip; 0 disables
-    rim_core: float = 0.7          # the cut edge shows the card's grey core (CORE_CARD): the outermost pixels
-                                   # take this fraction of its colour, fading over 1.5 px inwards (a white
-                                   # card's edge darker, dark print's lighter, as on the real scans on black)
+    rim_darkening: float = 0.25    # the cut edge: pale print darker by this fraction of its brightness, fading
+                                   # over 1.5 px inwards (the cue on a scanner lid)
+    rim_core: float = 0.7          # ... dark print this fraction of the way to the card's grey core (CORE_CARD),
+                                   # lighter: as on the real scans on black; print in between a blend of the two
     gap: float = 0.12              # least gap between pieces, in cells
     shadow: float = 0.0            # a drop shadow this long beside each piece, px (a phone photo lit from one
     shadow_angle: float = 180.0    # ... side), cast this way (degrees on screen, 0 = +x, 90 = down)
@@ -222,10 +223,14 @@ def render_piece(sheet: np.ndarray, outline_src: np.ndarray, pose_inv: np.ndarra
     else:
         grain = cv2.GaussianBlur(rng.standard_normal((h, w), dtype=np.float32), (0, 0), 1.2) * 20.0 * cfg.noise
         tex = colour[None, None, :] + grain[..., None]
-    if cfg.rim_core > 0 and cfg.noise > 0:
+    if (cfg.rim_darkening > 0 or cfg.rim_core > 0) and cfg.noise > 0:
         inside = cv2.distanceTransform((alpha > 0.5).astype(np.uint8), cv2.DIST_L2, 3)
-        w = (cfg.rim_core * np.exp(-inside / 1.5))[..., None]
-        tex = tex + (np.asarray(CORE_CARD, np.float32) - tex) * w
+        fade = np.exp(-inside / 1.5)[..., None]
+        # The card's core at the cut: pale print's edge darker, dark print's lighter, in between a blend by
+        # the print's brightness (over 180 grey levels as darkened alone: white fronts and grey backs).
+        dark = np.clip((180.0 - tex.mean(axis=2, keepdims=True)) / 120.0, 0.0, 1.0)
+        tex = ((1.0 - dark) * (tex * (1.0 - cfg.rim_darkening * fade))
+               + dark * (tex + (np.asarray(CORE_CARD, np.float32) - tex) * (cfg.rim_core * fade)))
     region = sheet[y0:y1, x0:x1]
     a = alpha[..., None]
     region[:] = region * (1 - a) + tex * a
