@@ -411,7 +411,7 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     holds none becomes a blob of its own (a piece wholly as dark as the board).  Off a dark board, or where
     nothing grows, ``seg`` is returned as it is; grown and new blobs are marked ``mended``.
     """
-    if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0 or not _dark_at_edges(seg):
+    if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0:
         return seg
     areas = np.bincount(seg.labels.ravel())
     # a piece's area from the blobs at least half the largest: on a scan of mostly dark pieces the median
@@ -444,18 +444,6 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     mended[:len(areas)] = False if seg.mended is None else seg.mended
     mended[grown] = True
     return replace(seg, labels=labels, mended=mended)
-
-
-def _dark_at_edges(seg: Segmentation, depth: tuple[int, int] = (3, 6), least: int = 50) -> bool:
-    """Whether any blob holds print as dark as the board just inside its edge (``depth`` px in, at least
-    ``least`` px of it, under the Otsu threshold), or is a part of a piece (under half the largest): where
-    neither, the colour found every piece whole, and the pass is skipped (a black board of pale pieces)."""
-    areas = np.bincount(seg.labels.ravel())[1:]
-    if np.any((areas > 0) & (areas < 0.5 * areas.max())):
-        return True
-    on = (seg.labels > 0).astype(np.uint8)
-    band = cv2.erode(on, disk(depth[0])).astype(bool) & ~cv2.erode(on, disk(depth[1])).astype(bool)
-    return int(np.count_nonzero(band & (seg.distance < seg.threshold))) >= least
 
 
 def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas: np.ndarray, size: np.ndarray,
