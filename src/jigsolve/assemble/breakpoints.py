@@ -155,14 +155,14 @@ def repair_breakpoints(pieces: list[Piece], cand: Candidates, match_cfg: MatchCo
     median = _median_best(cand)
     assert median is not None   # there are suspects, so some side has a best candidate
     by_id = {p.id: p for p in pieces}
-
-    shares = [suspect_ids[k::workers] for k in range(min(workers, len(suspect_ids)))]
-    if len(shares) > 1:
-        with Forked([(_mended_share, ([by_id[p] for p in ids], cand, match_cfg, cfg, median)) for ids in shares]
-                    ) as jobs:
-            results = dict(zip((p for ids in shares for p in ids), (r for rs in jobs.results() for r in rs)))
+    shares = [suspect_ids[k::workers] for k in range(max(1, min(workers, len(suspect_ids))))]
+    jobs = [(_mended_share, ([by_id[p] for p in ids], cand, match_cfg, cfg, median)) for ids in shares]
+    if len(jobs) > 1:
+        with Forked(jobs) as forked:
+            done = forked.results()
     else:
-        results = dict(zip(suspect_ids, _mended_share([by_id[p] for p in suspect_ids], cand, match_cfg, cfg, median)))
+        done = [fn(*args) for fn, args in jobs]
+    results = dict(zip((p for ids in shares for p in ids), (r for rs in done for r in rs)))
     out, repaired = dict(by_id), []
     for pid in suspect_ids:
         result = results[pid]

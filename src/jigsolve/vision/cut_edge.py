@@ -83,8 +83,7 @@ class CutEdgeConfig:
     rim_strength : float
         ... when that line's top-hat is over this many times the board's level along most of what it adds,
     rim_most : float
-        ... and the region is at most this many typical blobs (under two pieces: the typical blob is small
-        where the colour misses dark print),
+        ... and the region is at most this many pieces (the median of the blobs at least half the largest),
     rim_least : float
         ... and at least this many when it holds no blob (a piece wholly as dark as the board).
     """
@@ -125,15 +124,13 @@ class CutEdgeConfig:
                              f"got {self.inside}, {self.agree}, {self.leak}, {self.near}, {self.whole}")
 
 
-def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig(),
-                   dark_board: bool = False) -> np.ndarray | None:
-    """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness; on a dark board,
-    thin light lines.
+def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig()
+                   ) -> np.ndarray | None:
+    """The cut edges of a scan on a pale board: thin dark lines, and steps in lightness.
 
     A white piece's cut edge is a darker line (a black top-hat finds it); where the print is darker than
-    the board, the edge is a step (Canny's edges, one pixel thin, on the lightness). On a black board the
-    card's grey core shows at the cut: a lighter line round dark print (a white top-hat). Each is measured
-    against the board's own texture.
+    the board, the edge is a step (Canny's edges, one pixel thin, on the lightness). Each is measured
+    against the board's own texture.  (On a black board, :func:`grown_to_rims` takes the light lines alone.)
 
     Parameters
     ----------
@@ -148,8 +145,8 @@ def cut_edge_lines(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig
     ndarray (h, w) of bool, or None
         The lines, specks shorter than ``cfg.min_extent`` removed; None when too little board is seen.
     """
-    response = line_response(lightness, pieces, cfg, dark_board)
-    return None if response is None else lines_of(response, cfg, steps=not dark_board)
+    response = line_response(lightness, pieces, cfg)
+    return None if response is None else lines_of(response, cfg)
 
 
 def lines_of(response: tuple, cfg: CutEdgeConfig = CutEdgeConfig(), steps: bool = True) -> np.ndarray:
@@ -171,8 +168,9 @@ def lines_of(response: tuple, cfg: CutEdgeConfig = CutEdgeConfig(), steps: bool 
 
 def line_response(lightness: np.ndarray, pieces: np.ndarray, cfg: CutEdgeConfig = CutEdgeConfig(),
                   dark_board: bool = False) -> tuple | None:
-    """The lightness blurred, the board's own pixels, the top-hat (black on a pale board, white on a dark
-    one) and the board's level of it (:func:`cut_edge_lines`); None when too little board is seen."""
+    """The lightness blurred, the board's own pixels, the top-hat (black on a pale board; white on a dark
+    one, where the card's grey core shows as a lighter line round dark print) and the board's level of it
+    (:func:`cut_edge_lines`); None when too little board is seen."""
     img = cv2.GaussianBlur(lightness.astype(np.float32), (0, 0), cfg.blur) if cfg.blur > 0 else lightness
     board = cv2.dilate(pieces.astype(np.uint8), disk(cfg.clear)) == 0
     if board.sum() < 1000:
@@ -405,10 +403,11 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     the piece into several blobs), but the cut edge shows there as a lighter line (the card's core).  The
     board is flooded from the image border through the gaps in those lines and round the blobs
     (:func:`cut_edge_lines`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
-    in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` typical blobs, and what it
-    adds holds a part ``cfg.missed_thick`` thick and ``cfg.min_part`` px large (not only the line itself
-    round a blob the colour found whole); a region of ``cfg.rim_least`` to ``cfg.rim_most`` typical blobs that
-    holds none becomes a blob of its own (a piece wholly as dark as the board).  Off a dark board, or where
+    in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` pieces (a piece: the
+    median of the blobs at least half the largest), and what it adds holds a part ``cfg.missed_thick`` thick
+    and ``cfg.min_part`` px large (not only the line itself round a blob the colour found whole); a region of
+    ``cfg.rim_least`` to ``cfg.rim_most`` pieces that holds none becomes a blob of its own (a piece wholly as
+    dark as the board).  Off a dark board, or where
     nothing grows, ``seg`` is returned as it is; grown and new blobs are marked ``mended``.
     """
     if not cfg.enabled or not seg.background[0] < cfg.dark_board or seg.labels.max() == 0:
@@ -416,12 +415,11 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     areas = np.bincount(seg.labels.ravel())
     # a piece's area from the blobs at least half the largest: on a scan of mostly dark pieces the median
     # blob is a part of one
-    big = areas[1:][areas[1:] >= 0.5 * areas[1:].max()]
-    typical = float(np.median(big))
-    response = line_response(seg.lab[..., 0], seg.labels > 0, cfg, dark_board=True) if typical > 0 else None
+    typical = float(np.median(areas[1:][areas[1:] >= 0.5 * areas[1:].max()]))
+    on = seg.labels > 0
+    response = line_response(seg.lab[..., 0], on, cfg, dark_board=True)
     if response is None:
         return seg
-    on = seg.labels > 0
     board = board_flood(lines_of(response, cfg, steps=False) | on, typical, cfg.seal, cfg.high)
     n, regions, stats, _ = cv2.connectedComponentsWithStats((~board).astype(np.uint8), connectivity=4)
     regions = np.asarray(regions, np.int32)
