@@ -849,6 +849,37 @@ def test_swap_repair_swaps_frame_pieces_that_cost_no_more_than_alike_seams():
     assert swaps == 0 and kept == mixed
 
 
+def test_swap_repair_swaps_nearby_pieces_no_dear_mating_points_at():
+    """Alike shapes: two interior pieces in each other's cells, their seams 1.5 times a true one, so no mating is
+    a suspect.  Trying every pair of pieces two steps apart or nearer puts them back, side by side or one apart;
+    pieces further apart are left."""
+    from jigsolve.assemble.interior import repair_by_swaps
+
+    truth, true = _upright_grid(5, 7)
+    frame = {cell for cell, _ in frame_cell_sequence(5, 7)}
+    for a, b in (((1, 1), (1, 3)), ((2, 2), (3, 2)), ((1, 2), (2, 3))):
+        bad = dict(truth)
+        bad[a], bad[b] = truth[b], truth[a]
+        assert repair_by_swaps(bad, _TableCost(true, 1.5), frame) == (bad, 0)
+        assert repair_by_swaps(bad, _TableCost(true, 1.5), frame, reach=2) == (truth, 1)
+    far = dict(truth)
+    far[(1, 1)], far[(3, 4)] = truth[(3, 4)], truth[(1, 1)]
+    assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2) == (far, 0)
+
+
+def test_a_swap_gain_is_what_the_total_cost_drops():
+    """Two cells side by side share a mating: the gain counts it once, as the total cost does."""
+    from jigsolve.assemble.interior import _swap_gain, total_cost
+
+    truth, true = _upright_grid(3, 4)
+    cost = _TableCost(true, 2.0)
+    for a, b in (((1, 1), (1, 2)), ((0, 1), (2, 2)), ((1, 0), (1, 2))):
+        gain, na, nb = _swap_gain(truth, cost, a, b)
+        swapped = {**truth, a: na, b: nb}
+        assert gain == pytest.approx(total_cost(truth, cost) - total_cost(swapped, cost))
+        assert gain < 0
+
+
 def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
     """In a 6 x 6 the beam put piece 15 in cell (2, 2) and left (2, 3) empty: elimination puts piece 14 there,
     the swap repair then puts both home, and the eliminated piece is checked and named at its final cell,
@@ -865,5 +896,5 @@ def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
     st.cells[(2, 2)] = truth[(2, 3)]
     elimination_stage(st)
     assert st.cells == truth and not st.doubtful and not st.unplaced
-    assert any("swap repair moved 1 pairs" in m for m in st.messages)
+    assert any("swap repair moved 1 pair of pieces" in m for m in st.messages)
     assert "piece 14 put in the last free cell (2, 2) by elimination" in st.messages, st.messages

@@ -590,35 +590,94 @@ def _swap_suspects(cells: dict, cost: PairCost, worst_fraction: float, max_suspe
     return sorted(suspects[:max_suspects])
 
 
-def _best_swap(cells: dict, cost: PairCost, suspects: list, frame_cells: set):
-    """The swap of two suspects (each turned its best way) that lowers the cost most: (gain, a, b, new a, new b).
+def _swap_gain(cells: dict, cost: PairCost, a: tuple[int, int], b: tuple[int, int]):
+    """What swapping the pieces of cells ``a`` and ``b`` (each turned its best way) saves of the total mating
+    cost: (gain, new a, new b)."""
+    pa, oa = cells[a]
+    pb, ob = cells[b]
+    moved = {a: (pb, ob), b: (pa, oa)}
+
+    def trial(cell):   # the grid with the swap, without copying it
+        return moved.get(cell) or cells.get(cell)
+
+    for cell, pid in ((a, pb), (b, pa)):
+        nbrs = placed_neighbours(trial, cell)
+        moved[cell] = (pid, min(range(4), key=lambda o: cost_against(cost, nbrs, pid, o)))
+    before = neighbour_cost(cells.get, cost, a, pa, oa) + neighbour_cost(cells.get, cost, b, pb, ob)
+    after = neighbour_cost(trial, cost, a, *moved[a]) + neighbour_cost(trial, cost, b, *moved[b])
+    if abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1:   # their shared mating is in both sums: count it once
+        before -= neighbour_cost({b: cells[b]}.get, cost, a, pa, oa)
+        after -= neighbour_cost({b: moved[b]}.get, cost, a, *moved[a])
+    return before - after, moved[a], moved[b]
+
+
+def _best_swap(cells: dict, cost: PairCost, pairs, frame_cells: set):
+    """The swap of one of ``pairs`` of cells that lowers the cost most: (gain, a, b, new a, new b), or None.
     A frame cell's piece swaps only with another frame cell's."""
-    def local(cell, pid, o, grid):
-        return neighbour_cost(grid.get, cost, cell, pid, o)
-
-    def best_turn(cell, pid, grid) -> int:
-        return min(range(4), key=lambda o: local(cell, pid, o, grid))
-
     best = None
-    for i, a in enumerate(suspects):
-        for b in suspects[i + 1:]:
-            if (a in frame_cells) != (b in frame_cells):
-                continue
-            pa, oa = cells[a]
-            pb, ob = cells[b]
-            before = local(a, pa, oa, cells) + local(b, pb, ob, cells)
-            trial = dict(cells)
-            trial[a], trial[b] = (pb, ob), (pa, oa)
-            oa_best = best_turn(a, pb, trial)
-            trial[a] = (pb, oa_best)
-            ob_best = best_turn(b, pa, trial)
-            trial[b] = (pa, ob_best)
-            after = local(a, pb, oa_best, trial) + local(b, pa, ob_best, trial)
-            # a shared edge (adjacent a, b) is counted in both sums before and after alike
-            gain = before - after
-            if gain > 1e-12 and (best is None or gain > best[0]):
-                best = (gain, a, b, (pb, oa_best), (pa, ob_best))
+    for a, b in pairs:
+        if (a in frame_cells) != (b in frame_cells):
+            continue
+        gain, na, nb = _swap_gain(cells, cost, a, b)
+        if gain > 1e-12 and (best is None or gain > best[0]):
+            best = (gain, a, b, na, nb)
     return best
+
+
+def near_pairs(cells: dict, reach: int) -> list:
+    """Every pair of placed cells at most ``reach`` steps apart along rows and columns (Manhattan), each once."""
+    out = []
+    for r, c in cells:
+        for dr in range(reach + 1):
+            for dc in range(dr - reach, reach - dr + 1):
+                if (dr, dc) > (0, 0) and (r + dr, c + dc) in cells:
+                    out.append(((r, c), (r + dr, c + dc)))
+    return out
+
+
+def _fit(cells: dict, cost: PairCost, cell: tuple[int, int], pid: int, cache: dict) -> tuple[float, int]:
+    """(cost, turn) of piece ``pid`` at ``cell``, turned its best way, against the placed neighbours there;
+    ``cache`` holds them by cell, then piece."""
+    at = cache.setdefault(cell, {})
+    if pid not in at:
+        nbrs = placed_neighbours(cells.get, cell)
+        at[pid] = min((cost_against(cost, nbrs, pid, o), o) for o in range(4))
+    return at[pid]
+
+
+def _near_gain(cells: dict, cost: PairCost, a: tuple[int, int], b: tuple[int, int], cache: dict, here: dict):
+    """:func:`_swap_gain` for cells ``a`` and ``b`` ``reach`` apart; for two cells not side by side the two
+    moves are apart, each piece's best turn at its new cell is looked up in ``cache`` and each cell's cost now
+    in ``here``."""
+    if abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1:
+        return _swap_gain(cells, cost, a, b)
+    (pa, _), (pb, _) = cells[a], cells[b]
+    for x in (a, b):
+        if x not in here:
+            here[x] = neighbour_cost(cells.get, cost, x, *cells[x])
+    (ca, oa), (cb, ob) = _fit(cells, cost, a, pb, cache), _fit(cells, cost, b, pa, cache)
+    return here[a] + here[b] - ca - cb, (pb, oa), (pa, ob)
+
+
+def _near_swaps(cells: dict, cost: PairCost, frame_cells: set, reach: int, most: int) -> int:
+    """Swap pieces ``reach`` apart or nearer, best gain first, at most ``most`` times, in place; what a cell
+    costs, and what each piece would there, is worked out again only round a swap.  Returns the swaps made."""
+    pairs = [p for p in near_pairs(cells, reach) if (p[0] in frame_cells) == (p[1] in frame_cells)]
+    cache: dict = {}
+    here: dict = {}
+    swaps = 0
+    while swaps < most and pairs:
+        gain, na, nb, a, b = max((_near_gain(cells, cost, x, y, cache, here) + (x, y) for x, y in pairs),
+                                 key=lambda g: g[0])
+        if gain <= 1e-12:
+            break
+        cells[a], cells[b] = na, nb
+        swaps += 1
+        for x in (a, b):
+            for dr, dc in ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)):
+                cache.pop((x[0] + dr, x[1] + dc), None)
+                here.pop((x[0] + dr, x[1] + dc), None)
+    return swaps
 
 
 def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: int) -> list:
@@ -629,7 +688,7 @@ def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: in
 
 
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
-                    worst_fraction: float = 0.1, max_suspects: int = 60) -> tuple[dict, int]:
+                    worst_fraction: float = 0.1, max_suspects: int = 60, reach: int = 0) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
 
     Only pieces next to the worst matings (among the costliest
@@ -639,20 +698,25 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     themselves, and when no suspect swap gains, every pair of the ``max_suspects``
     frame cells dearest against their neighbours is tried: the frame cycle is
     cheapest along the frame alone, and its seams with the interior can show two
-    of its pieces in each other's place.  Returns the new cells and
-    the number of swaps made.
+    of its pieces in each other's place.  Then every pair of cells at most
+    ``reach`` rows and columns apart is tried (0: none): with alike shapes two
+    pieces can sit in each other's cells with no dear mating to point at them.
+    Returns the new cells and the number of swaps made.
     """
     cells = dict(cells)
     swaps = 0
     for _ in range(max_rounds):
         suspects = _swap_suspects(cells, cost, worst_fraction, max_suspects)
-        best = _best_swap(cells, cost, suspects, frame_cells) if len(suspects) >= 2 else None
+        best = _best_swap(cells, cost, itertools.combinations(suspects, 2), frame_cells)
         if best is None:
             # pairs of frame pieces: a wrong pair there may cost no more than alike true seams
-            best = _best_swap(cells, cost, _dearest_frame_cells(cells, cost, frame_cells, max_suspects), frame_cells)
+            dearest = _dearest_frame_cells(cells, cost, frame_cells, max_suspects)
+            best = _best_swap(cells, cost, itertools.combinations(dearest, 2), frame_cells)
         if best is None:
             break
         _, a, b, na, nb_ = best
         cells[a], cells[b] = na, nb_
         swaps += 1
+    if reach > 0:
+        swaps += _near_swaps(cells, cost, frame_cells, reach, max_rounds)
     return cells, swaps

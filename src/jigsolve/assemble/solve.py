@@ -35,6 +35,10 @@ class AssemblyConfig:
     ----------
     repair : bool
         Swap interior pieces after the beam while the total cost drops.
+    swap_reach : int
+        On the whole grid, the swap repair also tries every pair of pieces at most this many steps apart along
+        rows and columns (0: only those next to dear matings): alike shapes can put two pieces in each other's
+        cells with no dear mating to show it.
     whole_grid_kbest, whole_grid_limit : int
         Up to ``whole_grid_limit`` pieces, also fill frame and interior together with this KBEST and keep the
         cheaper answer (0: never): similar shapes do not tell the frame alone, and a wrong frame often shows no
@@ -92,6 +96,7 @@ class AssemblyConfig:
     rows: int | None = None
     cols: int | None = None
     repair: bool = True
+    swap_reach: int = 2
     whole_grid_kbest: int = 600
     whole_grid_limit: int = 600
     wider_kbest: int = 800
@@ -116,7 +121,7 @@ class AssemblyConfig:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, at_least_one=("seed_min",),
+        check_numbers(self, at_least_one=("seed_min",), whole=("swap_reach",),
                       positive=("ambiguous_below", "doubt", "doubt_share", "dear_share", "seed_share",
                                 "mate_elsewhere"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
@@ -505,7 +510,7 @@ def fill_stage(st: AssemblyState, progress) -> None:
         wider_fill(st, progress)
     st.cells, swaps = repair_by_swaps(st.cells, st.cost, set(st.frame_cells)) if st.cfg.repair else (st.cells, 0)
     if swaps:
-        st.messages.append(f"the swap repair moved {swaps} pairs of interior pieces")
+        st.messages.append(f"the swap repair moved {swaps} pair{'s' if swaps > 1 else ''} of interior pieces")
 
 
 def wider_fill(st: AssemblyState, progress) -> None:
@@ -684,18 +689,20 @@ def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
 
 def elimination_stage(st: AssemblyState) -> None:
     """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell.
-    The swap repair then runs again (a piece put in by elimination may belong where another went), and each
-    eliminated piece is checked at its final cell as the beam checks a placement."""
+    The swap repair then runs again on the whole grid, nearby pieces too (``cfg.swap_reach``; a piece put in by
+    elimination may belong where another went), and each eliminated piece is checked at its final cell as the
+    beam checks a placement."""
     cells = st.cells
     placed_ids = {pid for pid, _ in cells.values()}
     empty_cells = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in cells]
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
     eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost)]
-    if eliminated and st.cfg.repair:
-        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells))
+    if st.cfg.repair and (eliminated or st.cfg.swap_reach):
+        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells), reach=st.cfg.swap_reach)
         cells = st.cells
         if swaps:
-            st.messages.append(f"after the last free cells, the swap repair moved {swaps} pairs of pieces")
+            st.messages.append(f"on the whole grid, the swap repair moved {swaps} pair{'s' if swaps > 1 else ''} "
+                               "of pieces")
     at = {pid: cell for cell, (pid, _) in cells.items()}
     for pid in eliminated:
         _check_eliminated(st, pid, at[pid])
