@@ -867,6 +867,26 @@ def test_swap_repair_swaps_nearby_pieces_no_dear_mating_points_at():
     assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2) == (far, 0)
 
 
+def test_blocks_of_pieces_are_swapped_back_and_the_piece_between_turned():
+    """Two pairs of pieces, each a frame piece and the interior piece above it, in each other's place, and the
+    interior piece between them turned half round (as a 10 x 10 template puzzle came out): one block swap, with
+    the pieces round the blocks turned their best way, puts the grid right; the swap repair does it too (with
+    reach 0 it leaves the turned piece)."""
+    from jigsolve.assemble.interior import block_swaps, repair_by_swaps
+
+    truth, true = _upright_grid(5, 6)
+    frame = {cell for cell, _ in frame_cell_sequence(5, 6)}
+    bad = dict(truth)
+    for x, y in (((3, 1), (3, 3)), ((4, 1), (4, 3))):
+        bad[x], bad[y] = truth[y], truth[x]
+    bad[(3, 2)] = (truth[(3, 2)][0], 2)
+    cells = dict(bad)
+    assert block_swaps(cells, _TableCost(true, 5.0), reach=2, most=20) == 1 and cells == truth
+    assert block_swaps(cells, _TableCost(true, 5.0), reach=2, most=20) == 0
+    assert repair_by_swaps(bad, _TableCost(true, 5.0), frame, reach=0)[0] != truth
+    assert repair_by_swaps(bad, _TableCost(true, 5.0), frame, reach=2)[0] == truth
+
+
 def test_a_swap_gain_is_what_the_total_cost_drops():
     """Two cells side by side share a mating: the gain counts it once, as the total cost does."""
     from jigsolve.assemble.interior import _swap_gain, total_cost

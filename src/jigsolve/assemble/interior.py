@@ -680,6 +680,115 @@ def _near_swaps(cells: dict, cost: PairCost, frame_cells: set, reach: int, most:
     return swaps
 
 
+BLOCKS = ((1, 2), (2, 1), (2, 2))   # (rows, cols) of the blocks the swap repair also swaps whole
+
+
+def _block(cell: tuple[int, int], shape: tuple[int, int]) -> list:
+    return [(cell[0] + dr, cell[1] + dc) for dr in range(shape[0]) for dc in range(shape[1])]
+
+
+def _seams_cost(get, cost: PairCost, cells: set) -> float:
+    """The mating cost of every placed seam with a cell of ``cells`` on either side, each once."""
+    total = 0.0
+    for r, c in cells:
+        here = get((r, c))
+        if here is None:
+            continue
+        for direction, (dr, dc) in STEP.items():
+            other = (r + dr, c + dc)
+            there = get(other)
+            if there is not None and (other not in cells or (r, c) < other):
+                total += cost((here[0], facing(here[1], direction)), (there[0], facing(there[1], OPPOSITE[direction])))
+    return total
+
+
+def _block_gain(cells: dict, cost: PairCost, a: list, b: list) -> tuple[float, dict]:
+    """What swapping the pieces of blocks ``a`` and ``b`` (cell lists of one shape, apart) saves of the total
+    mating cost, each piece in the blocks and beside them then turned its best way (twice round, in order);
+    and the cells that change."""
+    moved = {**{x: cells[y] for x, y in zip(a, b)}, **{y: cells[x] for x, y in zip(a, b)}}
+
+    def get(x):
+        return moved.get(x) or cells.get(x)
+
+    ring = sorted({(r + dr, c + dc) for r, c in moved for dr, dc in STEP.values()} | set(moved))
+    ring = [x for x in ring if x in cells]
+    for _ in range(2):
+        for x in ring:
+            pid = get(x)[0]
+            nbrs = placed_neighbours(get, x)
+            moved[x] = (pid, min(range(4), key=lambda o: cost_against(cost, nbrs, pid, o)))
+    region = set(ring)
+    return _seams_cost(cells.get, cost, region) - _seams_cost(get, cost, region), moved
+
+
+def _dear_cells(cells: dict, cost: PairCost, doubt: float = 3.0) -> set:
+    """The cells on either side of a placed mating over ``doubt`` median best scores."""
+    out = set()
+    for (r, c), (pid, o) in cells.items():
+        for direction in (RIGHT, BOTTOM):
+            dr, dc = STEP[direction]
+            nb = cells.get((r + dr, c + dc))
+            if nb is not None and cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))
+                                       ) > doubt * cost.median_best:
+                out |= {(r, c), (r + dr, c + dc)}
+    return out
+
+
+def _block_pairs(cells: dict, reach: int, near: set) -> list:
+    """Pairs of blocks (:data:`BLOCKS`) of placed cells, apart, their top-left cells at most ``reach`` + 1 rows
+    and columns apart (for 2 x 2 blocks ``reach`` + 2), one of them with a cell in ``near``, each pair once."""
+    out = []
+    for shape in BLOCKS:
+        span = reach + max(shape) - 1
+        for cell in cells:
+            a = _block(cell, shape)
+            if not all(x in cells for x in a):
+                continue
+            for dr in range(span + 1):
+                for dc in range(-span, span + 1):
+                    if (dr, dc) <= (0, 0) or (dr < shape[0] and abs(dc) < shape[1]):
+                        continue
+                    b = _block((cell[0] + dr, cell[1] + dc), shape)
+                    if all(x in cells for x in b) and near.intersection(a + b):
+                        out.append((a, b))
+    return out
+
+
+def turned_in_place(cells: dict, cost: PairCost) -> int:
+    """Turn each placed piece its best way against its neighbours where that costs less, in place, in the
+    cells' order; returns how many were turned."""
+    turned = 0
+    for cell, (pid, o) in cells.items():
+        nbrs = placed_neighbours(cells.get, cell)
+        best = min(range(4), key=lambda k: (cost_against(cost, nbrs, pid, k), k != o))
+        if best != o and cost_against(cost, nbrs, pid, best) < cost_against(cost, nbrs, pid, o) - 1e-12:
+            cells[cell] = (pid, best)
+            turned += 1
+    return turned
+
+
+def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60) -> int:
+    """Swap blocks of pieces (two side by side, or 2 x 2; :data:`BLOCKS`) near the dear matings while the total
+    mating cost drops, the best swap first, at most ``most`` times, in place, and turn the pieces round them
+    their best way: alike shapes can put two such blocks in each other's place, where moving one piece only
+    costs more.  A grid with more than ``max_dear`` cells beside dear matings is scrambled beyond such moves:
+    left as it is.  Returns the number of swaps."""
+    swaps = 0
+    while swaps < most:
+        dear = _dear_cells(cells, cost)
+        if not dear or len(dear) > max_dear:
+            break
+        near = {(r + dr, c + dc) for r, c in dear for dr in (-1, 0, 1) for dc in (-1, 0, 1)}
+        best = max((_block_gain(cells, cost, a, b) for a, b in _block_pairs(cells, reach, near)),
+                   key=lambda g: g[0], default=(0.0, {}))
+        if best[0] <= 1e-12:
+            break
+        cells.update(best[1])
+        swaps += 1
+    return swaps
+
+
 def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: int) -> list:
     """The ``most`` frame cells whose pieces cost most against their placed neighbours, sorted by cell."""
     framed = [c for c in frame_cells if c in cells]
@@ -699,13 +808,31 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     frame cells dearest against their neighbours is tried: the frame cycle is
     cheapest along the frame alone, and its seams with the interior can show two
     of its pieces in each other's place.  Then every pair of cells at most
-    ``reach`` rows and columns apart is tried (0: none): with alike shapes two
-    pieces can sit in each other's cells with no dear mating to point at them.
-    Returns the new cells and the number of swaps made.
+    ``reach`` steps apart along rows and columns is tried (0: none): with alike
+    shapes two pieces can sit in each other's cells with no dear mating to point
+    at them; pieces are turned in place (:func:`turned_in_place`); and while a
+    mating is dear, blocks of pieces near it are swapped (:func:`block_swaps`).
+    Returns the new cells and the number of swaps and turns made.
     """
     cells = dict(cells)
     swaps = 0
-    for _ in range(max_rounds):
+    for _ in range(3):   # the near and block swaps can make a frame swap pay, and again
+        swaps += _pair_swaps(cells, cost, frame_cells, max_rounds, worst_fraction, max_suspects)
+        if reach <= 0:
+            break
+        near = turned_in_place(cells, cost) + _near_swaps(cells, cost, frame_cells, reach, max_rounds)
+        near += block_swaps(cells, cost, reach, max_rounds, max_suspects)
+        swaps += near
+        if not near:
+            break
+    return cells, swaps
+
+
+def _pair_swaps(cells: dict, cost: PairCost, frame_cells: set, rounds: int, worst_fraction: float,
+                max_suspects: int) -> int:
+    """:func:`repair_by_swaps`' swaps of suspects and of frame pieces, in place; returns how many."""
+    swaps = 0
+    for _ in range(rounds):
         suspects = _swap_suspects(cells, cost, worst_fraction, max_suspects)
         best = _best_swap(cells, cost, itertools.combinations(suspects, 2), frame_cells)
         if best is None:
@@ -717,6 +844,4 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         _, a, b, na, nb_ = best
         cells[a], cells[b] = na, nb_
         swaps += 1
-    if reach > 0:
-        swaps += _near_swaps(cells, cost, frame_cells, reach, max_rounds)
-    return cells, swaps
+    return swaps
