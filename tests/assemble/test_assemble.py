@@ -916,5 +916,5 @@ def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
     st.cells[(2, 2)] = truth[(2, 3)]
     elimination_stage(st)
     assert st.cells == truth and not st.doubtful and not st.unplaced
-    assert any("swap repair moved 1 pair of pieces" in m for m in st.messages)
+    assert any("swap repair made 1 move" in m for m in st.messages)
     assert "piece 14 put in the last free cell (2, 2) by elimination" in st.messages, st.messages

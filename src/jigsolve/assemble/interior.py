@@ -624,7 +624,7 @@ def _best_swap(cells: dict, cost: PairCost, pairs, frame_cells: set):
     return best
 
 
-def near_pairs(cells: dict, reach: int) -> list:
+def _near_pairs(cells: dict, reach: int) -> list:
     """Every pair of placed cells at most ``reach`` steps apart along rows and columns (Manhattan), each once."""
     out = []
     for r, c in cells:
@@ -662,7 +662,7 @@ def _near_gain(cells: dict, cost: PairCost, a: tuple[int, int], b: tuple[int, in
 def _near_swaps(cells: dict, cost: PairCost, frame_cells: set, reach: int, most: int) -> int:
     """Swap pieces ``reach`` apart or nearer, best gain first, at most ``most`` times, in place; what a cell
     costs, and what each piece would there, is worked out again only round a swap.  Returns the swaps made."""
-    pairs = [p for p in near_pairs(cells, reach) if (p[0] in frame_cells) == (p[1] in frame_cells)]
+    pairs = [p for p in _near_pairs(cells, reach) if (p[0] in frame_cells) == (p[1] in frame_cells)]
     cache: dict = {}
     here: dict = {}
     swaps = 0
@@ -761,8 +761,9 @@ def turned_in_place(cells: dict, cost: PairCost) -> int:
     turned = 0
     for cell, (pid, o) in cells.items():
         nbrs = placed_neighbours(cells.get, cell)
-        best = min(range(4), key=lambda k: (cost_against(cost, nbrs, pid, k), k != o))
-        if best != o and cost_against(cost, nbrs, pid, best) < cost_against(cost, nbrs, pid, o) - 1e-12:
+        costs = [cost_against(cost, nbrs, pid, k) for k in range(4)]
+        best = int(np.argmin(costs))
+        if costs[best] < costs[o] - 1e-12:
             cells[cell] = (pid, best)
             turned += 1
     return turned

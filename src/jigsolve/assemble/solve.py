@@ -701,8 +701,8 @@ def elimination_stage(st: AssemblyState) -> None:
         st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells), reach=st.cfg.swap_reach)
         cells = st.cells
         if swaps:
-            st.messages.append(f"on the whole grid, the swap repair moved {swaps} pair{'s' if swaps > 1 else ''} "
-                               "of pieces")
+            st.messages.append(f"on the whole grid, the swap repair made {swaps} move{'s' if swaps > 1 else ''} "
+                               "(pieces or blocks swapped, pieces turned)")
     at = {pid: cell for cell, (pid, _) in cells.items()}
     for pid in eliminated:
         _check_eliminated(st, pid, at[pid])
