@@ -37,8 +37,9 @@ class AssemblyConfig:
         Swap interior pieces after the beam while the total cost drops.
     swap_reach : int
         On the whole grid, the swap repair also tries every pair of pieces at most this many steps apart along
-        rows and columns (0: only those next to dear matings): alike shapes can put two pieces in each other's
-        cells with no dear mating to show it.
+        rows and columns, turns pieces in place, and swaps blocks of pieces near dear matings (0: only the
+        pieces next to dear matings): alike shapes can put two pieces in each other's cells with no dear
+        mating to show it.
     whole_grid_kbest, whole_grid_limit : int
         Up to ``whole_grid_limit`` pieces, also fill frame and interior together with this KBEST and keep the
         cheaper answer (0: never): similar shapes do not tell the frame alone, and a wrong frame often shows no
