@@ -755,20 +755,6 @@ def _block_pairs(cells: dict, reach: int, near: set) -> list:
     return out
 
 
-def turned_in_place(cells: dict, cost: PairCost) -> int:
-    """Turn each placed piece its best way against its neighbours where that costs less, in place, in the
-    cells' order; returns how many were turned."""
-    turned = 0
-    for cell, (pid, o) in cells.items():
-        nbrs = placed_neighbours(cells.get, cell)
-        costs = [cost_against(cost, nbrs, pid, k) for k in range(4)]
-        best = int(np.argmin(costs))
-        if costs[best] < costs[o] - 1e-12:
-            cells[cell] = (pid, best)
-            turned += 1
-    return turned
-
-
 def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60) -> int:
     """Swap blocks of pieces (two side by side, or 2 x 2; :data:`BLOCKS`) near the dear matings while the total
     mating cost drops, the best swap first, at most ``most`` times, in place, and turn the pieces round them
@@ -811,9 +797,8 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     of its pieces in each other's place.  Then every pair of cells at most
     ``reach`` steps apart along rows and columns is tried (0: none): with alike
     shapes two pieces can sit in each other's cells with no dear mating to point
-    at them; pieces are turned in place (:func:`turned_in_place`); and while a
-    mating is dear, blocks of pieces near it are swapped (:func:`block_swaps`).
-    Returns the new cells and the number of swaps and turns made.
+    at them; and while a mating is dear, blocks of pieces near it are swapped
+    (:func:`block_swaps`).  Returns the new cells and the number of swaps made.
     """
     cells = dict(cells)
     swaps = 0
@@ -821,7 +806,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         swaps += _pair_swaps(cells, cost, frame_cells, max_rounds, worst_fraction, max_suspects)
         if reach <= 0:
             break
-        near = turned_in_place(cells, cost) + _near_swaps(cells, cost, frame_cells, reach, max_rounds)
+        near = _near_swaps(cells, cost, frame_cells, reach, max_rounds)
         near += block_swaps(cells, cost, reach, max_rounds, max_suspects)
         swaps += near
         if not near:

@@ -37,7 +37,7 @@ class AssemblyConfig:
         Swap interior pieces after the beam while the total cost drops.
     swap_reach : int
         On the whole grid, the swap repair also tries every pair of pieces at most this many steps apart along
-        rows and columns, turns pieces in place, and swaps blocks of pieces near dear matings (0: only the
+        rows and columns, and swaps blocks of pieces near dear matings (0: only the
         pieces next to dear matings): alike shapes can put two pieces in each other's cells with no dear
         mating to show it.
     whole_grid_kbest, whole_grid_limit : int
@@ -703,7 +703,7 @@ def elimination_stage(st: AssemblyState) -> None:
         cells = st.cells
         if swaps:
             st.messages.append(f"on the whole grid, the swap repair made {swaps} move{'s' if swaps > 1 else ''} "
-                               "(pieces or blocks swapped, pieces turned)")
+                               "(pieces or blocks swapped)")
     at = {pid: cell for cell, (pid, _) in cells.items()}
     for pid in eliminated:
         _check_eliminated(st, pid, at[pid])
