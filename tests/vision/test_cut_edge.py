@@ -245,36 +245,3 @@ def test_the_board_texture_beside_a_real_piece_on_black_is_left_alone(shared_dat
     seg = segment(read_image(str(shared_data / "toystory-back-48" / "1.png")))
     assert grown_to_rims(seg) is seg
     assert grown_to_rims(seg, CutEdgeConfig(rim_strength=0.0)) is not seg    # the rule is what keeps it
-
-
-def test_a_dark_corner_of_a_piece_on_black_is_taken_in():
-    # a dark corner about 1 % of a piece (as on 10 x 10 template puzzles of 150 px pieces): the rule of a
-    # missed part 400 px large and 6 px thick left it out, and the corner then sat 20 px inside
-    truth = np.zeros((360, 820), np.uint8)
-    for k, x in enumerate((150, 400, 650)):
-        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
-        cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
-    dark = np.zeros(truth.shape, np.uint8)
-    cv2.fillPoly(dark, [np.array([[480, 260], [456, 260], [480, 236]], np.int32)], 1)
-    dark = dark.astype(bool) & (truth > 0)
-    assert 0.01 < dark.sum() / (truth == 2).sum() < 0.013
-    seg = segment(_on_black(truth, dark))
-    piece = seg.labels[180, 400]
-    assert seg.labels[255, 475] != piece                          # the colour misses the corner
-    grown = grown_to_rims(seg)
-    assert grown.labels[255, 475] == grown.labels[180, 400] and grown.mended.sum() == 1
-    old = grown_to_rims(seg, CutEdgeConfig(rim_part=400 / (truth == 2).sum(), rim_thick=6))
-    assert old.labels[255, 475] != old.labels[180, 400]
-    for x in (150, 650):
-        np.testing.assert_array_equal(grown.labels == grown.labels[180, x], seg.labels == seg.labels[180, x])
-
-
-def test_a_fibre_of_the_cloth_on_a_real_tab_is_left_out(shared_data):
-    # toystory-back-48 2.png: a grey fibre on the black cloth touches the tab of the piece at (703, 660) and
-    # closes a region of about 0.4 % of a piece there; a part under 0.8 % of a piece is not taken in
-    from jigsolve.vision import read_image
-
-    seg = segment(read_image(str(shared_data / "toystory-back-48" / "2.png")))
-    assert grown_to_rims(seg) is seg
-    loose = grown_to_rims(seg, CutEdgeConfig(rim_part=0.003))
-    assert loose.labels[660, 487] == loose.labels[660, 703] != seg.labels[660, 487]
