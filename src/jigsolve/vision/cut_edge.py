@@ -77,10 +77,6 @@ class CutEdgeConfig:
         pixels (a generated lid, uneven light included).
     min_part : int
         Parts of blobs left smaller than this are dropped as dust, px^2 (as ``SegmentConfig.min_speck_area``).
-    rim_thick, rim_part : int, float
-        On a dark board, what the colour missed of a piece counts when an opening of radius ``rim_thick``
-        keeps at least ``rim_part`` of a piece's area of it: a dark corner of a piece 150 px wide is about
-        1 % of it, a fibre of the cloth on a tab 0.4 % (toystory-back-48).
     dark_board : float
         A board darker than this (CIELAB L) is dark: there blobs are grown out to the light line round them
         where the colour missed dark print (:func:`grown_to_rims`),
@@ -114,16 +110,13 @@ class CutEdgeConfig:
     missed_thick: int = 6
     step: float = 3.0
     min_part: int = 400
-    rim_thick: int = 5
-    rim_part: float = 0.008
     dark_board: float = 15.0
     rim_strength: float = 1.4
     rim_most: float = 1.6
     rim_least: float = 0.7
 
     def __post_init__(self) -> None:
-        check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick",
-                                          "rim_thick"),
+        check_numbers(self, at_least_one=("radius", "seal", "min_extent", "thick", "leak_seal", "missed_thick"),
                       whole=("clear",),
                       positive=("strength", "weak", "high", "one"))
         if not all(0 < v <= 1 for v in (self.inside, self.agree, self.leak, self.near, self.whole)):
@@ -411,8 +404,8 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     board is flooded from the image border through the gaps in those lines and round the blobs
     (:func:`cut_edge_lines`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
     in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` pieces (a piece: the
-    median of the blobs at least half the largest), and what it adds holds a part ``cfg.rim_thick`` thick
-    and ``cfg.rim_part`` of a piece large (not only the line itself round a blob the colour found whole); a region of
+    median of the blobs at least half the largest), and what it adds holds a part ``cfg.missed_thick`` thick
+    and ``cfg.min_part`` px large (not only the line itself round a blob the colour found whole); a region of
     ``cfg.rim_least`` to ``cfg.rim_most`` pieces that holds none becomes a blob of its own (a piece wholly as
     dark as the board).  Off a dark board, or where
     nothing grows, ``seg`` is returned as it is; grown and new blobs are marked ``mended``.
@@ -432,11 +425,10 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     regions = np.asarray(regions, np.int32)
     labels, grown, fresh = seg.labels, [], len(areas)
     for r, blobs in _whole_blobs(regions, seg.labels, on, areas, stats[:, cv2.CC_STAT_AREA],
-                                 (cfg.rim_least * typical, cfg.rim_most * typical), cfg.rim_part * typical).items():
+                                 (cfg.rim_least * typical, cfg.rim_most * typical), cfg.min_part).items():
         x, y, w, h = stats[r, :4]
         box = (slice(y, y + h), slice(x, x + w))
-        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3],
-                                cfg.rim_part * typical, cfg)
+        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
         if added is not None:
             labels = seg.labels.copy() if labels is seg.labels else labels
             lab = blobs[0] if blobs else fresh      # a piece wholly as dark as the board: a new blob
@@ -453,7 +445,7 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
 
 
 def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas: np.ndarray, size: np.ndarray,
-                 sizes: tuple[float, float], least: float) -> dict:
+                 sizes: tuple[float, float], least: int) -> dict:
     """Region -> the blobs in it, for each region that cuts no blob (every blob it touches lies wholly in it)
     and adds at least ``least`` px to them, of at most ``sizes[1]`` px, or of ``sizes`` px when it holds no
     blob; ``size``: each region's px."""
@@ -472,14 +464,14 @@ def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas:
     return out
 
 
-def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, least: float,
-                    cfg: CutEdgeConfig) -> np.ndarray | None:
+def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
+                    ) -> np.ndarray | None:
     """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
-    ``cfg.rim_thick`` thick and ``least`` px large whose outer edge is mostly a line ``rim_strength``
+    ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly a line ``rim_strength``
     times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture); else None."""
     added = region & free
-    thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.rim_thick))
-    if int(thick.sum()) < least:
+    thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick))
+    if int(thick.sum()) < cfg.min_part:
         return None
     edge = region & ~cv2.erode(region.astype(np.uint8), disk(1)).astype(bool)
     edge &= cv2.dilate(thick, disk(3)).astype(bool)     # the edge of what the colour missed
