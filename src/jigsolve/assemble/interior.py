@@ -724,15 +724,9 @@ def _block_gain(cells: dict, cost: PairCost, a: list, b: list) -> tuple[float, d
 
 def _dear_cells(cells: dict, cost: PairCost, doubt: float = 3.0) -> set:
     """The cells on either side of a placed mating over ``doubt`` median best scores."""
-    out = set()
-    for (r, c), (pid, o) in cells.items():
-        for direction in (RIGHT, BOTTOM):
-            dr, dc = STEP[direction]
-            nb = cells.get((r + dr, c + dc))
-            if nb is not None and cost((pid, facing(o, direction)), (nb[0], facing(nb[1], OPPOSITE[direction]))
-                                       ) > doubt * cost.median_best:
-                out |= {(r, c), (r + dr, c + dc)}
-    return out
+    where = {pid: cell for cell, (pid, _) in cells.items()}
+    return {where[side[0]] for a, b, _ in adjacent_matings(cells) if cost(a, b) > doubt * cost.median_best
+            for side in (a, b)}
 
 
 def _block_pairs(cells: dict, reach: int, near: set) -> list:

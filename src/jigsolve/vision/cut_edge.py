@@ -402,7 +402,7 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
     Where a piece's print is as dark as the board, the colour distance misses that part of it (and may cut
     the piece into several blobs), but the cut edge shows there as a lighter line (the card's core).  The
     board is flooded from the image border through the gaps in those lines and round the blobs
-    (:func:`cut_edge_lines`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
+    (:func:`line_response`, :func:`board_flood`); a region it cannot reach becomes one blob with the blobs
     in it when every blob it touches lies wholly in it, it is at most ``cfg.rim_most`` pieces (a piece: the
     median of the blobs at least half the largest), and what it adds holds a part ``cfg.missed_thick`` thick
     and ``cfg.min_part`` px large (not only the line itself round a blob the colour found whole); a region of
