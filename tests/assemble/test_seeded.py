@@ -1,10 +1,12 @@
-"""The interior filled around the surest clusters: laying a cluster into the frame's grid, and the fill order."""
+"""The grid filled around the surest clusters: laying a cluster in by the frame or by its own flat sides, and the
+fill order."""
 
 from __future__ import annotations
 
-from jigsolve.assemble.clusters import Cluster, rotate_cell
+from jigsolve.assemble.clusters import Cluster, border_directions, grid_placements, grid_symmetric, rotate_cell
 from jigsolve.assemble.interior import constrained_order
-from jigsolve.assemble.solve import cluster_in_grid
+from jigsolve.assemble.sides import TOP
+from jigsolve.assemble.solve import cluster_in_grid, laid_in_cells
 
 
 def _frame(rows, cols):
@@ -51,3 +53,69 @@ def test_the_order_fills_next_to_placed_pieces_first():
     order = constrained_order(fixed, [(1, 0), (1, 1), (1, 2), (2, 0), (2, 1)])
     assert order[0] == (1, 2)                  # two decided neighbours: above and below
     assert sorted(order) == [(1, 0), (1, 1), (1, 2), (2, 0), (2, 1)]
+
+
+def _grid_cluster(rows, cols, cells):
+    """A cluster holding ``cells`` of a rows x cols grid, each piece upright, its flat sides on the border."""
+    where = {r * cols + c: (r, c, 0) for r, c in cells}
+    flats = {r * cols + c: sorted(border_directions(r, c, rows, cols)) for r, c in cells}
+    return _cluster(where), flats
+
+
+class _NoBar:
+    """A cost under which every mating can be."""
+
+    def __call__(self, a, b):
+        return 1.0
+
+
+def test_a_cluster_with_a_corner_fits_one_way_up_to_the_grids_half_turn():
+    block = [(r, c) for r in range(2) for c in range(4)]
+    cl, flats = _grid_cluster(3, 5, block)
+    ways = grid_placements(cl, 3, 5, flats)
+    assert len(ways) == 2                       # at the top left, or turned half round at the bottom right
+    assert ways[1] in grid_symmetric(ways[0], 3, 5)
+    laid = laid_in_cells([cl], 3, 5, flats, _NoBar())
+    assert sorted(laid) in (block, sorted((2 - r, 4 - c) for r, c in block))
+
+
+def test_a_small_corner_block_fits_every_corner_and_is_not_laid():
+    cl, flats = _grid_cluster(4, 6, [(0, 0), (0, 1), (1, 0), (1, 1)])
+    assert len(grid_placements(cl, 4, 6, flats)) == 4    # turned, it fits each of the four corners
+    assert laid_in_cells([cl], 4, 6, flats, _NoBar()) == {}
+
+
+def test_a_cluster_along_one_border_only_slides_and_is_not_laid():
+    cl, flats = _grid_cluster(4, 6, [(0, 2), (0, 3), (1, 2), (1, 3)])
+    ways = grid_placements(cl, 4, 6, flats, misread=0)
+    assert len(ways) == 8                       # 3 places along the top, 3 along the bottom, 1 on each side
+    assert laid_in_cells([cl], 4, 6, flats, _NoBar()) == {}
+
+
+def test_the_second_cluster_is_laid_beside_the_first_where_it_fits():
+    first, flats = _grid_cluster(3, 4, [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)])
+    second, more = _grid_cluster(3, 4, [(0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3)])
+    laid = laid_in_cells([first, second], 3, 4, {**flats, **more}, _NoBar())
+    assert len(laid) == 12 and len({p for p, _ in laid.values()}) == 12
+    ok = all(laid[(r, c)] == (r * 4 + c, 0) for r in range(3) for c in range(4))
+    turned = all(laid[(2 - r, 3 - c)] == (r * 4 + c, 2) for r in range(3) for c in range(4))
+    assert ok or turned
+
+
+def test_a_corner_read_as_an_edge_piece_is_laid_once_misread_is_allowed():
+    block = [(r, c) for r in range(2) for c in range(4)]
+    cl, flats = _grid_cluster(3, 5, block)
+    flats[0] = [TOP]                            # the corner's left side not seen as flat
+    assert grid_placements(cl, 3, 5, flats, misread=0) == []
+    assert len(grid_placements(cl, 3, 5, flats, misread=1)) == 2
+    flats[1] = []                               # a second piece misread
+    assert grid_placements(cl, 3, 5, flats, misread=1) == []
+
+
+def test_the_grids_turns_onto_itself():
+    cells = {(0, 0): (7, 0), (1, 2): (8, 3)}
+    half = grid_symmetric(cells, 3, 4)[1]
+    assert half == {(2, 3): (7, 2), (1, 1): (8, 1)}
+    assert len(grid_symmetric(cells, 3, 3)) == 4
+    quarter = grid_symmetric({(0, 0): (7, 0)}, 3, 3)[2]
+    assert quarter == {(0, 2): (7, 1)}          # the top left corner turned a quarter clockwise: the top right

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from ..config import check_numbers
 from ..match import Candidates
 from .interior import neighbour_cost
-from .sides import BIG, OPPOSITE, STEP, PairCost, facing
+from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 
 __all__ = ["ClusterConfig", "Cluster", "grow_clusters", "cluster_cells"]
 
@@ -356,3 +356,56 @@ def cluster_cells(cluster: Cluster, turn: int = 0) -> dict[tuple[int, int], tupl
     r0 = min(r for r, _, _ in turned.values())
     c0 = min(c for _, c, _ in turned.values())
     return {(r - r0, c - c0): (pid, o) for pid, (r, c, o) in sorted(turned.items())}
+
+
+def border_directions(r: int, c: int, rows: int, cols: int) -> set[int]:
+    """The directions in which cell (r, c) of a rows x cols grid lies on the border (where its flat sides face)."""
+    return ({LEFT} if c == 0 else set()) | ({RIGHT} if c == cols - 1 else set()) | \
+        ({TOP} if r == 0 else set()) | ({BOTTOM} if r == rows - 1 else set())
+
+
+def grid_placements(cluster: Cluster, rows: int, cols: int, flats: dict, misread: int = 1) -> list[dict]:
+    """Every way a cluster fits a rows x cols grid by its own flat sides.
+
+    A way is a turn and a shift that puts each piece where its flat sides face the grid's border at its cell
+    (no flat side inside), and an open side on the border for at most ``misread`` pieces.
+
+    Parameters
+    ----------
+    cluster : Cluster
+    rows, cols : int
+    flats : dict
+        piece -> its flat sides.
+    misread : int
+        Pieces whose flat side vision may have missed (a corner read as an edge piece).
+
+    Returns
+    -------
+    list of dict
+        Per way, (row, col) -> (piece, orientation) in the grid.
+    """
+    ways = []
+    for turn in range(4):
+        cells = cluster_cells(cluster, turn)
+        h, w = 1 + max(r for r, _ in cells), 1 + max(c for _, c in cells)
+        faces = {cell: {d for d in range(4) if facing(o, d) in flats[pid]} for cell, (pid, o) in cells.items()}
+        for dr in range(rows - h + 1):
+            for dc in range(cols - w + 1):
+                out = [border_directions(r + dr, c + dc, rows, cols) for r, c in faces]
+                if all(f <= b for f, b in zip(faces.values(), out)) and \
+                        sum(f != b for f, b in zip(faces.values(), out)) <= misread:
+                    ways.append({(r + dr, c + dc): v for (r, c), v in cells.items()})
+    return ways
+
+
+def grid_symmetric(cells: dict, rows: int, cols: int) -> list[dict]:
+    """``cells`` ((row, col) -> (piece, orientation)) and their images under the grid's turns onto itself:
+    half round, and a quarter either way when the grid is square."""
+    out = [cells, {(rows - 1 - r, cols - 1 - c): (p, (o + 2) % 4) for (r, c), (p, o) in cells.items()}]
+    if rows == cols:
+        for k in (1, 3):
+            turned = dict(cells)
+            for _ in range(k):
+                turned = {(c, rows - 1 - r): (p, (o + 1) % 4) for (r, c), (p, o) in turned.items()}
+            out.append(turned)
+    return out

@@ -14,14 +14,15 @@ from ..match import Candidates, MatchConfig, all_pairs
 from ..model import Piece, Placement, PuzzleSolution, Solution
 from ..parallel import Forked
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
-from .clusters import Cluster, ClusterConfig, cluster_cells, grow_clusters, rotate_cell
+from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, grid_symmetric, grow_clusters,
+                       rotate_cell)
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
                        neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
-from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
+from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 
 
 @dataclass(frozen=True)
@@ -73,14 +74,16 @@ class AssemblyConfig:
     clusters : ClusterConfig
         When the frame-free assembly joins two clusters.
     seeded : bool
-        Also fill the interior around the clusters grown from the surest matings, laid into the grid where their
-        frame pieces sit in the frame, and keep the cheaper grid: a beam that fills row by row from the frame
-        can go wrong early and never recover, the clusters hold what the matings are sure of.
+        Also fill the grid around the clusters grown from the surest matings, and keep the cheapest grid: laid
+        in where their frame pieces sit in the frame (the interior filled), and laid in by their own flat
+        sides where they fit one way only (frame cells filled too). A beam that fills row by row from the
+        frame can go wrong early and never recover, and with alike shapes the frame itself can be wrong; the
+        clusters hold what the matings are sure of.
     seed_min : int
-        A cluster seeds the grid when at least this many of its frame pieces agree with the frame.
+        A cluster seeds the grid by the frame when at least this many of its frame pieces agree with the frame.
     seed_share : float
-        ... and the clusters seed the grid only when they fix at least this share of its interior cells (with
-        fewer, the fill is the row-by-row beam again, at its cost in time).
+        ... and the clusters seed the grid only when they fix at least this share of its interior cells' count
+        (with fewer, the fill is the row-by-row beam again, at its cost in time).
     puzzles : int, optional
         How many puzzles are mixed in the pieces; None: one, unless more than four corners are found, when
         the frames found say (:mod:`.mixed`).
@@ -568,12 +571,7 @@ def whole_grid_stage(st: AssemblyState, progress, started: Forked | None = None)
     st.messages.append(f"frame and interior filled together (KBEST {cfg.whole_grid_kbest}) cost "
                        f"{theirs:.4f} against {mine:.4f} frame first: kept")
     st.cells, st.beam_cost = other, other_cost
-    st.frame_cells = {cell: st.cells[cell] for cell, _ in seq if cell in st.cells}
-    placed_now = {pid for pid, _ in st.cells.values()}
-    st.unplaced = [u for u in st.unplaced if u["piece"] not in placed_now]
-    for pid in st.frame_ids:
-        if pid not in placed_now and all(u["piece"] != pid for u in st.unplaced):
-            st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
+    _frame_from_cells(st)
 
 
 def _frame_votes(cluster: Cluster, at: dict) -> dict:
@@ -628,17 +626,62 @@ def cluster_in_grid(cluster: Cluster, frame_cells: dict, min_agree: int) -> dict
     return out
 
 
-def seeded_cells(st: AssemblyState) -> dict:
-    """The interior cells the surest clusters fix, laid in by the frame: (row, col) -> (piece, orientation)."""
+def seeded_cells(st: AssemblyState, grown: list) -> dict:
+    """The interior cells the surest clusters (``grown``) fix, laid in where their frame pieces sit in the
+    frame: (row, col) -> (piece, orientation)."""
     R, C = st.rows, st.cols
     pool = set(st.interior)
-    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
     fixed: dict = {}
     for cl in grown:
         for cell, (pid, o) in cluster_in_grid(cl, st.frame_cells, st.cfg.seed_min).items():
             if 0 < cell[0] < R - 1 and 0 < cell[1] < C - 1 and cell not in fixed and pid in pool:
                 fixed[cell] = (pid, o)
     return fixed
+
+
+def _fits_beside(cells: dict, fixed: dict, cost: PairCost) -> bool:
+    """Whether no mating between ``cells`` and the ``fixed`` cells beside them is one that cannot be."""
+    for (r, c), (pid, o) in cells.items():
+        for d, (dr, dc) in STEP.items():
+            n = fixed.get((r + dr, c + dc))
+            if n is not None and cost((pid, facing(o, d)), (n[0], facing(n[1], OPPOSITE[d]))) >= BIG:
+                return False
+    return True
+
+
+def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost) -> dict:
+    """The clusters (``grown``, largest first) laid into the grid by their own flat sides: each that fits one
+    way only beside those laid before it (the first, one way up to the grid's own turns), frame cells too.
+
+    Unlike :func:`seeded_cells` this does not trust the frame cycle: with alike shapes the frame found can be
+    wrong while the clusters of the surest matings are right.
+    """
+    fixed: dict = {}
+    for cl in (c for c in grown if len(c.where) > 1):
+        ways = [w for w in grid_placements(cl, rows, cols, flats)
+                if not fixed.keys() & w.keys() and _fits_beside(w, fixed, cost)]
+        if not fixed and ways and all(w in grid_symmetric(ways[0], rows, cols) for w in ways):
+            ways = ways[:1]
+        if len(ways) == 1:
+            fixed.update(ways[0])
+    return fixed
+
+
+def _filled_around(st: AssemblyState, fixed: dict, inside_only: bool, progress) -> dict:
+    """The grid filled by the beam around ``fixed`` cells (every other cell, or the interior's only), each
+    cell when most of its neighbours are decided, then mended by the swap repair."""
+    R, C = st.rows, st.cols
+    used = {pid for pid, _ in fixed.values()}
+    free = [(r, c) for r in range(R) for c in range(C) if (r, c) not in fixed]
+    if inside_only:
+        free = [(r, c) for r, c in free if 0 < r < R - 1 and 0 < c < C - 1]
+        fixed = {**st.frame_cells, **fixed}
+    allowed = grid_allowed(R, C, [p for p in st.frame_ids if p not in used],
+                           [p for p in st.interior if p not in used], st.flats)
+    other, _ = beam_fill(fixed, constrained_order(set(fixed), free), allowed, st.cost, st.cand,
+                         replace(st.beam_cfg, any_side=True), progress)
+    frame = {cell for cell, _ in frame_cell_sequence(R, C)}
+    return repair_by_swaps(other, st.cost, frame)[0] if st.cfg.repair else other
 
 
 def _eliminated(cells: dict, st: AssemblyState) -> dict:
@@ -652,28 +695,42 @@ def _eliminated(cells: dict, st: AssemblyState) -> dict:
 
 
 def seeded_stage(st: AssemblyState, progress) -> None:
-    """Fill the interior around the surest clusters too (:func:`seeded_cells`) and keep the cheaper grid."""
+    """Fill the grid around the surest clusters too, and keep the cheapest grid: the clusters laid in where their
+    frame pieces sit in the frame (:func:`seeded_cells`, the interior filled) and by their own flat sides
+    (:func:`laid_in_cells`, the frame's cells filled too)."""
     if not (st.cfg.seeded and st.frame_cells and not st.gaps and st.interior):
         return
-    fixed = seeded_cells(st)
-    if len(fixed) < max(1.0, st.cfg.seed_share * (st.rows - 2) * (st.cols - 2)):
-        return
-    used = {pid for pid, _ in fixed.values()}
-    free = [(r, c) for r in range(1, st.rows - 1) for c in range(1, st.cols - 1) if (r, c) not in fixed]
-    order = constrained_order(set(st.frame_cells) | set(fixed), free)
-    any_turn = {p: (0, 1, 2, 3) for p in st.interior if p not in used}
-    other, _ = beam_fill({**st.frame_cells, **fixed}, order, lambda cell: any_turn, st.cost, st.cand,
-                         replace(st.beam_cfg, any_side=True), progress)
-    other, _ = repair_by_swaps(other, st.cost, set(st.frame_cells)) if st.cfg.repair else (other, 0)
-    # both grids compared with the cells their beams left empty filled by elimination, as they will be
-    mine, theirs = (grid_cost(_eliminated(g, st), st.cost, st.beam_cfg) for g in (st.cells, other))
-    kept = bool(len(other) >= len(st.cells) and theirs < mine * (1.0 - 1e-6))
-    st.seeded = {"fixed_cells": len(fixed), "beam_cost": round(mine, 6), "seeded_cost": round(theirs, 6),
-                 "kept": kept}
-    if kept:
-        st.messages.append(f"the interior filled around {len(fixed)} pieces of the surest clusters cost "
-                           f"{theirs:.4f} against {mine:.4f} row by row: kept")
-        st.cells = other
+    R, C = st.rows, st.cols
+    grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
+    least = max(1.0, st.cfg.seed_share * (R - 2) * (C - 2))
+    mine = grid_cost(_eliminated(st.cells, st), st.cost, st.beam_cfg)
+    st.seeded = {"beam_cost": round(mine, 6), "kept": False}
+    tries = (("fixed", seeded_cells(st, grown), True, "the interior filled around {n} pieces of the surest clusters"),
+             ("laid_in", laid_in_cells(grown, R, C, st.flats, st.cost), False,
+              "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,"))
+    for key, fixed, inside_only, what in tries:
+        st.seeded[f"{key}_cells"] = len(fixed)
+        if len(fixed) < least:
+            continue
+        other = _filled_around(st, fixed, inside_only, progress)
+        # grids compared with the cells their beams left empty filled by elimination, as they will be
+        theirs = grid_cost(_eliminated(other, st), st.cost, st.beam_cfg)
+        st.seeded[f"{key}_cost"] = round(theirs, 6)
+        if len(other) >= len(st.cells) and theirs < mine * (1.0 - 1e-6):
+            st.messages.append(f"{what.format(n=len(fixed))} cost {theirs:.4f} against {mine:.4f}: kept")
+            st.cells, mine, st.seeded["kept"] = other, theirs, key
+    if st.seeded["kept"] == "laid_in":
+        _frame_from_cells(st)
+
+
+def _frame_from_cells(st: AssemblyState) -> None:
+    """``st.frame_cells`` anew from ``st.cells``, filled frame and all, and the frame pieces it leaves out."""
+    st.frame_cells = {cell: st.cells[cell] for cell, _ in frame_cell_sequence(st.rows, st.cols) if cell in st.cells}
+    placed_now = {pid for pid, _ in st.cells.values()}
+    st.unplaced = [u for u in st.unplaced if u["piece"] not in placed_now]
+    for pid in st.frame_ids:
+        if pid not in placed_now and all(u["piece"] != pid for u in st.unplaced):
+            st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
 
 
 def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
