@@ -3,10 +3,16 @@ fill order."""
 
 from __future__ import annotations
 
+import pytest
+
+from jigsolve.assemble import AssemblyConfig, assemble
 from jigsolve.assemble.clusters import Cluster, border_directions, grid_placements, grid_symmetric, rotate_cell
 from jigsolve.assemble.interior import constrained_order
 from jigsolve.assemble.sides import TOP
 from jigsolve.assemble.solve import cluster_in_grid, laid_in_cells
+from jigsolve.score import score
+from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+from jigsolve.vision import collect_inputs, extract_pieces
 
 
 def _frame(rows, cols):
@@ -119,3 +125,17 @@ def test_the_grids_turns_onto_itself():
     assert len(grid_symmetric(cells, 3, 3)) == 4
     quarter = grid_symmetric({(0, 0): (7, 0)}, 3, 3)[2]
     assert quarter == {(0, 2): (7, 1)}          # the top left corner turned a quarter clockwise: the top right
+
+
+@pytest.mark.slow
+def test_alike_pictured_pieces_whose_frame_comes_out_wrong_are_solved_from_their_clusters(tmp_path):
+    # the frame and interior filled together find a wrong frame cheaper than the frame cycle's right one, and the
+    # interior then scrambled; the clusters of the surest matings hold 68 pieces all right, frame pieces included
+    synth = make_synth(SynthConfig(cut=CutConfig(8, 13, similar=True),
+                                   scan=ScanConfig(px=150.0, per_sheet=30, picture="astronaut", background="green"),
+                                   seed=1))
+    synth.write(tmp_path, workers=2)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    asm = assemble(pieces, AssemblyConfig(), workers=2)
+    assert asm.solution.stats["assembly"]["seeded"]["kept"] == "laid_in"
+    assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect

@@ -389,8 +389,15 @@ def grid_placements(cluster: Cluster, rows: int, cols: int, flats: dict, misread
         cells = cluster_cells(cluster, turn)
         h, w = 1 + max(r for r, _ in cells), 1 + max(c for _, c in cells)
         faces = {cell: {d for d in range(4) if facing(o, d) in flats[pid]} for cell, (pid, o) in cells.items()}
-        for dr in range(rows - h + 1):
-            for dc in range(cols - w + 1):
+        # a flat side pins its shift across the border it faces: only those shifts are tried
+        pins_r = {-r for (r, _), f in faces.items() if TOP in f} | {rows - 1 - r for (r, _), f in faces.items()
+                                                                      if BOTTOM in f}
+        pins_c = {-c for (_, c), f in faces.items() if LEFT in f} | {cols - 1 - c for (_, c), f in faces.items()
+                                                                       if RIGHT in f}
+        for dr in pins_r if pins_r else range(rows - h + 1):
+            for dc in pins_c if pins_c else range(cols - w + 1):
+                if not (0 <= dr <= rows - h and 0 <= dc <= cols - w):
+                    continue
                 out = [border_directions(r + dr, c + dc, rows, cols) for r, c in faces]
                 if all(f <= b for f, b in zip(faces.values(), out)) and \
                         sum(f != b for f, b in zip(faces.values(), out)) <= misread:

@@ -657,7 +657,8 @@ def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost
     wrong while the clusters of the surest matings are right.
     """
     fixed: dict = {}
-    for cl in (c for c in grown if len(c.where) > 1):
+    # a cluster without a flat side slides inside the frame: it would fit many ways
+    for cl in (c for c in grown if len(c.where) > 1 and any(flats[p] for p in c.where)):
         ways = [w for w in grid_placements(cl, rows, cols, flats)
                 if not fixed.keys() & w.keys() and _fits_beside(w, fixed, cost)]
         if not fixed and ways and all(w in grid_symmetric(ways[0], rows, cols) for w in ways):
@@ -697,22 +698,26 @@ def _eliminated(cells: dict, st: AssemblyState) -> dict:
 def seeded_stage(st: AssemblyState, progress) -> None:
     """Fill the grid around the surest clusters too, and keep the cheapest grid: the clusters laid in where their
     frame pieces sit in the frame (:func:`seeded_cells`, the interior filled) and by their own flat sides
-    (:func:`laid_in_cells`, the frame's cells filled too)."""
-    if not (st.cfg.seeded and st.frame_cells and not st.gaps and st.interior):
-        return
+    (:func:`laid_in_cells`, the frame's cells filled too). With frame pieces missing the frame lays nothing in;
+    the clusters still lay themselves in when no piece is missing (frame pieces read as interior ones)."""
     R, C = st.rows, st.cols
+    if not (st.cfg.seeded and st.frame_cells and st.interior) or (st.gaps and len(st.pieces) < R * C):
+        return
     grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
     least = max(1.0, st.cfg.seed_share * (R - 2) * (C - 2))
     mine = grid_cost(_eliminated(st.cells, st), st.cost, st.beam_cfg)
     st.seeded = {"beam_cost": round(mine, 6), "kept": False}
-    tries = (("fixed", seeded_cells(st, grown), True, "the interior filled around {n} pieces of the surest clusters"),
+    tries = (("fixed", {} if st.gaps else seeded_cells(st, grown), True,
+              "the interior filled around {n} pieces of the surest clusters"),
              ("laid_in", laid_in_cells(grown, R, C, st.flats, st.cost), False,
               "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,"))
     for key, fixed, inside_only, what in tries:
         st.seeded[f"{key}_cells"] = len(fixed)
         if len(fixed) < least:
             continue
-        other = _filled_around(st, fixed, inside_only, progress)
+        # turned onto itself, the grid agreeing most with the one it may replace: the same answer keeps its up
+        other = max(grid_symmetric(_filled_around(st, fixed, inside_only, progress), R, C),
+                    key=lambda g: sum(st.cells.get(cell) == v for cell, v in g.items()))
         # grids compared with the cells their beams left empty filled by elimination, as they will be
         theirs = grid_cost(_eliminated(other, st), st.cost, st.beam_cfg)
         st.seeded[f"{key}_cost"] = round(theirs, 6)
