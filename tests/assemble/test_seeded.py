@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from jigsolve.assemble import AssemblyConfig, assemble
-from jigsolve.assemble.clusters import Cluster, border_directions, grid_placements, grid_symmetric, rotate_cell
+from jigsolve.assemble.clusters import (Cluster, border_directions, grid_placements, grid_symmetric, rotate_cell,
+                                       split_at_dearest)
 from jigsolve.assemble.interior import constrained_order
 from jigsolve.assemble.sides import TOP
 from jigsolve.assemble.solve import cluster_in_grid, laid_in_cells
@@ -139,3 +140,37 @@ def test_alike_pictured_pieces_whose_frame_comes_out_wrong_are_solved_from_their
     asm = assemble(pieces, AssemblyConfig(), workers=2)
     assert asm.solution.stats["assembly"]["seeded"]["kept"] == "laid_in"
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+
+
+class _DearBetween:
+    """Matings across columns 1 | 2 cost 5, the rest 1."""
+
+    def __init__(self, column_of):
+        self.column_of = column_of
+
+    def __call__(self, a, b):
+        return 5.0 if {self.column_of[a[0]], self.column_of[b[0]]} == {1, 2} else 1.0
+
+
+def test_a_cluster_joined_wrongly_is_cut_where_its_matings_are_dearest():
+    where = {r * 4 + c: (r, c, 0) for r in range(3) for c in range(4)}
+    cl = _cluster(where)
+    cl.cells.update({(r, c): p for p, (r, c, _) in where.items()})
+    parts = split_at_dearest(cl, _DearBetween({p: c for p, (_, c, _) in where.items()}), {p: [] for p in where})
+    assert [sorted(c for _, c, _ in part.where.values()) for part in parts] == [[0, 0, 0, 1, 1, 1], [2, 2, 2, 3, 3, 3]]
+
+
+def test_a_cluster_too_wide_for_the_grid_is_laid_in_by_its_parts():
+    # a 3 x 4 block whose right half was joined one row too low: 4 rows tall, it fits a 3 x 4 grid no way
+    left, flats = _grid_cluster(3, 4, [(r, c) for r in range(3) for c in range(2)])
+    right, more = _grid_cluster(3, 4, [(r, c) for r in range(3) for c in range(2, 4)])
+    where = {**left.where, **{p: (r + 1, c, o) for p, (r, c, o) in right.where.items()}}
+    joined = _cluster(where)
+    flats = {**flats, **more}
+    assert grid_placements(joined, 3, 4, flats) == []
+    cost = _DearBetween({p: c for p, (_, c, _) in where.items()})
+    laid = laid_in_cells([joined], 3, 4, flats, cost)
+    ok = all(laid.get((r, c)) == (r * 4 + c, 0) for r in range(3) for c in range(4))
+    turned = all(laid.get((2 - r, 3 - c)) == (r * 4 + c, 2) for r in range(3) for c in range(4))
+    assert ok or turned
+    assert laid_in_cells([joined], 3, 4, flats, cost, splits=0) == {}

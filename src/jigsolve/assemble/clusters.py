@@ -416,3 +416,54 @@ def grid_symmetric(cells: dict, rows: int, cols: int) -> list[dict]:
                 turned = {(c, rows - 1 - r): (p, (o + 1) % 4) for (r, c), (p, o) in turned.items()}
             out.append(turned)
     return out
+
+
+def split_at_dearest(cluster: Cluster, cost: PairCost, flats: dict) -> list[Cluster]:
+    """A cluster cut in two where its matings are dearest: its adjacencies taken out dearest first until its
+    cells fall apart (a part joined wrongly meets the rest at dear matings).
+
+    Parameters
+    ----------
+    cluster : Cluster
+    cost : PairCost
+    flats : dict
+        piece -> its flat sides.
+
+    Returns
+    -------
+    list of Cluster
+        The two parts, the larger first; the cluster alone when it has one piece.
+    """
+    edges = []
+    for pid, (r, c, o) in cluster.where.items():
+        for d in (RIGHT, BOTTOM):
+            q = cluster.cells.get((r + STEP[d][0], c + STEP[d][1]))
+            if q is not None:
+                edges.append((cost((pid, facing(o, d)), (q, facing(cluster.where[q][2], OPPOSITE[d]))), pid, q))
+    # joined cheapest first, the last join that makes it whole is where it falls apart
+    parent = {p: p for p in cluster.where}
+
+    def root(p):
+        while parent[p] != p:
+            parent[p] = parent[parent[p]]
+            p = parent[p]
+        return p
+    parts = len(parent)
+    for _, a, b in sorted(edges):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            if parts == 2:
+                break
+            parent[ra] = rb
+            parts -= 1
+    if parts != 2:
+        return [cluster]
+    groups: dict = {}
+    for p in cluster.where:
+        groups.setdefault(root(p), []).append(p)
+    out = []
+    for ids in sorted(groups.values(), key=len, reverse=True):
+        where = {p: cluster.where[p] for p in ids}
+        out.append(Cluster(where, {(r, c): p for p, (r, c, _) in where.items()},
+                           _border([(p, r, c, o) for p, (r, c, o) in where.items()], flats) or []))
+    return out

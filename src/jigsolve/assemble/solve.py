@@ -15,7 +15,7 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from ..parallel import Forked
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, grid_symmetric, grow_clusters,
-                       rotate_cell)
+                       rotate_cell, split_at_dearest)
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
@@ -649,18 +649,27 @@ def _fits_beside(cells: dict, fixed: dict, cost: PairCost) -> bool:
     return True
 
 
-def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost) -> dict:
-    """The clusters (``grown``, largest first) laid into the grid by their own flat sides: each that fits one
+def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost, splits: int = 8) -> dict:
+    """The clusters (``grown``) laid into the grid by their own flat sides, largest first: each that fits one
     way only beside those laid before it (the first, one way up to the grid's own turns), frame cells too.
 
     Unlike :func:`seeded_cells` this does not trust the frame cycle: with alike shapes the frame found can be
-    wrong while the clusters of the surest matings are right.
+    wrong while the clusters of the surest matings are right. A cluster that fits the grid no way at all (a
+    part joined wrongly) is cut in two at its dearest matings (:func:`.clusters.split_at_dearest`), at most
+    ``splits`` times in all, and its parts laid in as clusters of their own.
     """
+    def layable(cls):   # a cluster without a flat side slides inside the frame: it would fit many ways
+        return [c for c in cls if len(c.where) > 1 and any(flats[p] for p in c.where)]
     fixed: dict = {}
-    # a cluster without a flat side slides inside the frame: it would fit many ways
-    for cl in (c for c in grown if len(c.where) > 1 and any(flats[p] for p in c.where)):
-        ways = [w for w in grid_placements(cl, rows, cols, flats)
-                if not fixed.keys() & w.keys() and _fits_beside(w, fixed, cost)]
+    queue = layable(grown)
+    while queue:
+        cl = queue.pop(0)
+        ways = grid_placements(cl, rows, cols, flats)
+        if not ways and splits > 0 and len(cl.where) > 2:
+            splits -= 1
+            queue = sorted(queue + layable(split_at_dearest(cl, cost, flats)), key=lambda c: -len(c.where))
+            continue
+        ways = [w for w in ways if not fixed.keys() & w.keys() and _fits_beside(w, fixed, cost)]
         if not fixed and ways and all(w in grid_symmetric(ways[0], rows, cols) for w in ways):
             ways = ways[:1]
         if len(ways) == 1:
