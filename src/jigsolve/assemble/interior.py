@@ -749,15 +749,15 @@ def _block_pairs(cells: dict, reach: int, near: set) -> list:
     return out
 
 
-def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60) -> int:
+def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60, doubt: float = 3.0) -> int:
     """Swap blocks of pieces (two side by side, or 2 x 2; :data:`BLOCKS`) near the dear matings while the total
     mating cost drops, the best swap first, at most ``most`` times, in place, and turn the pieces round them
     their best way: alike shapes can put two such blocks in each other's place, where moving one piece only
-    costs more.  A grid with more than ``max_dear`` cells beside dear matings is scrambled beyond such moves:
-    left as it is.  Returns the number of swaps."""
+    costs more.  A mating is dear over ``doubt`` median best scores; a grid with more than ``max_dear`` cells
+    beside dear matings is scrambled beyond such moves: left as it is.  Returns the number of swaps."""
     swaps = 0
     while swaps < most:
-        dear = _dear_cells(cells, cost)
+        dear = _dear_cells(cells, cost, doubt)
         if not dear or len(dear) > max_dear:
             break
         near = {(r + dr, c + dc) for r, c in dear for dr in (-1, 0, 1) for dc in (-1, 0, 1)}
@@ -778,7 +778,8 @@ def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: in
 
 
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
-                    worst_fraction: float = 0.1, max_suspects: int = 60, reach: int = 0) -> tuple[dict, int]:
+                    worst_fraction: float = 0.1, max_suspects: int = 60, reach: int = 0,
+                    doubt: float = 3.0) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
 
     Only pieces next to the worst matings (among the costliest
@@ -791,8 +792,9 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     of its pieces in each other's place.  Then every pair of cells at most
     ``reach`` steps apart along rows and columns is tried (0: none): with alike
     shapes two pieces can sit in each other's cells with no dear mating to point
-    at them; and while a mating is dear, blocks of pieces near it are swapped
-    (:func:`block_swaps`).  Returns the new cells and the number of swaps made.
+    at them; and while a mating is dear (over ``doubt`` median best scores),
+    blocks of pieces near it are swapped (:func:`block_swaps`).  Returns the new
+    cells and the number of swaps made.
     """
     cells = dict(cells)
     swaps = 0
@@ -801,7 +803,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         if reach <= 0:
             break
         near = _near_swaps(cells, cost, frame_cells, reach, max_rounds)
-        near += block_swaps(cells, cost, reach, max_rounds, max_suspects)
+        near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt)
         swaps += near
         if not near:
             break

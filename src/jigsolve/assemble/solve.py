@@ -54,7 +54,8 @@ class AssemblyConfig:
         sides are their best candidate's best (where the scores separate the mates they only cost time).
     doubt : float
         A piece put in the last free cell by elimination whose dearest mating costs over this many median best
-        scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``.
+        scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``. Also where
+        the swap repair on the whole grid swaps blocks of pieces (near matings this dear).
     doubt_share : float
         A whole grid is doubtful too when more of its matings than this share (and more than one) cost over
         ``doubt`` median best scores and have a side with a partner that would rather mate it (a blocking
@@ -770,7 +771,8 @@ def elimination_stage(st: AssemblyState) -> None:
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
     eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost)]
     if st.cfg.repair and (eliminated or st.cfg.swap_reach):
-        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells), reach=st.cfg.swap_reach)
+        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells), reach=st.cfg.swap_reach,
+                                          doubt=st.cfg.doubt)
         cells = st.cells
         if swaps:
             st.messages.append(f"on the whole grid, the swap repair made {swaps} move{'s' if swaps > 1 else ''} "
