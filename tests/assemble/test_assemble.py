@@ -916,3 +916,14 @@ def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
     assert st.cells == truth and not st.doubtful and not st.unplaced
     assert any("swap repair made 1 move" in m for m in st.messages)
     assert "piece 14 put in the last free cell (2, 2) by elimination" in st.messages, st.messages
+
+
+def test_a_capped_cost_counts_a_mating_that_cannot_be_as_dear_only():
+    """The near and block swaps weigh matings capped at ``doubt`` median best scores: a piece whose sides vision
+    misread (its matings at home "almost infinity") is not pulled away by the matings that cannot be."""
+    from jigsolve.assemble.interior import CappedCost
+
+    cost = _TableCost({((1, 0), (2, 2))}, BIG)
+    capped = CappedCost(cost, 3.0 * cost.median_best)
+    assert capped((1, 0), (2, 2)) == 1.0 and capped((1, 0), (3, 2)) == 3.0
+    assert capped.median_best == 1.0 and capped.true is cost.true

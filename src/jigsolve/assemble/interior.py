@@ -722,6 +722,19 @@ def _block_gain(cells: dict, cost: PairCost, a: list, b: list) -> tuple[float, d
     return _seams_cost(cells.get, cost, region) - _seams_cost(get, cost, region), moved
 
 
+class CappedCost:
+    """A :class:`PairCost` whose matings cost at most ``cap``; everything else is the cost's own."""
+
+    def __init__(self, cost: PairCost, cap: float):
+        self._cost, self._cap = cost, cap
+
+    def __call__(self, a, b) -> float:
+        return min(self._cost(a, b), self._cap)
+
+    def __getattr__(self, name):
+        return getattr(self._cost, name)
+
+
 def _dear_cells(cells: dict, cost: PairCost, doubt: float = 3.0) -> set:
     """The cells on either side of a placed mating over ``doubt`` median best scores."""
     where = {pid: cell for cell, (pid, _) in cells.items()}
@@ -749,19 +762,22 @@ def _block_pairs(cells: dict, reach: int, near: set) -> list:
     return out
 
 
-def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60, doubt: float = 3.0) -> int:
+def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60, doubt: float = 3.0,
+                cap: float | None = None) -> int:
     """Swap blocks of pieces (two side by side, or 2 x 2; :data:`BLOCKS`) near the dear matings while the total
     mating cost drops, the best swap first, at most ``most`` times, in place, and turn the pieces round them
     their best way: alike shapes can put two such blocks in each other's place, where moving one piece only
     costs more.  A mating is dear over ``doubt`` median best scores; a grid with more than ``max_dear`` cells
-    beside dear matings is scrambled beyond such moves: left as it is.  Returns the number of swaps."""
+    beside dear matings is scrambled beyond such moves: left as it is.  With ``cap``, each mating counts at most
+    that much in a swap's gain.  Returns the number of swaps."""
+    gain_cost = cost if cap is None else CappedCost(cost, cap)
     swaps = 0
     while swaps < most:
         dear = _dear_cells(cells, cost, doubt)
         if not dear or len(dear) > max_dear:
             break
         near = {(r + dr, c + dc) for r, c in dear for dr in (-1, 0, 1) for dc in (-1, 0, 1)}
-        best = max((_block_gain(cells, cost, a, b) for a, b in _block_pairs(cells, reach, near)),
+        best = max((_block_gain(cells, gain_cost, a, b) for a, b in _block_pairs(cells, reach, near)),
                    key=lambda g: g[0], default=(0.0, {}))
         if best[0] <= 1e-12:
             break
@@ -793,7 +809,8 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     ``reach`` steps apart along rows and columns is tried (0: none): with alike
     shapes two pieces can sit in each other's cells with no dear mating to point
     at them; and while a mating is dear (over ``doubt`` median best scores),
-    blocks of pieces near it are swapped (:func:`block_swaps`).  Returns the new
+    blocks of pieces near it are swapped (:func:`block_swaps`).  In these two
+    passes a mating costs at most ``doubt`` median best scores.  Returns the new
     cells and the number of swaps made.
     """
     cells = dict(cells)
@@ -802,8 +819,10 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         swaps += _pair_swaps(cells, cost, frame_cells, max_rounds, worst_fraction, max_suspects)
         if reach <= 0:
             break
-        near = _near_swaps(cells, cost, frame_cells, reach, max_rounds)
-        near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt)
+        # a side vision misread mates nowhere: capped, its matings that cannot be do not pull pieces round it
+        cap = doubt * cost.median_best
+        near = _near_swaps(cells, CappedCost(cost, cap), frame_cells, reach, max_rounds)
+        near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap)
         swaps += near
         if not near:
             break
