@@ -924,6 +924,6 @@ def test_a_capped_cost_counts_a_mating_that_cannot_be_as_dear_only():
     from jigsolve.assemble.interior import CappedCost
 
     cost = _TableCost({((1, 0), (2, 2))}, BIG)
-    capped = CappedCost(cost, 3.0 * cost.median_best)
+    capped = CappedCost.of(cost, 3.0 * cost.median_best)
     assert capped((1, 0), (2, 2)) == 1.0 and capped((1, 0), (3, 2)) == 3.0
     assert capped.median_best == 1.0 and capped.true is cost.true

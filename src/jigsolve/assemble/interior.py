@@ -15,7 +15,7 @@ import heapq
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import Callable, Iterator, cast
 
 import numpy as np
 
@@ -734,6 +734,11 @@ class CappedCost:
     def __getattr__(self, name):
         return getattr(self._cost, name)
 
+    @classmethod
+    def of(cls, cost: PairCost, cap: float) -> PairCost:
+        """A capped ``cost``, typed as the :class:`PairCost` it stands in for (it answers the same calls)."""
+        return cast(PairCost, cls(cost, cap))
+
 
 def _dear_cells(cells: dict, cost: PairCost, doubt: float = 3.0) -> set:
     """The cells on either side of a placed mating over ``doubt`` median best scores."""
@@ -770,7 +775,7 @@ def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: in
     costs more.  A mating is dear over ``doubt`` median best scores; a grid with more than ``max_dear`` cells
     beside dear matings is scrambled beyond such moves: left as it is.  With ``cap``, each mating counts at most
     that much in a swap's gain.  Returns the number of swaps."""
-    gain_cost = cost if cap is None else CappedCost(cost, cap)
+    gain_cost = cost if cap is None else CappedCost.of(cost, cap)
     swaps = 0
     while swaps < most:
         dear = _dear_cells(cells, cost, doubt)
@@ -821,7 +826,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
             break
         # a side vision misread mates nowhere: capped, its matings that cannot be do not pull pieces round it
         cap = doubt * cost.median_best
-        near = _near_swaps(cells, CappedCost(cost, cap), frame_cells, reach, max_rounds)
+        near = _near_swaps(cells, CappedCost.of(cost, cap), frame_cells, reach, max_rounds)
         near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap)
         swaps += near
         if not near:
