@@ -16,9 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from scipy.cluster.hierarchy import DisjointSet
+
 from ..config import check_numbers
 from ..match import Candidates
-from .interior import neighbour_cost
+from .interior import adjacent_matings, neighbour_cost
 from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 
 __all__ = ["ClusterConfig", "Cluster", "grow_clusters", "cluster_cells"]
@@ -410,12 +412,14 @@ def grid_symmetric(cells: dict, rows: int, cols: int) -> list[dict]:
     half round, and a quarter either way when the grid is square."""
     out = [cells, {(rows - 1 - r, cols - 1 - c): (p, (o + 2) % 4) for (r, c), (p, o) in cells.items()}]
     if rows == cols:
-        for k in (1, 3):
-            turned = dict(cells)
-            for _ in range(k):
-                turned = {(c, rows - 1 - r): (p, (o + 1) % 4) for (r, c), (p, o) in turned.items()}
-            out.append(turned)
+        out += [quarter_turned(cells, rows), quarter_turned(out[1], rows)]
     return out
+
+
+def quarter_turned(cells: dict, rows: int) -> dict:
+    """``cells`` ((row, col) -> (piece, orientation)) of a grid of ``rows`` rows turned a quarter clockwise: cell
+    (r, c) goes to (c, rows - 1 - r) and each orientation advances by one."""
+    return {(c, rows - 1 - r): (p, (o + 1) % 4) for (r, c), (p, o) in cells.items()}
 
 
 def split_at_dearest(cluster: Cluster, cost: PairCost, flats: dict) -> list[Cluster]:
@@ -434,35 +438,21 @@ def split_at_dearest(cluster: Cluster, cost: PairCost, flats: dict) -> list[Clus
     list of Cluster
         The two parts, the larger first; the cluster alone when it has one piece.
     """
-    edges = []
-    for pid, (r, c, o) in cluster.where.items():
-        for d in (RIGHT, BOTTOM):
-            q = cluster.cells.get((r + STEP[d][0], c + STEP[d][1]))
-            if q is not None:
-                edges.append((cost((pid, facing(o, d)), (q, facing(cluster.where[q][2], OPPOSITE[d]))), pid, q))
+    edges = sorted((cost(a, b), a[0], b[0]) for a, b, _ in adjacent_matings(cluster_cells(cluster)))
     # joined cheapest first, the last join that makes it whole is where it falls apart
-    parent = {p: p for p in cluster.where}
-
-    def root(p):
-        while parent[p] != p:
-            parent[p] = parent[parent[p]]
-            p = parent[p]
-        return p
-    parts = len(parent)
-    for _, a, b in sorted(edges):
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            if parts == 2:
+    parts = DisjointSet(cluster.where)
+    for _, a, b in edges:
+        if not parts.connected(a, b):
+            if parts.n_subsets == 2:
                 break
-            parent[ra] = rb
-            parts -= 1
-    if parts != 2:
+            parts.merge(a, b)
+    if parts.n_subsets != 2:
         return [cluster]
-    groups: dict = {}
-    for p in cluster.where:
-        groups.setdefault(root(p), []).append(p)
+    # each part in the cluster's own order, the larger first, then the one with the earlier piece
+    order = list(cluster.where)
+    groups = sorted(([p for p in order if p in g] for g in parts.subsets()), key=lambda g: (-len(g), order.index(g[0])))
     out = []
-    for ids in sorted(groups.values(), key=len, reverse=True):
+    for ids in groups:
         where = {p: cluster.where[p] for p in ids}
         out.append(Cluster(where, {(r, c): p for p, (r, c, _) in where.items()},
                            _border([(p, r, c, o) for p, (r, c, o) in where.items()], flats) or []))

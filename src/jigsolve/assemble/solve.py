@@ -15,14 +15,14 @@ from ..model import Piece, Placement, PuzzleSolution, Solution
 from ..parallel import Forked
 from .breakpoints import BreakpointRepairConfig, repair_rounds, suspect_limit, suspects
 from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, grid_symmetric, grow_clusters,
-                       rotate_cell, split_at_dearest)
+                       quarter_turned, rotate_cell, split_at_dearest)
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
 from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
                        neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
-from .sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
+from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
 
 
 @dataclass(frozen=True)
@@ -236,9 +236,7 @@ def best_turn(rows: int, cols: int, results: list[tuple[dict, float]]) -> tuple[
     best = None
     for (R, C), (cells, c) in zip(whole_grid_shapes(rows, cols), results):
         if (R, C) != (rows, cols):
-            # Turn the C x R solution a quarter clockwise back into rows x cols: cell (r, c) goes to
-            # (c, R - 1 - r) and each piece's orientation advances by one.
-            cells = {(k, R - 1 - r): (pid, (o + 1) % 4) for (r, k), (pid, o) in cells.items()}
+            cells = quarter_turned(cells, R)   # the C x R solution back into rows x cols
         if best is None or c < best[1]:
             best = (cells, c)
     return best
@@ -642,12 +640,7 @@ def seeded_cells(st: AssemblyState, grown: list) -> dict:
 
 def _fits_beside(cells: dict, fixed: dict, cost: PairCost) -> bool:
     """Whether no mating between ``cells`` and the ``fixed`` cells beside them is one that cannot be."""
-    for (r, c), (pid, o) in cells.items():
-        for d, (dr, dc) in STEP.items():
-            n = fixed.get((r + dr, c + dc))
-            if n is not None and cost((pid, facing(o, d)), (n[0], facing(n[1], OPPOSITE[d]))) >= BIG:
-                return False
-    return True
+    return all(neighbour_cost(fixed.get, cost, cell, pid, o) < BIG for cell, (pid, o) in cells.items())
 
 
 def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost, splits: int = 8) -> dict:
