@@ -16,8 +16,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from scipy.cluster.hierarchy import DisjointSet
-
 from ..config import check_numbers
 from ..match import Candidates
 from .interior import adjacent_matings, neighbour_cost
@@ -438,6 +436,8 @@ def split_at_dearest(cluster: Cluster, cost: PairCost, flats: dict) -> list[Clus
     list of Cluster
         The two parts, the larger first; the cluster alone when it has one piece.
     """
+    from scipy.cluster.hierarchy import DisjointSet   # here: scipy.cluster takes 0.2-0.3 s to import
+
     edges = sorted((cost(a, b), a[0], b[0]) for a, b, _ in adjacent_matings(cluster_cells(cluster)))
     # joined cheapest first, the last join that makes it whole is where it falls apart
     parts = DisjointSet(cluster.where)
