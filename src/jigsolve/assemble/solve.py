@@ -55,7 +55,8 @@ class AssemblyConfig:
     doubt : float
         A piece put in the last free cell by elimination whose dearest mating costs over this many median best
         scores makes the solution doubtful there: not complete (exit 1), listed under ``doubtful``. Also where
-        the swap repair on the whole grid swaps blocks of pieces (near matings this dear).
+        the swap repair on the whole grid swaps blocks of pieces (near matings this dear), and what one mating
+        counts at most in the gains of its near and block swaps.
     doubt_share : float
         A whole grid is doubtful too when more of its matings than this share (and more than one) cost over
         ``doubt`` median best scores and have a side with a partner that would rather mate it (a blocking
