@@ -221,6 +221,26 @@ def test_dark_print_on_a_black_board_is_found_by_its_cut_edge():
     assert grown_to_rims(segment(_on_black(truth, np.zeros_like(dark)))).mended is None   # nothing to grow
 
 
+def test_dark_print_the_rim_encloses_is_the_piece_s():
+    # A band of black print across a piece (6 x 8 --similar on black, seed 0: the flag's fold cut a corner
+    # piece into two blobs, neither taken) and a black patch by a flat side, the cut edge's light line round
+    # both: what the colour missed touches no outer edge of the line's region, so the line test cannot see it
+    truth = np.zeros((360, 570), np.uint8)
+    for k, x in enumerate((150, 400)):
+        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
+        cv2.circle(truth, (x + 95, 180), 30, k + 1, -1)
+    dark = np.zeros(truth.shape, bool)
+    dark[103:258, 130:160] = True                         # the band, short of the edges by the rim's width
+    dark[103:140, 360:430] = True                         # the patch by the second piece's top side
+    seg = segment(_on_black(truth, dark & (truth > 0)))
+    assert seg.labels[180, 110] != seg.labels[180, 200]   # the colour cuts the first piece apart
+    grown = grown_to_rims(seg)
+    for x, y, k in ((110, 180, 1), (400, 200, 2)):
+        assert _iou(grown.labels == grown.labels[y, x], truth == k) > 0.95
+        assert grown.mended[grown.labels[y, x]]
+    assert grown.labels[180, 110] == grown.labels[180, 200]
+
+
 def test_a_scan_of_mostly_dark_pieces_takes_a_piece_from_its_larger_blobs():
     # Two of three pieces printed black but for a strip: their blobs are the median one, a fifth of a piece
     # (the last sheet of a 10 x 10 on black held such pieces); regions of whole pieces are not taken for two

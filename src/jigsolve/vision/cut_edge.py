@@ -468,13 +468,15 @@ def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, le
                     ) -> np.ndarray | None:
     """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
     ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly a line ``rim_strength``
-    times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture); else None."""
+    times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture), or that
+    touches no outer edge at all (dark print enclosed by the blobs and the rim: a band across the piece that
+    cuts it apart, a patch by its flat side); else None."""
     added = region & free
     thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick))
     if int(thick.sum()) < cfg.min_part:
         return None
     edge = region & ~cv2.erode(region.astype(np.uint8), disk(1)).astype(bool)
     edge &= cv2.dilate(thick, disk(3)).astype(bool)     # the edge of what the colour missed
-    if not edge.any() or np.mean(tophat[edge] >= cfg.rim_strength * level) < 0.5:
+    if edge.any() and np.mean(tophat[edge] >= cfg.rim_strength * level) < 0.5:
         return None
     return added
