@@ -81,7 +81,8 @@ class CutEdgeConfig:
         A board darker than this (CIELAB L) is dark: there blobs are grown out to the light line round them
         where the colour missed dark print (:func:`grown_to_rims`),
     rim_strength : float
-        ... when that line's top-hat is over this many times the board's level along most of what it adds,
+        ... when that line's top-hat is over this many times the board's level along most of the outer edge
+        what it adds reaches (what reaches none lies inside the rim: it is added as it is),
     rim_most : float
         ... and the region is at most this many pieces (the median of the blobs at least half the largest),
     rim_least : float
