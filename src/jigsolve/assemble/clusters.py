@@ -279,7 +279,12 @@ def _leaves(cluster: Cluster) -> list[int]:
 
 def _without(cluster: Cluster, pid: int, flats: dict) -> Cluster:
     """The cluster less one piece (its border summary made again)."""
-    where = {p: w for p, w in cluster.where.items() if p != pid}
+    return _cluster_of({p: w for p, w in cluster.where.items() if p != pid}, flats)
+
+
+def _cluster_of(where: dict, flats: dict) -> Cluster:
+    """The cluster of the pieces ``where`` places (piece -> (row, col, orientation)): its cells and its border
+    summary (None when two lines face one way) made from them."""
     border = _border([(p, r, c, o) for p, (r, c, o) in where.items()], flats)
     return Cluster(where, {(r, c): p for p, (r, c, _) in where.items()}, border)
 
@@ -451,9 +456,4 @@ def split_at_dearest(cluster: Cluster, cost: PairCost, flats: dict) -> list[Clus
     # each part in the cluster's own order, the larger first, then the one with the earlier piece
     order = list(cluster.where)
     groups = sorted(([p for p in order if p in g] for g in parts.subsets()), key=lambda g: (-len(g), order.index(g[0])))
-    out = []
-    for ids in groups:
-        where = {p: cluster.where[p] for p in ids}
-        out.append(Cluster(where, {(r, c): p for p, (r, c, _) in where.items()},
-                           _border([(p, r, c, o) for p, (r, c, o) in where.items()], flats) or []))
-    return out
+    return [_cluster_of({p: cluster.where[p] for p in ids}, flats) for ids in groups]
