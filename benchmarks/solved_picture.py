@@ -10,9 +10,10 @@ each of its four turns, with every region: by shape (one minus the overlap of th
 union) and by colour (the mean CIELAB difference where both are inside).  One assignment over all pieces
 pairs each with a region, and so with a cell.  The script prints how clear that pairing is (the pieces whose
 own nearest region is their pair; the median ratio of nearest to second-nearest), then scores the solution's
-placed neighbours against those cells (:func:`jigsolve.score.score_by_cells`), beside what a random
-placement would agree on.  The solution is by default that of `benchmarks/solve.py --part real`.
-Ends with one JSON line.
+placed neighbours against those cells (:func:`jigsolve.score.score_by_cells`: the grid in one turn), beside
+what a random placement would agree on, and counts the placed neighbours that are true ones in any turn (a
+cluster put together right but turned against the rest).  The solution is by default that of
+`benchmarks/solve.py --part real`.  Ends with one JSON line.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from jigsolve.model import read_solution
-from jigsolve.score import score_by_cells
+from jigsolve.score import _adjacent_pairs, _turned, grid_symmetries, score_by_cells
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT.parent / "shared" / "data" / "atsmon-varon-572"
@@ -124,6 +125,19 @@ def pair_costs(pv: tuple, rv: tuple) -> np.ndarray:
     return cost.min(axis=1)
 
 
+def by_turn(sol, cells: dict) -> list[int]:
+    """For each turn of the grid, the solution's placed neighbours that the truth has side by side in that
+    relation: their sum counts the true neighbours placed together, clusters turned against the rest too."""
+    counts = [0] * 4
+    for pz in sol.puzzles:
+        for a, b, step in _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements}):
+            x, y = cells.get(a), cells.get(b)
+            if x and y:
+                counts = [n + (_turned((y[1] - x[1], y[2] - x[2]), sym) == step)
+                          for n, sym in zip(counts, grid_symmetries(False))]
+    return counts
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--solution", type=Path, default=DEFAULT, help="a folder with solution.json (default: %(default)s)")
@@ -152,12 +166,13 @@ def main() -> None:
            "own_nearest": round(float(np.mean(cost.argmin(axis=1)[pi] == ri)), 3),
            "nearest_over_second": round(float(np.median(nearest[:, 0] / nearest[:, 1])), 3),
            "true_neighbours": fs.true_adjacencies, "found": fs.found, "placed_neighbours": fs.made,
-           "wrong": fs.wrong, "found_by_chance": round(chance, 1)}
+           "wrong": fs.wrong, "found_by_chance": round(chance, 1), "side_by_side_by_turn": by_turn(sol, cells)}
     print(f"{len(keep)} regions ({out['grid'][0]} x {out['grid'][1]}) paired with {len(cells)} of {len(pieces)} "
           f"pieces; {out['own_nearest']:.1%} are their own nearest region (median nearest / second "
           f"{out['nearest_over_second']}). The solution finds {fs.found} of {fs.true_adjacencies} true neighbours; "
           f"{fs.wrong} of its {fs.made} placed neighbours are wrong (a random placement would find about "
-          f"{chance:.0f})", file=sys.stderr)
+          f"{chance:.0f}); in any turn of the grid {sum(out['side_by_side_by_turn'])} placed neighbours are true ones "
+          f"(by turn: {out['side_by_side_by_turn']})", file=sys.stderr)
     print(json.dumps(out))
 
 

@@ -250,3 +250,42 @@ def test_a_colour_term_computed_again_is_the_term_held():
     assert held.picture["used"] and held.picture == again.picture
     for name in ("tab", "blank", "score", "shift", "rotation", "translation"):
         np.testing.assert_array_equal(getattr(held, name), getattr(again, name))
+
+
+def _two_depth_case(rng, signal_at: int, n_sides: int = 15, n: int = 24):
+    """Tabs 0..14 and blanks 15..29 (each tab's mate one blank, the blank's colours read backwards), strips
+    at 4, 8 and 16 px whose colours match across a mating at depths ``signal_at`` (the rest noise)."""
+    from types import SimpleNamespace
+
+    mates = rng.permutation(n_sides)
+    strips = rng.uniform(0, 100, (2 * n_sides, n, 3, 3)).astype(np.float32)
+    for d in signal_at:
+        profile = rng.uniform(0, 100, (n_sides, n, 3)).astype(np.float32)
+        strips[:n_sides, :, d] = profile
+        strips[n_sides + mates, :, d] = profile[:, ::-1]
+    cand = SimpleNamespace(tab_ids=np.arange(n_sides), blank_ids=np.arange(n_sides, 2 * n_sides))
+    shape = rng.uniform(0.5, 1.5, (n_sides, n_sides))            # shapes that tell nothing
+    return cand, strips, [(0, shape, None)], mates
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_colours_are_read_deeper_when_that_mates_more_sides(seed):
+    from jigsolve.match.candidates import _deeper_if_surer, _picture_scores
+    from jigsolve.match.picture import median_of
+
+    pc = PictureConfig()
+    for signal_at, deeper in (((1, 2), True), ((0, 1), False)):
+        cand, strips, results, mates = _two_depth_case(np.random.default_rng(seed), signal_at)
+        colours = strips[:, :, :2].mean(axis=2)                 # as sampled: 4 and 8 px in
+        near, _ = _picture_scores(cand, colours, strips, pc.strip_depths_px, results, pc)
+        unit = median_of(lambda t=near: (c.ravel() for c in t))
+        info: dict = {}
+        term, _ = _deeper_if_surer(cand, (near, unit, 1.0), colours, strips, results, pc, info)
+        assert (info["colour_depths_px"] == [8.0, 16.0]) is deeper
+        assert (info["mutual_by_depth"]["deep"] > info["mutual_by_depth"]["near"]) is deeper
+        best = np.argmin(term[0], axis=1)
+        assert np.mean(best == mates) == 1.0                   # the term kept knows every mate
+        off: dict = {}
+        assert _deeper_if_surer(cand, (near, unit, 1.0), colours, None, results, pc, off)[0] is near and not off
+    with pytest.raises(ValueError, match="picture deep"):
+        PictureConfig(deep="sometimes")

@@ -361,7 +361,8 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     pair_colour = pair_colour_distance_of(colours, shape_cand.tab, shape_cand.blank, pc.trim)
     informative, info = picture_informative(shape_cand.score, pair_colour, shape_cand.tab, shape_cand.blank,
                                             len(table), pc)
-    colour, info["gradient"] = _picture_scores(pieces, table, shape_cand, colours, results, pc)
+    strips = table_strips(pieces, table) if pc.gradient else None
+    colour, info["gradient"] = _picture_scores(shape_cand, colours, strips, pc.strip_depths_px, results, pc)
     if colour is None:
         return without(reason="no spread in the colours to weigh the cue by", **info)
     evident = evident_matings((np.where(np.isfinite(sc), c, np.inf) for c, (_, sc, _) in zip(colour, results)),
@@ -381,6 +382,8 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
                           else "nor mate sides by themselves"), **info)
     if not spread:
         return without(reason="no spread in the scores to weigh the cue by", **info)
+    if pc.deep != "off":
+        colour, c_unit = _deeper_if_surer(shape_cand, (colour, c_unit, s_unit), colours, strips, results, pc, info)
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
     step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
     w = pc.weight * step * s_unit / c_unit
@@ -391,6 +394,35 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     return _select(table, tab_ids, blank_ids, combined, k, cfg, pairs_scored,
                    {"used": True, **info, "shape_unit": round(s_unit, 6), "colour_unit": round(c_unit, 3),
                     "weight": pc.weight * step})
+
+
+def _deeper_if_surer(cand: Candidates, near: tuple, colours: np.ndarray, strips: np.ndarray | None, results: list,
+                     pc: PictureConfig, info: dict) -> tuple[list[np.ndarray], float]:
+    """The colour term (and its median) read deeper into the pieces when that gives more of the sides a mutual
+    best mate at the first weight step, else ``near``'s, (term, colour median, shape median).
+
+    Deeper: the colours the mean of the strip's depths but its shallowest, the gradients over those depths
+    alone.  Where the cut's blur reaches past the shallowest depth (small pieces, soft photos) the deeper
+    colours are the picture's own; where it does not, the shallower tell more, and the mutual best matings
+    say which.  ``pc.deep`` "on" takes the deeper always (when the strips allow it).
+    """
+    colour, c_unit, s_unit = near
+    if strips is None or strips.shape[2] < 3:
+        return colour, c_unit
+    depths = pc.strip_depths_px[1:]
+    deep, _ = _picture_scores(cand, strips[:, :, 1:].mean(axis=2), strips[:, :, 1:], depths, results, pc)
+    if deep is None:
+        return colour, c_unit
+    d_unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(deep, results)))
+    if not d_unit > 0:
+        return colour, c_unit
+    w = pc.weight * pc.weight_steps[0] * s_unit
+    frac = {name: mutual_fraction(sc + w / unit * c for c, (_, sc, _) in zip(term, results))
+            for name, term, unit in (("near", colour, c_unit), ("deep", deep, d_unit))}
+    info["mutual_by_depth"] = {k: round(v, 4) for k, v in frac.items()}
+    take = pc.deep == "on" or frac["deep"] > frac["near"]
+    info["colour_depths_px"] = list(depths) if take else "as sampled"
+    return (deep, d_unit) if take else (colour, c_unit)
 
 
 def _adds_mutual(results: list, colour: list[np.ndarray], w: float, pc: PictureConfig, info: dict) -> bool:
@@ -413,11 +445,12 @@ def _weight_step(results: list, colour: list[np.ndarray], w: float, pc: PictureC
     return step, {f"{s:g}": round(f, 4) for s, f in frac.items()}
 
 
-def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndarray, results: list,
-                    pc: PictureConfig) -> tuple[list[np.ndarray] | None, bool]:
-    """The colour term of every scored chunk: the RMS colour difference and (where the sides carry strips
-    and ``pc.gradient``) each depth pair's gradient compatibility, each over its median on the compatible
-    pairs, summed; None when a term has no spread.  Also whether the gradients were used."""
+def _picture_scores(cand: Candidates, colours: np.ndarray, strips: np.ndarray | None, depths: tuple[float, ...],
+                    results: list, pc: PictureConfig) -> tuple[list[np.ndarray] | None, bool]:
+    """The colour term of every scored chunk: the RMS colour difference and (where ``strips``, the sides'
+    colours at ``depths`` px in, hold two depths or more) each depth pair's gradient compatibility, each over
+    its median on the compatible pairs, summed; None when a term has no spread.  Also whether the gradients
+    were used."""
     tab_ids, blank_ids = cand.tab_ids, cand.blank_ids
     out: list[np.ndarray] = []
     finite = [np.isfinite(sc) for _, sc, _ in results]
@@ -443,8 +476,6 @@ def _picture_scores(pieces, table: SideTable, cand: Candidates, colours: np.ndar
     rows = [slice(s, s + len(sc)) for s, sc, _ in results]
     if not add(lambda i: colour_distance(colours[tab_ids[rows[i]]], colours[blank_ids], pc.trim)):
         return None, False
-    strips = table_strips(pieces, table) if pc.gradient else None
-    depths = pc.strip_depths_px
     if strips is None or not strips.shape[2] == len(depths) >= 2:
         return out, False
     for j in range(len(depths) - 1):

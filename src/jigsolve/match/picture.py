@@ -61,6 +61,10 @@ class PictureConfig:
     # best matings, by at least step_gain of the sides (shapes that tell little, as a template cut's)
     weight_steps: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0)
     step_gain: float = 0.03
+    # "auto": the colours also read deeper in (the strip's depths but its shallowest), and those kept when they
+    # give more of the sides a mutual best mate (the cut's blur reaching past the shallowest depth: small
+    # pieces, soft photos); "on": always the deeper; "off": never
+    deep: str = "auto"
 
     def __post_init__(self) -> None:
         if self.mode not in PICTURE_MODES:
@@ -75,6 +79,8 @@ class PictureConfig:
             raise ValueError(f"picture evident_fraction must be in (0, 1], got {self.evident_fraction}")
         if not self.weight_steps or min(self.weight_steps) <= 0:
             raise ValueError(f"picture weight_steps must be positive numbers, got {self.weight_steps}")
+        if self.deep not in PICTURE_MODES:
+            raise ValueError(f"picture deep must be one of {', '.join(PICTURE_MODES)}, got {self.deep!r}")
         if not self.gradient_eps > 0:
             raise ValueError(f"picture gradient_eps must be positive, got {self.gradient_eps}")
 
