@@ -398,8 +398,8 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
 
 def _deeper_if_surer(cand: Candidates, near: tuple, colours: np.ndarray, strips: np.ndarray | None, results: list,
                      pc: PictureConfig, info: dict) -> tuple[list[np.ndarray], float]:
-    """The colour term (and its median) read deeper into the pieces when that gives more of the sides a mutual
-    best mate at the first weight step, else ``near``'s, (term, colour median, shape median).
+    """The colour term and its median, read deeper into the pieces when that gives more of the sides a mutual
+    best mate at the first weight step, else ``near``'s (the term as sampled, its median, the shapes' median).
 
     Deeper: the colours the mean of the strip's depths but its shallowest, the gradients over those depths
     alone.  Where the cut's blur reaches past the shallowest depth (small pieces, soft photos) the deeper
