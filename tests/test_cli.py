@@ -237,3 +237,14 @@ def test_solve_on_a_dask_cluster_gives_the_local_solution(capsys, tmp_path):
     assert code == 0 and "complete" in text
     here, there = (json.loads((tmp_path / d / "solution.json").read_text()) for d in ("local", "dask"))
     assert here["puzzles"] == there["puzzles"] and here["pieces"] == there["pieces"]
+
+
+def test_the_picture_line_says_where_the_colours_were_read():
+    from jigsolve.cli import _picture_line
+
+    deep = {"evident_matings": 10, "colour_depths_px": [8.0, 16.0], "mutual_by_depth": {"near": 0.4265, "deep": 0.49}}
+    line = _picture_line(deep)
+    assert "10 sides have a clear mutual best mate" in line
+    assert "the colours read 8 and 16 px in, where 49% of the sides have a mutual best mate against 43%" in line
+    near = {"evident_matings": 10, "colour_depths_px": "as sampled", "mutual_by_depth": {"near": 0.5, "deep": 0.4}}
+    assert "px in" not in _picture_line(near) and _picture_line({}) == "asked for"

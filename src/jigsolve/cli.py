@@ -136,6 +136,11 @@ def _picture_line(pic: dict) -> str:
                    "a typical pair")
     if pic.get("evident_matings"):
         why.append(f"{pic['evident_matings']} sides have a clear mutual best mate by colour alone")
+    depths, mutual = pic.get("colour_depths_px"), pic.get("mutual_by_depth") or {}
+    if isinstance(depths, list) and mutual:
+        why.append(f"the colours read {' and '.join(f'{d:g}' for d in depths)} px in, where "
+                   f"{mutual['deep']:.0%} of the sides have a mutual best mate against {mutual['near']:.0%} nearer "
+                   "the cut")
     return "; ".join(why) or "asked for"
 
 
