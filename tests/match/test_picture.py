@@ -252,7 +252,7 @@ def test_a_colour_term_computed_again_is_the_term_held():
         np.testing.assert_array_equal(getattr(held, name), getattr(again, name))
 
 
-def _two_depth_case(rng, signal_at: int, n_sides: int = 15, n: int = 24):
+def _two_depth_case(rng, signal_at: tuple[int, ...], n_sides: int = 15, n: int = 24):
     """Tabs 0..14 and blanks 15..29 (each tab's mate one blank, the blank's colours read backwards), strips
     at 4, 8 and 16 px whose colours match across a mating at depths ``signal_at`` (the rest noise)."""
     from types import SimpleNamespace
@@ -280,12 +280,12 @@ def test_the_colours_are_read_deeper_when_that_mates_more_sides(seed):
         near, _ = _picture_scores(cand, colours, strips, pc.strip_depths_px, results, pc)
         unit = median_of(lambda t=near: (c.ravel() for c in t))
         info: dict = {}
-        term, _ = _deeper_if_surer(cand, (near, unit, 1.0), colours, strips, results, pc, info)
+        term, _ = _deeper_if_surer(cand, (near, unit, 1.0), strips, results, pc, info)
         assert (info["colour_depths_px"] == [8.0, 16.0]) is deeper
         assert (info["mutual_by_depth"]["deep"] > info["mutual_by_depth"]["near"]) is deeper
         best = np.argmin(term[0], axis=1)
         assert np.mean(best == mates) == 1.0                   # the term kept knows every mate
         off: dict = {}
-        assert _deeper_if_surer(cand, (near, unit, 1.0), colours, None, results, pc, off)[0] is near and not off
+        assert _deeper_if_surer(cand, (near, unit, 1.0), None, results, pc, off)[0] is near and not off
     with pytest.raises(ValueError, match="picture deep"):
         PictureConfig(deep="sometimes")

@@ -372,7 +372,7 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     informative |= evident >= max(pc.min_confident, pc.evident_fraction * sides)
     tab_ids, blank_ids = shape_cand.tab_ids, shape_cand.blank_ids
     s_unit = median_of(lambda: (sc[np.isfinite(sc)] for _, sc, _ in results))
-    c_unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(colour, results)))
+    c_unit = _scored_median(colour, results)
     spread = s_unit > 0 and c_unit > 0
     if spread:
         informative |= _adds_mutual(results, colour, pc.weight * pc.weight_steps[0] * s_unit / c_unit, pc, info)
@@ -383,7 +383,7 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
     if not spread:
         return without(reason="no spread in the scores to weigh the cue by", **info)
     if pc.deep != "off":
-        colour, c_unit = _deeper_if_surer(shape_cand, (colour, c_unit, s_unit), colours, strips, results, pc, info)
+        colour, c_unit = _deeper_if_surer(shape_cand, (colour, c_unit, s_unit), strips, results, pc, info)
     # Each cue in units of its median over the compatible pairs (nearly all wrong), back in shape units.
     step, info["mutual_by_weight"] = _weight_step(results, colour, pc.weight * s_unit / c_unit, pc)
     w = pc.weight * step * s_unit / c_unit
@@ -396,8 +396,13 @@ def _picture_cue(pieces, table: SideTable, shape_cand: Candidates, results: list
                     "weight": pc.weight * step})
 
 
-def _deeper_if_surer(cand: Candidates, near: tuple, colours: np.ndarray, strips: np.ndarray | None, results: list,
-                     pc: PictureConfig, info: dict) -> tuple[list[np.ndarray], float]:
+def _scored_median(term: list[np.ndarray], results: list) -> float:
+    """The median of a colour term over the pairs the shapes scored (finite scores), chunk by chunk."""
+    return median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(term, results)))
+
+
+def _deeper_if_surer(cand: Candidates, near: tuple, strips: np.ndarray | None, results: list, pc: PictureConfig,
+                     info: dict) -> tuple[list[np.ndarray], float]:
     """The colour term and its median, read deeper into the pieces when that gives more of the sides a mutual
     best mate at the first weight step, else ``near``'s (the term as sampled, its median, the shapes' median).
 
@@ -413,7 +418,7 @@ def _deeper_if_surer(cand: Candidates, near: tuple, colours: np.ndarray, strips:
     deep, _ = _picture_scores(cand, strips[:, :, 1:].mean(axis=2), strips[:, :, 1:], depths, results, pc)
     if deep is None:
         return colour, c_unit
-    d_unit = median_of(lambda: (c[np.isfinite(sc)] for c, (_, sc, _) in zip(deep, results)))
+    d_unit = _scored_median(deep, results)
     if not d_unit > 0:
         return colour, c_unit
     w = pc.weight * pc.weight_steps[0] * s_unit
