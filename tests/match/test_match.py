@@ -355,3 +355,40 @@ def test_a_sides_depth_over_its_chord_is_how_far_it_strays_from_straight():
     sides = np.stack([np.stack([x, np.zeros_like(x)], axis=1), bump, bump * [1, -1]])   # straight, tab, blank
     _, depth = side_descriptors(sides)
     np.testing.assert_allclose(depth / side_chords(sides), [0.0, 0.15, 0.15], atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_poor_side_is_scored_past_the_prefilters_and_finds_its_true_mate(shared_data):
+    """Real scans: on owl-300 vision puts a corner of one side of a true mating off the tip, and the two
+    chords differ by 13 %, past the pre-filter's 12 %.  Within the pre-filters both sides' best mates score
+    poorly, so the two are scored together within the wider fractions, and the true mate comes first; without
+    the widening the mating cannot be.  All eight scans: poor is measured against the median side of the
+    set, and on fewer the median mate is poorer.  The pieces are found by their centroids in the scans; the
+    pair is from the solved puzzle (every cell right against feather-300's die)."""
+    from jigsolve.assemble.sides import BIG, PairCost
+    from jigsolve.match import PictureConfig, PrefilterConfig
+    from jigsolve.vision import extract_pieces
+
+    folder = shared_data / "owl-300"
+    pieces = list(extract_pieces(sorted(str(f) for f in folder.glob("0?.jpg")), workers=2).solution.pieces)
+
+    def side(scan, centroid, k):
+        p = min((p for p in pieces if p.source.endswith(scan)), key=lambda p: np.hypot(*np.subtract(p.centroid,
+                                                                                                    centroid)))
+        assert np.hypot(*np.subtract(p.centroid, centroid)) < 5
+        return p.id, k
+
+    a, b = side("05.jpg", (1817.6, 1465.1), 1), side("01.jpg", (603.9, 2111.3), 2)
+    pf = PrefilterConfig()
+    cand = all_pairs(pieces, MatchConfig(picture=PictureConfig(mode="off")))
+    cost = PairCost(pieces, cand)
+    i, j = cost.index[a], cost.index[b]
+    t = cand.table
+    assert abs(t.chord[i] - t.chord[j]) > pf.max_length_difference * 0.5 * (t.chord[i] + t.chord[j])
+    assert cand.for_side(i)[0][0] == j
+    narrow = all_pairs(pieces, MatchConfig(prefilter=PrefilterConfig(poor_best_ratio=0),
+                                           picture=PictureConfig(mode="off")))
+    assert PairCost(pieces, narrow)(a, b) == BIG
+    line = pf.poor_best_ratio * np.median(narrow.best_score[np.isfinite(narrow.best_score)])
+    assert narrow.for_side(i)[0][1] > line and narrow.for_side(j)[0][1] > line
+    assert cand.pairs_scored < 1.05 * narrow.pairs_scored   # the other sides are scored as before

@@ -281,3 +281,31 @@ def test_the_drop_shadow_of_a_phone_photo_is_measured_and_taken_off(owl_scan):
     lost = [_area(a.outline) / _area(b.outline) for a, b in zip(res.solution.pieces, off.solution.pieces)]
     assert 0.93 < float(np.median(lost)) < 0.98   # a band of about 7 px off a piece about 250 px wide, and
     #                                                the tabs' heads along their backs
+
+
+@pytest.fixture(scope="module")
+def owl_bay(shared_data):
+    # owl-300 04.jpg: a pale blue stripe in the board's colour runs to the cut below a sharp tip of a piece; the
+    # mask had a bay there, the tip hung on by a neck, and the drop shadow's removal cut it off, so that the
+    # corner at the tip was put 50 px below it and two of the piece's sides matched nothing.  (On a crop the
+    # board's colour is measured otherwise, and the tip parts from the piece at the white stripe beside it.)
+    return str(shared_data / "owl-300" / "04.jpg")
+
+
+def _tip_distance(res) -> tuple[float, float]:
+    """How far the piece's outline and its nearest corner lie from the sharp tip (at 712, 1412 on the scan)."""
+    p = _centre_piece(res, 618, 1552)
+    tip = np.array([712.0, 1412.0])
+    return (float(np.linalg.norm(np.asarray(p.outline) - tip, axis=1).min()),
+            float(np.linalg.norm(np.asarray(p.corners) - tip, axis=1).min()))
+
+
+def test_a_bay_of_print_in_the_board_colour_is_sealed(owl_bay):
+    outline, corner = _tip_distance(extract_pieces([owl_bay]))
+    assert outline < 5 and corner < 2
+
+
+@pytest.mark.slow
+def test_without_sealing_the_bay_the_tip_is_cut_off(owl_bay):
+    outline, corner = _tip_distance(extract_pieces([owl_bay], VisionConfig(segment=SegmentConfig(bay_mouth=0.0))))
+    assert outline > 30 and corner > 30

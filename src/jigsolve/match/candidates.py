@@ -291,16 +291,53 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
     # Two sides of either kind meet both ways round with the same score (the fit is rigid): score one.
     skip |= (table.either[tab_ids][:, None] & table.either[blank_ids][None, :]
              & (tab_ids[:, None] > blank_ids[None, :]))
+    pf = cfg.prefilter
     jobs = []
     for start in range(0, len(tab_ids), cfg.chunk):
         sl = slice(start, start + cfg.chunk)
-        mask = compatible(table, tab_ids[sl], blank_ids, cfg.prefilter) & ~skip[sl]
+        mask = compatible(table, tab_ids[sl], blank_ids, pf.wide if pf.poor_best_ratio > 0 else pf) & ~skip[sl]
         jobs.append((start, tabs[sl], blanks, tl[sl], bl, mask, cfg.slack))
-    pairs_scored = int(sum(j[5].sum() for j in jobs))
     results = _run_jobs(jobs, workers, dask_address, progress)
+    pairs_scored = _widened_for_poor_sides(table, tab_ids, blank_ids, results, pf)
     k = min(cfg.top_k, len(blank_ids))
     cand = _select(table, tab_ids, blank_ids, results, k, cfg, pairs_scored)
     return _picture_cue(pieces, table, cand, results, cfg, k, pairs_scored)
+
+
+def _widened_for_poor_sides(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, results: list,
+                            pf: PrefilterConfig) -> int:
+    """Leave in the chunks' scores (in place; inf elsewhere) the pairs within the pre-filters, and those within
+    the wide ones (:attr:`PrefilterConfig.wide`, as scored) of which both sides are poor (:func:`_poor_sides`).
+    Returns how many pairs are left.
+
+    A misread corner moves a chord or a depth past the pre-filters, and the two true mates are then never
+    scored: each finds only poor mates within them.  A side that mates well within them needs no more, and a
+    poor side is not offered to it (a wrong mate that beats "cannot be" would hide the misread).
+    """
+    def narrow(start: int, sc: np.ndarray) -> np.ndarray:
+        return compatible(table, tab_ids[start: start + len(sc)], blank_ids, pf)
+
+    poor = _poor_sides(narrow, results, len(blank_ids), pf.poor_best_ratio) if pf.poor_best_ratio > 0 else None
+    for start, sc, _ in results:
+        keep = narrow(start, sc)
+        if poor is not None:
+            keep |= poor[0][start: start + len(sc), None] & poor[1][None, :]
+        sc[~keep] = np.inf
+    return int(sum(np.isfinite(sc).sum() for _, sc, _ in results))
+
+
+def _poor_sides(narrow, results: list, blanks: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """(tab rows, blank columns) bool: the sides whose best mate within the pre-filters (``narrow(start, sc)``
+    marks a chunk's pairs within them) scores over ``ratio`` times the median side's best, or that have none."""
+    tab_best, blank_best = [], np.full(blanks, np.inf)
+    for start, sc, _ in results:
+        within = np.where(narrow(start, sc), sc, np.inf)
+        tab_best.append(within.min(axis=1))
+        np.minimum(blank_best, within.min(axis=0), out=blank_best)
+    best = np.concatenate(tab_best + [blank_best])
+    found = best[np.isfinite(best)]
+    line = ratio * float(np.median(found)) if len(found) else np.inf
+    return ~(best[:-blanks] <= line), ~(blank_best <= line)
 
 
 def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, results: list, k: int, cfg: MatchConfig,

@@ -13,7 +13,7 @@ thresholds leave a margin over the differences measured on true mates
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from ..config import check_numbers
@@ -30,9 +30,21 @@ class PrefilterConfig:
     # matched both as a tab and as a blank: a blank whose shoulders stick out farther than its hollow goes
     # in is classed tab by its farthest point.  0 or above 1: never.
     either_kind_ratio: float = 0.7
+    # Two sides whose best mates within the fractions above each score over this many times the median
+    # side's best (a corner of one misread, which moves a chord or a depth) are scored together when within
+    # the wider fractions below.  0: never.
+    poor_best_ratio: float = 1.5
+    wide_length_difference: float = 0.3
+    wide_depth_difference: float = 0.2
 
     def __post_init__(self) -> None:
         check_numbers(self)
+
+    @property
+    def wide(self) -> "PrefilterConfig":
+        """The pre-filters for poor sides (``poor_best_ratio``): the wider fractions, or these where narrower."""
+        return replace(self, max_length_difference=max(self.max_length_difference, self.wide_length_difference),
+                       max_depth_difference=max(self.max_depth_difference, self.wide_depth_difference))
 
 
 def side_descriptors(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -50,6 +50,9 @@ class SegmentConfig:
     #                                    piece where it is a thick region beside it; 0: never
     faint_width: int = 3               # ... at least this thick (an opening's radius, px): the cut's blur is thinner
     faint_area: float = 0.4            # ... and at most this fraction of the median blob's area
+    bay_mouth: float = 0.02            # a bay of board colour whose mouth a disc this wide (a fraction of the
+    #                                    typical blob's size) closes, up to max_hole_fraction of it, is print in
+    #                                    the board's colour running to the cut, and piece; 0: never
 
     def __post_init__(self) -> None:
         check_numbers(self, at_least_one=("background_cells", "coarse_step"), positive=("margin_fraction",))
@@ -470,6 +473,52 @@ def fill_small_holes(mask: np.ndarray, max_fraction: float) -> np.ndarray:
     return filled
 
 
+def sealed_bays(mask: np.ndarray, mouth: float, max_fraction: float) -> np.ndarray:
+    """Bays of the board's colour that open out of a piece by a narrow mouth: the regions to add to ``mask``.
+
+    A stripe of print in the board's colour that runs to the cut (pale blue on a pale mint board, owl-300)
+    leaves a bay in the mask whose mouth is only as wide as the cut's blur; the outline dives in round it, and
+    what lies beyond hangs on by a neck that the drop shadow's removal or a corner cuts off.  A bay that a
+    closing by a disc of ``mouth`` times the typical blob's size seals, no larger than ``max_fraction`` of
+    that blob and beside exactly one blob, is taken for piece, with its mouth: a blank's mouth is several
+    times wider, and a pocket between two pieces lies beside both.
+
+    Parameters
+    ----------
+    mask : ndarray (h, w) of bool
+        The pieces, their holes filled (:func:`fill_small_holes`).
+    mouth : float
+        The disc's radius as a fraction of the typical blob's size (the square root of its area).
+    max_fraction : float
+        The largest bay, as a fraction of the typical blob's area.
+
+    Returns
+    -------
+    ndarray (h, w) of bool
+        The pixels to add.
+    """
+    add = np.zeros(mask.shape, bool)
+    n, blobs, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    typical = typical_area(stats[1:, cv2.CC_STAT_AREA])
+    r = int(round(mouth * np.sqrt(typical)))
+    if r < 1:
+        return add
+    closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disk(r)).astype(bool)
+    m, bays, bay_stats, _ = cv2.connectedComponentsWithStats((~closed).astype(np.uint8), connectivity=4)
+    small = bay_stats[:, cv2.CC_STAT_AREA] <= max_fraction * typical
+    small[np.unique(border_values(bays))] = False   # the board round the pieces, and label 0: the closed mask
+    small[0] = False
+    k = disk(r + 1)
+    for i in np.flatnonzero(small):
+        x, y, w, h = bay_stats[i, :4]
+        sl = (slice(max(0, y - r - 1), y + h + r + 1), slice(max(0, x - r - 1), x + w + r + 1))
+        bay = bays[sl] == i
+        near = cv2.dilate(bay.astype(np.uint8), k).astype(bool)
+        if len(np.unique(blobs[sl][near & mask[sl]])) == 1:
+            add[sl] |= bay | (near & closed[sl] & ~mask[sl])
+    return add
+
+
 def split_touching(labels: np.ndarray, max_radius: int, min_part: float) -> np.ndarray:
     """Split blobs made of pieces that touch slightly.
 
@@ -592,6 +641,8 @@ def segment(rgb: np.ndarray, cfg: SegmentConfig = SegmentConfig()) -> Segmentati
     mask |= faint_print(lab, field, dist, mask, t, cfg.low_fraction * t, cfg)
     del field
     mask = fill_small_holes(mask, cfg.max_hole_fraction)
+    if cfg.bay_mouth > 0:
+        mask |= sealed_bays(mask, cfg.bay_mouth, cfg.max_hole_fraction)
     if cfg.open_radius > 0:
         k = disk(cfg.open_radius)
         mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k).astype(bool)
