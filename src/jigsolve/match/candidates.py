@@ -307,12 +307,14 @@ def all_pairs(pieces: list[Piece], cfg: MatchConfig = MatchConfig(), workers: in
 def _widened_for_poor_sides(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, results: list,
                             pf: PrefilterConfig) -> int:
     """Leave in the chunks' scores (in place; inf elsewhere) the pairs within the pre-filters, and those within
-    the wide ones (:attr:`PrefilterConfig.wide`, as scored) of which both sides are poor (:func:`_poor_sides`).
-    Returns how many pairs are left.
+    the wide ones (:attr:`PrefilterConfig.wide`, as scored) of which both sides are poor (:func:`_poor_sides`)
+    and that fit within ``pf.wide_fit`` times the median side's best.  Returns how many pairs are left.
 
     A misread corner moves a chord or a depth past the pre-filters, and the two true mates are then never
     scored: each finds only poor mates within them.  A side that mates well within them needs no more, and a
-    poor side is not offered to it (a wrong mate that beats "cannot be" would hide the misread).
+    poor side is not offered to it (a wrong mate that beats "cannot be" would hide the misread); nor is a
+    pair that fits worse than a dear mating (on alike shapes such pairs, dozens of times the median, only
+    lead the beam astray).
     """
     def narrow(start: int, sc: np.ndarray) -> np.ndarray:
         return compatible(table, tab_ids[start: start + len(sc)], blank_ids, pf)
@@ -321,14 +323,16 @@ def _widened_for_poor_sides(table: SideTable, tab_ids: np.ndarray, blank_ids: np
     for start, sc, _ in results:
         keep = narrow(start, sc)
         if poor is not None:
-            keep |= poor[0][start: start + len(sc), None] & poor[1][None, :]
+            tabs, blanks, median = poor
+            keep |= tabs[start: start + len(sc), None] & blanks[None, :] & (sc <= pf.wide_fit * median)
         sc[~keep] = np.inf
     return int(sum(np.isfinite(sc).sum() for _, sc, _ in results))
 
 
-def _poor_sides(narrow, results: list, blanks: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+def _poor_sides(narrow, results: list, blanks: int, ratio: float) -> tuple[np.ndarray, np.ndarray, float]:
     """(tab rows, blank columns) bool: the sides whose best mate within the pre-filters (``narrow(start, sc)``
-    marks a chunk's pairs within them) scores over ``ratio`` times the median side's best, or that have none."""
+    marks a chunk's pairs within them) scores over ``ratio`` times the median side's best, or that have none;
+    and that median."""
     tab_best, blank_best = [], np.full(blanks, np.inf)
     for start, sc, _ in results:
         within = np.where(narrow(start, sc), sc, np.inf)
@@ -336,8 +340,8 @@ def _poor_sides(narrow, results: list, blanks: int, ratio: float) -> tuple[np.nd
         np.minimum(blank_best, within.min(axis=0), out=blank_best)
     best = np.concatenate(tab_best + [blank_best])
     found = best[np.isfinite(best)]
-    line = ratio * float(np.median(found)) if len(found) else np.inf
-    return ~(best[:-blanks] <= line), ~(blank_best <= line)
+    median = float(np.median(found)) if len(found) else np.inf
+    return ~(best[:-blanks] <= ratio * median), ~(blank_best <= ratio * median), median
 
 
 def _select(table: SideTable, tab_ids: np.ndarray, blank_ids: np.ndarray, results: list, k: int, cfg: MatchConfig,

@@ -32,10 +32,11 @@ class PrefilterConfig:
     either_kind_ratio: float = 0.7
     # Two sides whose best mates within the fractions above each score over this many times the median
     # side's best (a corner of one misread, which moves a chord or a depth) are scored together when within
-    # the wider fractions below.  0: never.
+    # the wider fractions below, and kept when they fit within wide_fit times that median.  0: never.
     poor_best_ratio: float = 1.5
     wide_length_difference: float = 0.3
     wide_depth_difference: float = 0.2
+    wide_fit: float = 3.0              # ... where they fit no worse than a dear mating: this many times that median
 
     def __post_init__(self) -> None:
         check_numbers(self)
