@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from jigsolve.model import read_solution
-from jigsolve.score import _adjacent_pairs, _turned, grid_symmetries, score_by_cells
+from jigsolve.score import adjacent_pairs, turned_step, grid_symmetries, score_by_cells
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT.parent / "shared" / "data" / "atsmon-varon-572"
@@ -130,10 +130,10 @@ def by_turn(sol, cells: dict) -> list[int]:
     relation: their sum counts the true neighbours placed together, clusters turned against the rest too."""
     counts = [0] * 4
     for pz in sol.puzzles:
-        for a, b, step in _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements}):
+        for a, b, step in adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements}):
             x, y = cells.get(a), cells.get(b)
             if x and y:
-                counts = [n + (_turned((y[1] - x[1], y[2] - x[2]), sym) == step)
+                counts = [n + (turned_step((y[1] - x[1], y[2] - x[2]), sym) == step)
                           for n, sym in zip(counts, grid_symmetries(False))]
     return counts
 

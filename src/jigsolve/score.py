@@ -20,14 +20,25 @@ from scipy.optimize import linear_sum_assignment
 from .model import Solution
 
 __all__ = ["PuzzleScore", "Score", "match_pieces", "score", "format_score", "map_cell", "FragmentScore",
-           "score_fragments", "score_by_cells"]
+           "score_fragments", "score_by_cells", "adjacent_pairs", "turned_step", "grid_symmetries"]
 
 # A grid symmetry: (turns of 90 degrees clockwise, mirror left-right first).
 Symmetry = tuple[int, bool]
 
 
 def grid_symmetries(allow_mirror: bool) -> list[Symmetry]:
-    """The turns of the whole grid (and, with ``allow_mirror``, their mirror images) a solution may differ by."""
+    """The turns of the whole grid (and, with ``allow_mirror``, their mirror images) a solution may differ by.
+
+    Parameters
+    ----------
+    allow_mirror : bool
+        Also the mirror images (backs).
+
+    Returns
+    -------
+    list of Symmetry
+        (quarter turns clockwise, mirrored first), the identity first.
+    """
     return [(k, m) for m in ((False, True) if allow_mirror else (False,)) for k in range(4)]
 
 
@@ -292,15 +303,39 @@ class FragmentScore:
         return self.wrong / self.made if self.made else 0.0
 
 
-def _adjacent_pairs(cells: dict) -> list[tuple[int, int, tuple[int, int]]]:
-    """(a, b, step) for each piece a and the piece b right of (step (0, 1)) or below it, from cell -> piece."""
+def adjacent_pairs(cells: dict) -> list[tuple[int, int, tuple[int, int]]]:
+    """The pieces side by side in a grid.
+
+    Parameters
+    ----------
+    cells : dict
+        (row, col) -> piece id.
+
+    Returns
+    -------
+    list of (a, b, step)
+        Each piece a with the piece b right of it (step (0, 1)) or below it (step (1, 0)).
+    """
     return [(a, cells[(r + dr, c + dc)], (dr, dc)) for (r, c), a in cells.items() for dr, dc in ((0, 1), (1, 0))
             if (r + dr, c + dc) in cells]
 
 
-def _turned(step: tuple[int, int], sym: Symmetry) -> tuple[int, int]:
-    """A step between two cells when the whole grid is turned/mirrored as in :func:`map_cell` (which moves
-    every cell alike, so the step is the moved cell's offset from the moved origin)."""
+def turned_step(step: tuple[int, int], sym: Symmetry) -> tuple[int, int]:
+    """A step between two cells once the whole grid is turned or mirrored by ``sym``, as in :func:`map_cell`
+    (which moves every cell alike, so the step is the moved cell's offset from the moved origin).
+
+    Parameters
+    ----------
+    step : (int, int)
+        (drow, dcol) from one cell to another.
+    sym : Symmetry
+        One of :func:`grid_symmetries`.
+
+    Returns
+    -------
+    (int, int)
+        The step in the turned grid.
+    """
     (r0, c0), (r1, c1) = map_cell(0, 0, 1, 1, sym), map_cell(step[0], step[1], 1, 1, sym)
     return r1 - r0, c1 - c0
 
@@ -329,12 +364,12 @@ def score_by_cells(solution: Solution, true_cell: dict[int, tuple[int, int, int]
     made = right = 0
     for pz in solution.puzzles:
         pairs = [(true_cell.get(a), true_cell.get(b), step)
-                 for a, b, step in _adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements})]
+                 for a, b, step in adjacent_pairs({(pl.row, pl.col): pl.piece for pl in pz.placements})]
         made += len(pairs)
         best: list = []
         for sym in grid_symmetries(allow_mirror):
             good = [tuple(sorted((x, y))) for x, y, step in pairs if x and y and x[0] == y[0]
-                    and _turned((y[1] - x[1], y[2] - x[2]), sym) == step]
+                    and turned_step((y[1] - x[1], y[2] - x[2]), sym) == step]
             best = max(best, good, key=len)
         right += len(best)
         found |= set(best)
