@@ -503,11 +503,16 @@ def sealed_bays(mask: np.ndarray, mouth: float, max_fraction: float) -> np.ndarr
     r = int(round(mouth * np.sqrt(typical)))
     if r < 1:
         return add
-    closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disk(r)).astype(bool)
-    m, bays, bay_stats, _ = cv2.connectedComponentsWithStats((~closed).astype(np.uint8), connectivity=4)
+    closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disk(r))
+    board = cv2.copyMakeBorder(closed, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    cv2.floodFill(board, None, (0, 0), 1, flags=4)   # the board reached from outside: what stays 0 is enclosed
+    enclosed = board[1:-1, 1:-1] == 0
+    if not enclosed.any():
+        return add
+    closed = closed.astype(bool)
+    m, bays, bay_stats, _ = cv2.connectedComponentsWithStats(enclosed.astype(np.uint8), connectivity=4)
     small = bay_stats[:, cv2.CC_STAT_AREA] <= max_fraction * typical
-    small[np.unique(border_values(bays))] = False   # the board round the pieces, and label 0: the closed mask
-    small[0] = False
+    small[0] = False   # label 0: the closed mask and the board round it
     k = disk(r + 1)
     for i in np.flatnonzero(small):
         x, y, w, h = bay_stats[i, :4]
