@@ -361,10 +361,11 @@ def test_a_sides_depth_over_its_chord_is_how_far_it_strays_from_straight():
 def test_a_poor_side_is_scored_past_the_prefilters_and_finds_its_true_mate(shared_data):
     """Real scans: on owl-300 vision puts a corner of one side of a true mating off the tip, and the two
     chords differ by 13 %, past the pre-filter's 12 %.  Within the pre-filters both sides' best mates score
-    poorly, so the two are scored together within the wider fractions, and the true mate comes first; without
-    the widening the mating cannot be.  All eight scans: poor is measured against the median side of the
-    set, and on fewer the median mate is poorer.  The pieces are found by their centroids in the scans; the
-    pair is from the solved puzzle (every cell right against feather-300's die)."""
+    poorly, so the two are scored together within the wider fractions; they fit within a dear mating's
+    score, so the pair is kept, and the true mate comes first.  Without the widening the mating cannot be.
+    All eight scans: poor is measured against the median side of the set, and on fewer the median mate is
+    poorer.  The pieces are found by their centroids in the scans; the pair is from the solved puzzle (every
+    cell right against feather-300's die)."""
     from jigsolve.assemble.sides import BIG, PairCost
     from jigsolve.match import PictureConfig, PrefilterConfig
     from jigsolve.vision import extract_pieces
@@ -392,3 +393,26 @@ def test_a_poor_side_is_scored_past_the_prefilters_and_finds_its_true_mate(share
     line = pf.poor_best_ratio * np.median(narrow.best_score[np.isfinite(narrow.best_score)])
     assert narrow.for_side(i)[0][1] > line and narrow.for_side(j)[0][1] > line
     assert cand.pairs_scored < 1.05 * narrow.pairs_scored   # the other sides are scored as before
+
+
+@pytest.mark.parametrize("pair_score, kept", [(0.02, True), (0.04, False)])
+def test_two_poor_sides_are_kept_past_the_prefilters_only_when_they_fit_like_a_mating(pair_score, kept):
+    """Blank 2's chord is 14 % longer than every tab's, so within the pre-filters it has no mate and tab 2 only
+    poor ones (5 times the median side's best).  The pair of the two is kept when it scores within
+    ``wide_fit`` (3) times that median, and no pair with a side that mates well is."""
+    from jigsolve.match import PrefilterConfig
+    from jigsolve.match.candidates import SideTable, _widened_for_poor_sides
+
+    n = 6
+    table = SideTable(piece=np.arange(n), side=np.zeros(n, int), is_tab=np.r_[True, True, True, False, False, False],
+                      points=np.zeros((n, 4, 2)), arclength=np.full(n, 130.0), depth=np.full(n, 20.0),
+                      either=np.zeros(n, bool), chord=np.r_[100.0, 100.0, 100.0, 100.0, 100.0, 115.0])
+    sc = np.array([[0.01, 0.05, 0.05], [0.05, 0.01, 0.05], [0.05, 0.05, pair_score]])
+    results = [(0, sc, np.zeros(sc.shape, np.int16))]
+    left = _widened_for_poor_sides(table, np.arange(3), np.arange(3, 6), results, PrefilterConfig())
+    assert np.isfinite(sc[2, 2]) == kept
+    assert not np.isfinite(sc[:2, 2]).any()      # tabs 0 and 1 mate well: blank 2 is not offered to them
+    assert np.isfinite(sc[:, :2]).all() and left == 6 + kept
+    off = [(0, np.array([[0.01, 0.05, 0.05], [0.05, 0.01, 0.05], [0.05, 0.05, pair_score]]), results[0][2])]
+    _widened_for_poor_sides(table, np.arange(3), np.arange(3, 6), off, PrefilterConfig(poor_best_ratio=0))
+    assert not np.isfinite(off[0][1][:, 2]).any()
