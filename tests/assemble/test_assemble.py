@@ -852,7 +852,7 @@ def test_swap_repair_swaps_frame_pieces_that_cost_no_more_than_alike_seams():
 def test_swap_repair_swaps_nearby_pieces_no_dear_mating_points_at():
     """Alike shapes: two interior pieces in each other's cells, their seams 1.5 times a true one, so no mating is
     a suspect.  Trying every pair of pieces two steps apart or nearer puts them back, side by side or one apart;
-    pieces further apart are left."""
+    pieces further apart are left to the far swaps (below)."""
     from jigsolve.assemble.interior import repair_by_swaps
 
     truth, true = _upright_grid(5, 7)
@@ -861,10 +861,25 @@ def test_swap_repair_swaps_nearby_pieces_no_dear_mating_points_at():
         bad = dict(truth)
         bad[a], bad[b] = truth[b], truth[a]
         assert repair_by_swaps(bad, _TableCost(true, 1.5), frame) == (bad, 0)
-        assert repair_by_swaps(bad, _TableCost(true, 1.5), frame, reach=2) == (truth, 1)
+        assert repair_by_swaps(bad, _TableCost(true, 1.5), frame, reach=2, far_count=0) == (truth, 1)
     far = dict(truth)
     far[(1, 1)], far[(3, 4)] = truth[(3, 4)], truth[(1, 1)]
-    assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2) == (far, 0)
+    assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2, far_count=0) == (far, 0)
+
+
+def test_swap_repair_swaps_far_pieces_among_the_costliest():
+    """Two interior pieces far apart in each other's cells (a 10 x 10 template puzzle on black came out so), no
+    mating dear: the far swaps try every pair of the interior pieces whose matings cost most, at any distance,
+    and put them back; without them (``far_count`` 0), or on the frame-only pass (``reach`` 0), they stay."""
+    from jigsolve.assemble.interior import repair_by_swaps
+
+    truth, true = _upright_grid(8, 9)
+    frame = {cell for cell, _ in frame_cell_sequence(8, 9)}
+    far = dict(truth)
+    far[(1, 2)], far[(6, 6)] = truth[(6, 6)], truth[(1, 2)]
+    assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2) == (truth, 1)
+    assert repair_by_swaps(far, _TableCost(true, 1.5), frame, reach=2, far_count=0) == (far, 0)
+    assert repair_by_swaps(far, _TableCost(true, 1.5), frame) == (far, 0)
 
 
 def test_blocks_of_pieces_are_swapped_back_and_the_piece_between_turned():

@@ -624,6 +624,25 @@ def _best_swap(cells: dict, cost: PairCost, pairs, frame_cells: set):
     return best
 
 
+def _far_swaps(cells: dict, cost: PairCost, frame_cells: set, count: int, most: int) -> int:
+    """Swap interior pieces at any distance among the ``count`` cells whose matings cost most (per placed
+    neighbour), best gain first, at most ``most`` times, in place; returns the swaps made.  Alike shapes can
+    put two pieces far apart in each other's cells with no dear mating to show it."""
+    def per_neighbour(cell: tuple[int, int]) -> float:
+        return neighbour_cost(cells.get, cost, cell, *cells[cell]) / max(1, len(placed_neighbours(cells.get, cell)))
+
+    swaps = 0
+    while swaps < most:
+        worst = sorted((c for c in cells if c not in frame_cells), key=per_neighbour, reverse=True)[:count]
+        best = _best_swap(cells, cost, itertools.combinations(sorted(worst), 2), frame_cells)
+        if best is None:
+            break
+        _, a, b, na, nb = best
+        cells[a], cells[b] = na, nb
+        swaps += 1
+    return swaps
+
+
 def _near_pairs(cells: dict, reach: int) -> list:
     """Every pair of placed cells at most ``reach`` steps apart along rows and columns (Manhattan), each once."""
     out = []
@@ -800,7 +819,7 @@ def _dearest_frame_cells(cells: dict, cost: PairCost, frame_cells: set, most: in
 
 def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: int = 20,
                     worst_fraction: float = 0.1, max_suspects: int = 60, reach: int = 0,
-                    doubt: float = 3.0) -> tuple[dict, int]:
+                    doubt: float = 3.0, far_count: int = 24) -> tuple[dict, int]:
     """Swap pieces (and turn them) between cells while the total mating cost drops.
 
     Only pieces next to the worst matings (among the costliest
@@ -815,8 +834,9 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     shapes two pieces can sit in each other's cells with no dear mating to point
     at them; and while a mating is dear (over ``doubt`` median best scores),
     blocks of pieces near it are swapped (:func:`block_swaps`).  In these two
-    passes a mating costs at most ``doubt`` median best scores.  Returns the new
-    cells and the number of swaps made.
+    passes a mating costs at most ``doubt`` median best scores.  Then pairs of the
+    ``far_count`` interior pieces whose matings cost most are tried at any distance
+    (:func:`_far_swaps`).  Returns the new cells and the number of swaps made.
     """
     cells = dict(cells)
     swaps = 0
@@ -828,6 +848,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         cap = doubt * cost.median_best
         near = _near_swaps(cells, CappedCost.of(cost, cap), frame_cells, reach, max_rounds)
         near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap)
+        near += _far_swaps(cells, CappedCost.of(cost, cap), frame_cells, far_count, max_rounds)
         swaps += near
         if not near:
             break
