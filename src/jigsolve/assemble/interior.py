@@ -634,13 +634,19 @@ def _far_swaps(cells: dict, cost: PairCost, frame_cells: set, count: int, most: 
     swaps = 0
     while swaps < most:
         worst = sorted((c for c in cells if c not in frame_cells), key=per_neighbour, reverse=True)[:count]
-        best = _best_swap(cells, cost, itertools.combinations(sorted(worst), 2), frame_cells)
-        if best is None:
+        if not _made(cells, _best_swap(cells, cost, itertools.combinations(sorted(worst), 2), frame_cells)):
             break
-        _, a, b, na, nb = best
-        cells[a], cells[b] = na, nb
         swaps += 1
     return swaps
+
+
+def _made(cells: dict, best) -> bool:
+    """Make the swap ``best`` (of :func:`_best_swap`) in ``cells``, in place; False when there is none."""
+    if best is None:
+        return False
+    _, a, b, na, nb = best
+    cells[a], cells[b] = na, nb
+    return True
 
 
 def _near_pairs(cells: dict, reach: int) -> list:
@@ -866,9 +872,7 @@ def _pair_swaps(cells: dict, cost: PairCost, frame_cells: set, rounds: int, wors
             # pairs of frame pieces: a wrong pair there may cost no more than alike true seams
             dearest = _dearest_frame_cells(cells, cost, frame_cells, max_suspects)
             best = _best_swap(cells, cost, itertools.combinations(dearest, 2), frame_cells)
-        if best is None:
+        if not _made(cells, best):
             break
-        _, a, b, na, nb_ = best
-        cells[a], cells[b] = na, nb_
         swaps += 1
     return swaps
