@@ -852,9 +852,10 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
             break
         # a side vision misread mates nowhere: capped, its matings that cannot be do not pull pieces round it
         cap = doubt * cost.median_best
-        near = _near_swaps(cells, CappedCost.of(cost, cap), frame_cells, reach, max_rounds)
+        capped = CappedCost.of(cost, cap)
+        near = _near_swaps(cells, capped, frame_cells, reach, max_rounds)
         near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap)
-        near += _far_swaps(cells, CappedCost.of(cost, cap), frame_cells, far_count, max_rounds)
+        near += _far_swaps(cells, capped, frame_cells, far_count, max_rounds)
         swaps += near
         if not near:
             break

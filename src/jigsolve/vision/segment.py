@@ -498,7 +498,7 @@ def sealed_bays(mask: np.ndarray, mouth: float, max_fraction: float) -> np.ndarr
         The pixels to add.
     """
     add = np.zeros(mask.shape, bool)
-    n, blobs, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    _, blobs, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     typical = typical_area(stats[1:, cv2.CC_STAT_AREA])
     r = int(round(mouth * np.sqrt(typical)))
     if r < 1:
@@ -510,7 +510,7 @@ def sealed_bays(mask: np.ndarray, mouth: float, max_fraction: float) -> np.ndarr
     if not enclosed.any():
         return add
     closed = closed.astype(bool)
-    m, bays, bay_stats, _ = cv2.connectedComponentsWithStats(enclosed.astype(np.uint8), connectivity=4)
+    _, bays, bay_stats, _ = cv2.connectedComponentsWithStats(enclosed.astype(np.uint8), connectivity=4)
     small = bay_stats[:, cv2.CC_STAT_AREA] <= max_fraction * typical
     small[0] = False   # label 0: the closed mask and the board round it
     k = disk(r + 1)
