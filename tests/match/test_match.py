@@ -395,11 +395,11 @@ def test_a_poor_side_is_scored_past_the_prefilters_and_finds_its_true_mate(share
     assert cand.pairs_scored < 1.05 * narrow.pairs_scored   # the other sides are scored as before
 
 
-@pytest.mark.parametrize("pair_score, kept", [(0.02, True), (0.04, False)])
+@pytest.mark.parametrize("pair_score, kept", [(0.1, True), (0.15, False)])
 def test_two_poor_sides_are_kept_past_the_prefilters_only_when_they_fit_like_a_mating(pair_score, kept):
     """Blank 2's chord is 14 % longer than every tab's, so within the pre-filters it has no mate and tab 2 only
     poor ones (5 times the median side's best).  The pair of the two is kept when it scores within
-    ``wide_fit`` (3) times that median, and no pair with a side that mates well is."""
+    ``wide_fit`` (12) times that median, and no pair with a side that mates well is."""
     from jigsolve.match import PrefilterConfig
     from jigsolve.match.candidates import SideTable, _widened_for_poor_sides
 

@@ -36,7 +36,7 @@ class PrefilterConfig:
     poor_best_ratio: float = 1.5
     wide_length_difference: float = 0.3
     wide_depth_difference: float = 0.2
-    wide_fit: float = 3.0              # ... where they fit no worse than a dear mating: this many times that median
+    wide_fit: float = 12.0             # ... within this many times that median: a misread side's true mate, not chance
 
     def __post_init__(self) -> None:
         check_numbers(self)
