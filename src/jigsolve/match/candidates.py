@@ -313,8 +313,8 @@ def _widened_for_poor_sides(table: SideTable, tab_ids: np.ndarray, blank_ids: np
     A misread corner moves a chord or a depth past the pre-filters, and the two true mates are then never
     scored: each finds only poor mates within them.  A side that mates well within them needs no more, and a
     poor side is not offered to it (a wrong mate that beats "cannot be" would hide the misread); nor is a
-    pair that fits worse than a dear mating (on alike shapes such pairs, dozens of times the median, only
-    lead the beam astray).
+    pair that fits worse than ``pf.wide_fit`` times the median (on alike shapes such pairs, 17 and more times
+    it, only lead the beam astray).
     """
     def narrow(start: int, sc: np.ndarray) -> np.ndarray:
         return compatible(table, tab_ids[start: start + len(sc)], blank_ids, pf)
