@@ -13,13 +13,17 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# The package's bytecode is compiled once here: where PYTHONDONTWRITEBYTECODE is set (containers, CI) Python
+# would otherwise compile its sources again at every start.
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m compileall -q src >/dev/null
 	touch $@
 
 # The tests, the robot (MuJoCo), dask, and the linters.
 $(DEVSTAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m compileall -q src >/dev/null
 	touch $@ $(STAMP)
 
 install: $(STAMP)
