@@ -142,12 +142,18 @@ def _side(kind, bulge):
     (["tab", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("flat", 12), ("blank", -40)], False),
     (["tab", "blank", "tab", "blank"], [("tab", 40), ("flat", 2), ("flat", 2), ("blank", -40)], False),
     (["flat", "blank", "tab", "blank"], [("tab", 40), ("blank", -40), ("tab", 40), ("blank", -40)], False),
-    (["flat", "blank", "tab", "blank"], [("flat", 2), ("flat", 2), ("tab", 40), ("blank", -40)], False),
+    # an edge piece may become a corner: a second flat side beside the first, both within 0.06 of their chords
+    (["flat", "blank", "tab", "blank"], [("flat", 2), ("flat", 2), ("tab", 40), ("blank", -40)], True),
+    (["flat", "blank", "tab", "blank"], [("flat", 10), ("blank", -40), ("tab", 40), ("flat", 10)], True),
+    (["flat", "blank", "tab", "blank"], [("flat", 14), ("blank", -40), ("tab", 40), ("flat", 2)], False),
+    (["flat", "blank", "tab", "blank"], [("flat", 2), ("blank", -40), ("flat", 2), ("blank", -40)], False),
+    (["flat", "flat", "tab", "blank"], [("flat", 2), ("flat", 2), ("flat", 2), ("blank", -40)], False),
 ])
-def test_new_breakpoints_keep_the_frame_or_give_an_interior_piece_one_straight_side(own, new, kept):
+def test_new_breakpoints_keep_the_frame_or_add_one_straight_side(own, new, kept):
     from jigsolve.assemble.breakpoints import _frame_kept
 
-    # 2 px off a 200 px chord is a cut frame side; 12 px (0.06) passes vision's flat test but not this one
+    # 2 px off a 200 px chord is a cut frame side; 12 px (0.06) passes vision's flat test but not an interior
+    # piece's new flat side (0.03); an edge piece's two, 10 px (0.05) passes and 14 px (0.07) does not
     assert _frame_kept(own, [_side(k, b) for k, b in new], BreakpointRepairConfig()) is kept
 
 
@@ -205,3 +211,22 @@ def test_matchability_memo_and_bound_leave_the_value(tmp_path):
         c = carried_colours(b, piece)
         for s, t in zip(a.sides, c.sides):
             np.testing.assert_array_equal(s.colours, t.colours)
+
+
+@pytest.mark.slow
+def test_a_corner_read_as_an_edge_piece_is_mended_into_a_corner(tmp_path):
+    # --similar 6 x 8 astronaut on black, seed 1 (`benchmarks/solve.py --part picture`): a corner piece's print is
+    # as dark as the board, its outline wobbles, and vision put one corner on a flat side, so it came out an edge
+    # piece with a side that mates nothing; 3 corners, and the puzzle was assembled without a frame, wrong
+    synth = make_synth(SynthConfig(cut=CutConfig(6, 8, similar=True), seed=1,
+                                   scan=ScanConfig(px=150, per_sheet=30, picture="astronaut", background="black")))
+    synth.write(tmp_path, workers=2)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    assert sum(p.kind == "corner" for p in pieces) == 3
+    cand = all_pairs(pieces)
+    mended, log = repair_breakpoints(pieces, cand)
+    assert sum(p.kind == "corner" for p in mended) == 4
+    [corner] = [p for p in mended if p.kind == "corner" and next(q for q in pieces if q.id == p.id).kind == "edge"]
+    assert corner.id in [r["piece"] for r in log]
+    off = BreakpointRepairConfig(corner_flat_deviation=0.03)   # the interior piece's limit: not straight enough
+    assert sum(p.kind == "corner" for p in repair_breakpoints(pieces, cand, cfg=off)[0]) == 3

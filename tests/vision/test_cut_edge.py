@@ -241,6 +241,26 @@ def test_dark_print_the_rim_encloses_is_the_piece_s():
     assert grown.labels[180, 110] == grown.labels[180, 200]
 
 
+def test_a_tab_s_pale_tip_beyond_its_dark_neck_is_joined_to_its_piece():
+    # A tab whose neck is printed as black as the board (8 x 13 --similar astronaut on black, seed 1): the colour
+    # finds its tip as a blob of its own and the neck it misses is too thin to count, so the tab was cut off and
+    # the piece read as an edge piece; with the tip, what the growth adds is thick
+    truth = np.zeros((360, 600), np.uint8)
+    for k, x in enumerate((150, 400)):
+        cv2.rectangle(truth, (x - 80, 100), (x + 80, 260), k + 1, -1)
+        cv2.rectangle(truth, (x + 80, 174), (x + 104, 185), k + 1, -1)     # the tab's neck, 12 px
+        cv2.circle(truth, (x + 120, 180), 20, k + 1, -1)                  # its head
+    dark = np.zeros(truth.shape, bool)
+    dark[:, 228:257] = True                               # the first tab's neck and the head's near rim
+    seg = segment(_on_black(truth, dark & (truth > 0)))
+    body, tip = seg.labels[180, 150], seg.labels[180, 285]
+    assert tip not in (0, body) and _iou(seg.labels == body, truth == 1) < 0.93
+    grown = grown_to_rims(seg)
+    assert grown.labels[180, 285] == grown.labels[180, 150] and grown.mended[grown.labels[180, 150]]
+    assert _iou(grown.labels == grown.labels[180, 150], truth == 1) > 0.96
+    np.testing.assert_array_equal(grown.labels == grown.labels[180, 400], seg.labels == seg.labels[180, 400])
+
+
 def test_a_scan_of_mostly_dark_pieces_takes_a_piece_from_its_larger_blobs():
     # Two of three pieces printed black but for a strip: their blobs are the median one, a fifth of a piece
     # (the last sheet of a 10 x 10 on black held such pieces); regions of whole pieces are not taken for two

@@ -54,6 +54,9 @@ class BreakpointRepairConfig:
     max_suspect_share: float = 0.25  # few bad corners (pieces missing, another puzzle mixed in), leave them
     new_flat_deviation: float = 0.03  # a choice may give an interior piece one flat side that strays no more
                                       # than this fraction of its chord from it
+    corner_flat_deviation: float = 0.06  # ... and an edge piece a second one beside its first, both straying no
+                                         # more than this (a corner of dark print on a dark board: its outline
+                                         # wobbles, and vision put a corner on one flat side)
     rounds: int = 3                # repairs on the new scores while one mends pieces; round k tries k x
                                    # ``alternatives`` choices (those left are the hard ones, and few)
 
@@ -91,15 +94,20 @@ def _median_best(cand: Candidates) -> float | None:
 
 
 def _frame_kept(kinds: list[str], new_sides, cfg: BreakpointRepairConfig) -> bool:
-    """Whether new breakpoints keep the piece's flat sides, or give an interior piece one that runs straight as
-    a cut frame side does (a trapezoid frame piece read as interior, animals-513); a flat side is never lost."""
+    """Whether new breakpoints keep the piece's flat sides, or add one that runs straight as a cut frame side
+    does: an interior piece's first (a trapezoid frame piece read as interior, animals-513), or an edge piece's
+    second, beside the first (a corner piece read as an edge, one corner put on a flat side: dark print on a
+    dark board); a flat side is never lost."""
     new_flat = [s for s in new_sides if s.kind == "flat"]
     if len(new_flat) == kinds.count("flat"):
         return True
-    if kinds.count("flat") or len(new_flat) != 1:
+    if kinds.count("flat") > 1 or len(new_flat) != kinds.count("flat") + 1:
         return False
-    points = np.asarray(new_flat[0].points, float)[None]
-    return float(side_descriptors(points)[1][0] / side_chords(points)[0]) <= cfg.new_flat_deviation
+    if len(new_flat) == 2 and not any(new_sides[k].kind == new_sides[k - 1].kind == "flat" for k in range(4)):
+        return False
+    limit = cfg.new_flat_deviation if len(new_flat) == 1 else cfg.corner_flat_deviation
+    points = np.stack([np.asarray(s.points, float) for s in new_flat])
+    return bool(np.all(side_descriptors(points)[1] / side_chords(points) <= limit))
 
 
 def suspects(cand: Candidates, cfg: BreakpointRepairConfig = BreakpointRepairConfig()) -> list[int]:

@@ -429,7 +429,9 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
                                  (cfg.rim_least * typical, cfg.rim_most * typical), cfg.min_part).items():
         x, y, w, h = stats[r, :4]
         box = (slice(y, y + h), slice(x, x + w))
-        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg)
+        smaller = [b for b in blobs if b != max(blobs, key=lambda b: areas[b])] if blobs else []
+        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg,
+                                np.isin(seg.labels[box], smaller) if smaller else None)
         if added is not None:
             labels = seg.labels.copy() if labels is seg.labels else labels
             lab = blobs[0] if blobs else fresh      # a piece wholly as dark as the board: a new blob
@@ -465,17 +467,24 @@ def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas:
     return out
 
 
-def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig
-                    ) -> np.ndarray | None:
+def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig,
+                    joined: np.ndarray | None = None) -> np.ndarray | None:
     """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
     ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly a line ``rim_strength``
     times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture), or that
     touches no outer edge at all (dark print enclosed by the blobs and the rim: a band across the piece that
-    cuts it apart, a patch by its flat side); else None."""
+    cuts it apart, a patch by its flat side); else None.  ``joined``: the region's blobs but its largest, which
+    the growth joins to it and so counts as added (a tab's pale tip beyond its dark neck)."""
     added = region & free
-    thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, disk(cfg.missed_thick))
+    k = disk(cfg.missed_thick)
+    thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, k)
     if int(thick.sum()) < cfg.min_part:
-        return None
+        if joined is None:
+            return None
+        whole = cv2.morphologyEx((added | joined).astype(np.uint8), cv2.MORPH_OPEN, k)
+        if int(whole.sum()) < cfg.min_part:
+            return None
+        thick = whole & added.astype(np.uint8)   # the rim judged along what the colour missed, as above
     edge = region & ~cv2.erode(region.astype(np.uint8), disk(1)).astype(bool)
     edge &= cv2.dilate(thick, disk(3)).astype(bool)     # the edge of what the colour missed
     if edge.any() and np.mean(tophat[edge] >= cfg.rim_strength * level) < 0.5:
