@@ -429,7 +429,8 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
                                  (cfg.rim_least * typical, cfg.rim_most * typical), cfg.min_part).items():
         x, y, w, h = stats[r, :4]
         box = (slice(y, y + h), slice(x, x + w))
-        smaller = [b for b in blobs if b != max(blobs, key=lambda b: areas[b])] if blobs else []
+        largest = max(blobs, key=lambda b: areas[b]) if blobs else None
+        smaller = [b for b in blobs if b != largest]
         added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg,
                                 np.isin(seg.labels[box], smaller) if smaller else None)
         if added is not None:
