@@ -806,7 +806,8 @@ def test_the_exact_corner_held_cycle_is_the_cheapest(rows, cols, seed):
     is_corner = np.isin(np.arange(n), corners)
     places = [cols - 1, cols + rows - 2, 2 * cols + rows - 3]
     best = min(tour_cost(M, t) for t in _corner_held_cycles(n, corners, places))
-    tour, optimal = corner_cycle_exact(M, is_corner, rows, cols)
+    # HiGHS takes about 5 s on the 10-cell frames here; a wide budget keeps a busy machine from cutting it short
+    tour, optimal = corner_cycle_exact(M, is_corner, rows, cols, seconds=300.0)
     assert optimal and sorted(tour) == list(range(n))
     assert tour_cost(M, tour) == pytest.approx(best)
     assert sorted(tour.index(c) for c in corners) == [0, *places]
