@@ -7,8 +7,8 @@ Every folder of `benchmarks/solve.py --part real` (with its `--back`), and the f
 synthetic 1000 pieces (`benchmarks/profile_vision.py`'s, made once in bench-out/profile/), go through
 `jigsolve.inspect` on two workers. Each folder's pieces (source, corners, outline, scale, each side's kind,
 points, arclength and colours), its rejected blobs and its warnings are hashed. The same digest means the same
-pieces to the last bit, so `--part real` needs no new run for a vision change that keeps every digest (about
-3 minutes here, against 25 for the solves). `--compare` names the folders whose digest changed, with their
+pieces to the last bit, so `--part real` needs no new run for a vision change that keeps every digest (under
+2 minutes here, against 25 for the solves). `--compare` names the folders whose digest changed, with their
 pieces and rejected blobs before and after. Ends with one JSON line.
 """
 
@@ -71,9 +71,9 @@ def main() -> None:
         t = time.perf_counter()
         v = jigsolve.inspect(inputs, back=back, workers=2)
         now[name] = {"pieces": len(v.solution.pieces), "rejected": len(v.solution.rejected), "digest": digest(v)}
-        same = "" if before is None else " same" if before.get(name) == now[name] else " CHANGED"
-        if same == " CHANGED":
+        if before is not None and before.get(name) != now[name]:
             changed.append(name)
+        same = "" if before is None else " CHANGED" if changed[-1:] == [name] else " same"
         print(f"{name}: {now[name]['pieces']} pieces, {now[name]['rejected']} rejected{same} "
               f"({time.perf_counter() - t:.1f} s)", flush=True)
     if args.save:

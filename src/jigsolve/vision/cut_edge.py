@@ -430,9 +430,8 @@ def grown_to_rims(seg: Segmentation, cfg: CutEdgeConfig = CutEdgeConfig()) -> Se
         x, y, w, h = stats[r, :4]
         box = (slice(y, y + h), slice(x, x + w))
         largest = max(blobs, key=lambda b: areas[b]) if blobs else None
-        smaller = [b for b in blobs if b != largest]
-        added = _thick_addition(regions[box] == r, seg.labels[box] == 0, response[2][box], response[3], cfg,
-                                np.isin(seg.labels[box], smaller) if smaller else None)
+        added = _thick_addition(regions[box] == r, seg.labels[box], response[2][box], response[3], cfg,
+                                tuple(b for b in blobs if b != largest))
         if added is not None:
             labels = seg.labels.copy() if labels is seg.labels else labels
             lab = blobs[0] if blobs else fresh      # a piece wholly as dark as the board: a new blob
@@ -468,21 +467,22 @@ def _whole_blobs(regions: np.ndarray, labels: np.ndarray, on: np.ndarray, areas:
     return out
 
 
-def _thick_addition(region: np.ndarray, free: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig,
-                    joined: np.ndarray | None = None) -> np.ndarray | None:
-    """What a ``region`` (in its box) adds to its blobs (the ``free`` pixels in it), when that holds a part
+def _thick_addition(region: np.ndarray, labels: np.ndarray, tophat: np.ndarray, level: float, cfg: CutEdgeConfig,
+                    smaller: tuple[int, ...] = ()) -> np.ndarray | None:
+    """What a ``region`` (in its box of ``labels``) adds to its blobs (the board's pixels in it), when that holds a part
     ``cfg.missed_thick`` thick and ``cfg.min_part`` px large whose outer edge is mostly a line ``rim_strength``
     times the board's ``level`` in the ``tophat`` (a cut edge, not specks of the board's texture), or that
     touches no outer edge at all (dark print enclosed by the blobs and the rim: a band across the piece that
-    cuts it apart, a patch by its flat side); else None.  ``joined``: the region's blobs but its largest, which
-    the growth joins to it and so counts as added (a tab's pale tip beyond its dark neck)."""
-    added = region & free
+    cuts it apart, a patch by its flat side); else None.  ``smaller``: the region's blobs but its largest, which
+    the growth joins to it and so count as added when what the colour missed is too thin alone (a tab's pale
+    tip beyond its dark neck)."""
+    added = region & (labels == 0)
     k = disk(cfg.missed_thick)
     thick = cv2.morphologyEx(added.astype(np.uint8), cv2.MORPH_OPEN, k)
     if int(thick.sum()) < cfg.min_part:
-        if joined is None:
+        if not smaller:
             return None
-        whole = cv2.morphologyEx((added | joined).astype(np.uint8), cv2.MORPH_OPEN, k)
+        whole = cv2.morphologyEx((added | np.isin(labels, smaller)).astype(np.uint8), cv2.MORPH_OPEN, k)
         if int(whole.sum()) < cfg.min_part:
             return None
         thick = whole & added.astype(np.uint8)   # the rim judged along what the colour missed, as above
