@@ -337,6 +337,23 @@ def test_similar_pieces_need_the_loop_closure(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_frame_cell_filled_by_elimination_keeps_a_frame_piece(tmp_path):
+    # 8 x 13 --similar astronaut on white, seed 1 (benchmarks/solve.py --part picture): the clusters laid in by
+    # their flat sides left one frame cell empty, elimination put the edge piece left over there, and the swap
+    # repair, which took that cell for an interior one, traded it with an interior piece: 8 cells wrong
+    synth = make_synth(SynthConfig(cut=CutConfig(8, 13, similar=True), seed=1,
+                                   scan=ScanConfig(px=150, per_sheet=30, picture="astronaut", background="white")))
+    synth.write(tmp_path, workers=2)
+    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    asm = assemble(pieces, AssemblyConfig(), workers=2)
+    assert asm.solution.stats["assembly"]["seeded"]["kept"] == "laid_in"
+    kinds = {p.id: p.kind for p in asm.solution.pieces}
+    frame = {cell for cell, _ in frame_cell_sequence(8, 13)}
+    assert all((kinds[pid] != "interior") == (cell in frame) for cell, (pid, _) in asm.cells.items())
+    assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
+
+
+@pytest.mark.slow
 def test_real_photos_of_toystory_48_are_assembled_whole(shared_data):
     """Real photos (4 of them, 48 pieces on black): the grid comes out 6 x 8, complete, with no impossible
     mating and the picture cue used, as the solution judged right by eye in benchmarks/solve.py."""
@@ -901,6 +918,24 @@ def test_blocks_of_pieces_are_swapped_back_and_the_piece_between_turned():
     assert repair_by_swaps(bad, _TableCost(true, 5.0), frame, reach=0)[0] != truth
 
 
+def test_block_swaps_trade_frame_cells_only_with_frame_cells():
+    """A block swap trades each cell of one block with the same cell of the other. Here the grid is put right by
+    trading a frame cell with an interior one (a frame piece moved inside mates nothing with its flat side; an
+    8 x 13 `--similar` puzzle came out so): given the frame cells, that swap is not made, as in the pair swaps."""
+    from jigsolve.assemble.interior import block_swaps
+
+    truth, true = _upright_grid(5, 6)
+    frame = {cell for cell, _ in frame_cell_sequence(5, 6)}
+    bad = dict(truth)
+    for x, y in (((0, 2), (1, 4)), ((1, 2), (2, 4))):
+        bad[x], bad[y] = truth[y], truth[x]
+    cells = dict(bad)
+    assert block_swaps(cells, _TableCost(true, 5.0), reach=2, most=20) == 1 and cells == truth
+    cells = dict(bad)
+    block_swaps(cells, _TableCost(true, 5.0), reach=2, most=20, frame_cells=frame)
+    assert {cells[c][0] for c in frame} == {bad[c][0] for c in frame}
+
+
 def test_a_swap_gain_is_what_the_total_cost_drops():
     """Two cells side by side share a mating: the gain counts it once, as the total cost does."""
     from jigsolve.assemble.interior import _swap_gain, total_cost
@@ -932,6 +967,40 @@ def test_a_piece_put_in_by_elimination_is_swapped_home_and_checked_there():
     assert st.cells == truth and not st.doubtful and not st.unplaced
     assert any("swap repair made 1 move" in m for m in st.messages)
     assert "piece 14 put in the last free cell (2, 2) by elimination" in st.messages, st.messages
+
+
+class _PairTable:
+    """A stand-in for PairCost: each pair of sides in ``table`` costs its value, any other ``wrong``."""
+
+    def __init__(self, table: dict, wrong: float = 5.0):
+        self.table, self.wrong, self.median_best = {frozenset(k): v for k, v in table.items()}, wrong, 1.0
+
+    def __call__(self, a, b):
+        return self.table.get(frozenset((a, b)), self.wrong)
+
+
+def test_elimination_puts_frame_pieces_in_frame_cells_while_it_can():
+    """A frame cell and an interior cell are empty, a frame piece and an interior piece left. The interior piece
+    fits the frame cell cheapest (its side turned outward faces nothing, as 8 x 13 `--similar` coffee on black
+    seed 2 came out), so taken cheapest first it goes there and the frame piece inside; told which cells and
+    pieces are the frame's, each goes to its own kind of cell."""
+    from jigsolve.assemble.sides import BOTTOM, LEFT, RIGHT, TOP, facing
+    from jigsolve.assemble.solve import eliminate
+
+    grid = {(r, c): (3 * r + c, 0) for r in range(3) for c in range(3)}
+    side = {d: facing(0, d) for d in (TOP, BOTTOM, LEFT, RIGHT)}
+    cost = _PairTable({((1, side[LEFT]), (0, side[RIGHT])): 1.0, ((1, side[RIGHT]), (2, side[LEFT])): 1.0,
+                       ((4, side[LEFT]), (0, side[RIGHT])): 0.5, ((4, side[RIGHT]), (2, side[LEFT])): 0.5,
+                       ((4, side[LEFT]), (3, side[RIGHT])): 1.0, ((4, side[RIGHT]), (5, side[LEFT])): 1.0,
+                       ((4, side[BOTTOM]), (7, side[TOP])): 1.0})
+    frame = {cell for cell, _ in frame_cell_sequence(3, 3)}
+
+    def placed(*kinds):
+        cells = {cell: v for cell, v in grid.items() if cell not in ((0, 1), (1, 1))}
+        return [(cell, pid) for cell, pid, _ in eliminate(cells, [(0, 1), (1, 1)], [1, 4], cost, *kinds)]
+
+    assert placed() == [((0, 1), 4), ((1, 1), 1)]
+    assert placed(frame, {p for p in range(9) if p != 4}) == [((0, 1), 1), ((1, 1), 4)]
 
 
 def test_a_capped_cost_counts_a_mating_that_cannot_be_as_dear_only():

@@ -772,9 +772,10 @@ def _dear_cells(cells: dict, cost: PairCost, doubt: float = 3.0) -> set:
             for side in (a, b)}
 
 
-def _block_pairs(cells: dict, reach: int, near: set) -> list:
+def _block_pairs(cells: dict, reach: int, near: set, frame_cells: set | frozenset = frozenset()) -> list:
     """Pairs of blocks (:data:`BLOCKS`) of placed cells, apart, their top-left cells at most ``reach`` + 1 rows
-    and columns apart (for 2 x 2 blocks ``reach`` + 2), one of them with a cell in ``near``, each pair once."""
+    and columns apart (for 2 x 2 blocks ``reach`` + 2), one of them with a cell in ``near``, each pair once;
+    each cell of one block and the cell it trades with in the other both in ``frame_cells`` or both not."""
     out = []
     for shape in BLOCKS:
         span = reach + max(shape) - 1
@@ -787,19 +788,21 @@ def _block_pairs(cells: dict, reach: int, near: set) -> list:
                     if (dr, dc) <= (0, 0) or (dr < shape[0] and abs(dc) < shape[1]):
                         continue
                     b = _block((cell[0] + dr, cell[1] + dc), shape)
-                    if all(x in cells for x in b) and near.intersection(a + b):
+                    if (all(x in cells for x in b) and near.intersection(a + b)
+                            and all((x in frame_cells) == (y in frame_cells) for x, y in zip(a, b))):
                         out.append((a, b))
     return out
 
 
 def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: int = 60, doubt: float = 3.0,
-                cap: float | None = None) -> int:
+                cap: float | None = None, frame_cells: set | frozenset = frozenset()) -> int:
     """Swap blocks of pieces (two side by side, or 2 x 2; :data:`BLOCKS`) near the dear matings while the total
     mating cost drops, the best swap first, at most ``most`` times, in place, and turn the pieces round them
     their best way: alike shapes can put two such blocks in each other's place, where moving one piece only
     costs more.  A mating is dear over ``doubt`` median best scores; a grid with more than ``max_dear`` cells
     beside dear matings is scrambled beyond such moves: left as it is.  With ``cap``, each mating counts at most
-    that much in a swap's gain.  Returns the number of swaps."""
+    that much in a swap's gain.  A piece of ``frame_cells`` moves only to another of them, as in the pair swaps.
+    Returns the number of swaps."""
     gain_cost = cost if cap is None else CappedCost.of(cost, cap)
     swaps = 0
     while swaps < most:
@@ -807,7 +810,7 @@ def block_swaps(cells: dict, cost: PairCost, reach: int, most: int, max_dear: in
         if not dear or len(dear) > max_dear:
             break
         near = {(r + dr, c + dc) for r, c in dear for dr in (-1, 0, 1) for dc in (-1, 0, 1)}
-        best = max((_block_gain(cells, gain_cost, a, b) for a, b in _block_pairs(cells, reach, near)),
+        best = max((_block_gain(cells, gain_cost, a, b) for a, b in _block_pairs(cells, reach, near, frame_cells)),
                    key=lambda g: g[0], default=(0.0, {}))
         if best[0] <= 1e-12:
             break
@@ -854,7 +857,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         cap = doubt * cost.median_best
         capped = CappedCost.of(cost, cap)
         near = _near_swaps(cells, capped, frame_cells, reach, max_rounds)
-        near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap)
+        near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap, frame_cells)
         near += _far_swaps(cells, capped, frame_cells, far_count, max_rounds)
         swaps += near
         if not near:

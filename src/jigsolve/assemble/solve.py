@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import itertools
 import time
 from collections import Counter
 from dataclasses import dataclass, field, replace
@@ -171,6 +172,12 @@ def _doubtful_frame_piece(frame: Frame, corners: set[int], cost: PairCost) -> in
             if c > worst_cost:
                 worst, worst_cost = p, c
     return worst
+
+
+def frame_positions(rows: int, cols: int) -> set[tuple[int, int]]:
+    """Every frame cell of a rows x cols grid, filled or not: the swap repair keeps frame and interior pieces
+    apart by these, so that a frame cell filled late (by elimination) still counts as one."""
+    return {cell for cell, _ in frame_cell_sequence(rows, cols)}
 
 
 def frame_orientation(flats: list[int], outward: tuple[int, ...]) -> int:
@@ -512,7 +519,7 @@ def fill_stage(st: AssemblyState, progress) -> None:
         st.cells, st.beam_cost = fill_interior(st.frame_cells, st.interior, R, C, st.cost, st.cand, st.beam_cfg,
                                                progress)
         wider_fill(st, progress)
-    st.cells, swaps = repair_by_swaps(st.cells, st.cost, set(st.frame_cells)) if st.cfg.repair else (st.cells, 0)
+    st.cells, swaps = repair_by_swaps(st.cells, st.cost, frame_positions(R, C)) if st.cfg.repair else (st.cells, 0)
     if swaps:
         st.messages.append(f"the swap repair moved {swaps} pair{'s' if swaps > 1 else ''} of interior pieces")
 
@@ -555,13 +562,12 @@ def whole_grid_stage(st: AssemblyState, progress, started: Forked | None = None)
     cfg, R, C = st.cfg, st.rows, st.cols
     if not wants_whole_grid(st):
         return
-    seq = frame_cell_sequence(R, C)
     if started is not None:
         other, other_cost = best_turn(R, C, started.results(progress))
     else:
         other, other_cost = whole_grid_beam(R, C, st.frame_ids, st.interior, st.flats, st.cost, st.cand,
                                             replace(st.beam_cfg, kbest=cfg.whole_grid_kbest), progress)
-    other, _ = repair_by_swaps(other, st.cost, {c for c, _ in seq}) if cfg.repair else (other, 0)
+    other, _ = repair_by_swaps(other, st.cost, frame_positions(R, C)) if cfg.repair else (other, 0)
     mine, theirs = grid_cost(st.cells, st.cost, st.beam_cfg), grid_cost(other, st.cost, st.beam_cfg)
     st.whole_grid = {"frame_first_cost": round(mine, 6), "whole_grid_cost": round(theirs, 6),
                      # the same answer found both ways (often turned half round) keeps the frame-first one
@@ -685,8 +691,7 @@ def _filled_around(st: AssemblyState, fixed: dict, inside_only: bool, progress) 
                            [p for p in st.interior if p not in used], st.flats)
     other, _ = beam_fill(fixed, constrained_order(set(fixed), free), allowed, st.cost, st.cand,
                          replace(st.beam_cfg, any_side=True), progress)
-    frame = {cell for cell, _ in frame_cell_sequence(R, C)}
-    return repair_by_swaps(other, st.cost, frame)[0] if st.cfg.repair else other
+    return repair_by_swaps(other, st.cost, frame_positions(R, C))[0] if st.cfg.repair else other
 
 
 def _eliminated(cells: dict, st: AssemblyState) -> dict:
@@ -742,12 +747,17 @@ def _frame_from_cells(st: AssemblyState) -> None:
             st.unplaced.append({"piece": pid, "reason": "frame piece left out of the grid"})
 
 
-def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
+def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost, frame: set | frozenset = frozenset(),
+              frame_pieces: set | frozenset = frozenset()):
     """Put the cheapest (cell, piece, turn) of the empty cells and pieces left into ``cells``, and again, while
-    both remain; yields each placement as it is made (``empty_cells`` and ``left`` shrink)."""
+    both remain; yields each placement as it is made (``empty_cells`` and ``left`` shrink).  While a piece of
+    ``frame_pieces`` and a cell of ``frame`` are left, or an interior piece and cell, only such pairs are
+    tried: an interior piece in a frame cell faces nothing with the side it turns outward, and looks cheap."""
     while empty_cells and left:
+        pairs = [(cell, pid) for cell in empty_cells for pid in left if (cell in frame) == (pid in frame_pieces)]
         _, cell, pid, o = min(((neighbour_cost(cells.get, cost, cell, pid, o), cell, pid, o)
-                               for cell in empty_cells for pid in left for o in range(4)), key=lambda x: x[0])
+                               for cell, pid in pairs or itertools.product(empty_cells, left) for o in range(4)),
+                              key=lambda x: x[0])
         cells[cell] = (pid, o)
         empty_cells.remove(cell)
         left.remove(pid)
@@ -755,7 +765,8 @@ def eliminate(cells: dict, empty_cells: list, left: list, cost: PairCost):
 
 
 def elimination_stage(st: AssemblyState) -> None:
-    """Empty cells take the pieces left over, cheapest first: a wrongly classed piece still finds its cell.
+    """Empty cells take the pieces left over, cheapest first, frame pieces frame cells and interior pieces
+    interior ones while both kinds are left (:func:`eliminate`): a wrongly classed piece still finds its cell.
     The swap repair then runs again on the whole grid, nearby pieces too (``cfg.swap_reach``; a piece put in by
     elimination may belong where another went), and each eliminated piece is checked at its final cell as the
     beam checks a placement."""
@@ -763,9 +774,10 @@ def elimination_stage(st: AssemblyState) -> None:
     placed_ids = {pid for pid, _ in cells.values()}
     empty_cells = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in cells]
     left = [pid for pid in st.interior if pid not in placed_ids] + [u["piece"] for u in st.unplaced]
-    eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost)]
+    frame = frame_positions(st.rows, st.cols)
+    eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost, frame, set(st.frame_ids))]
     if st.cfg.repair and (eliminated or st.cfg.swap_reach):
-        st.cells, swaps = repair_by_swaps(cells, st.cost, set(st.frame_cells), reach=st.cfg.swap_reach,
+        st.cells, swaps = repair_by_swaps(cells, st.cost, frame, reach=st.cfg.swap_reach,
                                           doubt=st.cfg.doubt)
         cells = st.cells
         if swaps:
