@@ -831,6 +831,23 @@ def test_the_exact_corner_held_cycle_is_the_cheapest(rows, cols, seed):
     assert corner_cycle_exact(M[:-1, :-1], is_corner[:-1], rows, cols) == (None, True)   # not one a cell
 
 
+def test_the_corner_held_cycle_both_ways_round_in_threads_is_the_same():
+    """The exact cycles of a 2 x 4 frame and its 4 x 2 turn, solved side by side in two threads, give the cycle
+    they give one after the other: the cheapest with the corners at a 2 x 4 or 4 x 2 frame's places."""
+    from jigsolve.assemble.frame import FrameConfig, _cycle_with_corners
+
+    n = 8
+    rng = np.random.default_rng(4)
+    M = rng.uniform(0.1, 1.0, (n, n))
+    is_corner = np.isin(np.arange(n), [0, 2, 5, 6])
+    cfg = FrameConfig(corner_exact_seconds=300.0)
+    one = _cycle_with_corners(M, is_corner, (2, 4), cfg)
+    assert _cycle_with_corners(M, is_corner, (2, 4), cfg, workers=2) == one
+    best = min(tour_cost(M, t) for R, C in ((2, 4), (4, 2))
+               for t in _corner_held_cycles(n, [0, 2, 5, 6], [C - 1, C + R - 2, 2 * C + R - 3]))
+    assert tour_cost(M, one) == pytest.approx(best)
+
+
 class _TableCost:
     """A stand-in for PairCost: ``true`` pairs of sides cost 1, any other ``wrong``."""
 

@@ -16,6 +16,7 @@ give the grid, rows x cols.
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -319,7 +320,8 @@ def grid_from_counts(n_frame: int, n_total: int) -> tuple[int, int] | None:
 
 
 def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: FrameConfig = FrameConfig(),
-                   rows: int | None = None, cols: int | None = None, n_total: int | None = None) -> Frame:
+                   rows: int | None = None, cols: int | None = None, n_total: int | None = None,
+                   workers: int = 1) -> Frame:
     """The frame as an asymmetric TSP cycle through the frame pieces (Burdea & Wolfson, II-C).
 
     Parameters
@@ -334,6 +336,8 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
         The grid, when known: the runs between the corners must then fit it.
     n_total : int, optional
         All pieces, frame and interior, for choosing a grid that fits them.
+    workers : int
+        Threads for the exact cycles with the corners held, one each way round.
 
     Returns
     -------
@@ -362,7 +366,7 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
     if want is not None and not runs_fit(runs, *want):
         # The cycle puts the corners where no rows x cols frame has them: rebuild it with the
         # corners held at their places, trying both ways round (a top row of cols or of rows).
-        best = _cycle_with_corners(M, np.array([p in corners for p in frame]), want, cfg)
+        best = _cycle_with_corners(M, np.array([p in corners for p in frame]), want, cfg, workers)
         if best is not None:
             tour, exact = best, False
             cyc = [frame[i] for i in tour]
@@ -381,16 +385,19 @@ def assemble_frame(frame: list[int], corners: set[int], cost: PairCost, cfg: Fra
 
 
 def _cycle_with_corners(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, int],
-                        cfg: FrameConfig) -> list[int] | None:
+                        cfg: FrameConfig, workers: int = 1) -> list[int] | None:
     """The cheapest cycle for the grid ``want`` either way round: exact (:func:`corner_cycle_exact`) when it
     finishes within ``cfg.corner_exact_seconds``, else the cheaper of its best found and
-    :func:`_cycle_by_beam`'s."""
+    :func:`_cycle_by_beam`'s.  With ``workers`` over 1 the two ways round are solved side by side in threads
+    (HiGHS lets go of the GIL)."""
     found, optimal = [], True
     if len(M) <= cfg.exact_limit:
-        for R, C in {(want[0], want[1]), (want[1], want[0])}:
-            t, done = corner_cycle_exact(M, is_corner, R, C, cfg.corner_exact_seconds)
-            optimal &= done
-            found += [t] if t is not None else []
+        shapes = list({(want[0], want[1]), (want[1], want[0])})
+        with ThreadPoolExecutor(max_workers=max(1, min(workers, len(shapes)))) as pool:
+            for t, done in pool.map(lambda rc: corner_cycle_exact(M, is_corner, *rc, cfg.corner_exact_seconds),
+                                    shapes):
+                optimal &= done
+                found += [t] if t is not None else []
     if not (optimal and found):
         t = _cycle_by_beam(M, is_corner, want, cfg)
         found += [t] if t is not None else []

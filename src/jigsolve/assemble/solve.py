@@ -309,11 +309,11 @@ def _grid_near_count(st: "AssemblyState", frame: Frame, n: int) -> bool:
 
 
 def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "AssemblyConfig", n_pieces: int,
-                 unplaced: list[dict], messages: list[str], first: Frame | None = None) -> Frame:
+                 unplaced: list[dict], messages: list[str], first: Frame | None = None, workers: int = 1) -> Frame:
     """The frame cycle (ATSP); a doubtful edge piece set aside (into ``unplaced``) while its runs cannot fit.
     ``first``: the cycle of all of ``frame_ids`` already solved (the same call), not solved again."""
     frame = first if first is not None else assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
-                                                           n_total=n_pieces)
+                                                           n_total=n_pieces, workers=workers)
     # Opposite runs of unequal length mean a piece taken for an edge piece that is none (its
     # breakpoints are off): set aside the worst-fitting edge piece of a longer run and solve again.
     for _ in range(3):
@@ -329,7 +329,7 @@ def _frame_cycle(frame_ids: list[int], corners: set[int], cost: PairCost, cfg: "
                          "differ without it; its breakpoints may be wrong"})
         messages.append(f"piece {doubt} set aside from the frame (opposite frame runs {list(runs)} differ)")
         frame = assemble_frame(frame_ids, corners, cost, cfg.frame, cfg.rows, cfg.cols,
-                               n_total=n_pieces - len(unplaced))
+                               n_total=n_pieces - len(unplaced), workers=workers)
     return frame
 
 
@@ -435,7 +435,8 @@ def grid_stage(st: AssemblyState) -> None:
     st.rows, st.cols = cfg.rows, cfg.cols
     if not (st.rows and st.cols) and len(st.corners) == 4 and grid_from_counts(len(st.frame_ids), n) is None:
         try:
-            st.first = assemble_frame(list(st.frame_ids), st.corners, st.cost, cfg.frame, n_total=n)
+            st.first = assemble_frame(list(st.frame_ids), st.corners, st.cost, cfg.frame, n_total=n,
+                                      workers=st.workers)
         except ValueError:
             st.first = None   # the frame stage says why
         guess = _grid_from_longer_runs(st.first.runs, n) if st.first is not None else None
@@ -466,7 +467,8 @@ def frame_stage(st: AssemblyState) -> Assembly | None:
         return None
     cfg, n = st.cfg, len(st.pieces)
     try:
-        st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first)
+        st.frame = _frame_cycle(st.frame_ids, st.corners, st.cost, cfg, n, st.unplaced, st.messages, st.first,
+                                st.workers)
     except ValueError as e:
         if cfg.frame_free == "auto" and not (cfg.rows and cfg.cols):
             return frame_free_stage(st, str(e).split(';')[0])
