@@ -394,7 +394,7 @@ def _cycle_with_corners(M: np.ndarray, is_corner: np.ndarray, want: tuple[int, i
     if len(M) <= cfg.exact_limit:
         shapes = list({(want[0], want[1]), (want[1], want[0])})
         with ThreadPoolExecutor(max_workers=max(1, min(workers, len(shapes)))) as pool:
-            for t, done in pool.map(lambda rc: corner_cycle_exact(M, is_corner, *rc, cfg.corner_exact_seconds),
+            for t, done in pool.map(lambda rc: corner_cycle_exact(M, is_corner, rc[0], rc[1], cfg.corner_exact_seconds),
                                     shapes):
                 optimal &= done
                 found += [t] if t is not None else []
