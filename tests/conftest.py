@@ -22,3 +22,20 @@ def small_synth():
     from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
 
     return make_synth(SynthConfig(cut=CutConfig(rows=4, cols=5), scan=ScanConfig(px=120, per_sheet=10), seed=7))
+
+
+@pytest.fixture
+def similar_pictured(tmp_path):
+    """A function (rows, cols, seed, background) -> (synth, pieces): a ``--similar`` astronaut puzzle as
+    ``benchmarks/solve.py --part picture`` generates it (150 px, 30 pieces a sheet), written into ``tmp_path``,
+    and the pieces vision finds in it."""
+    from jigsolve.synth import CutConfig, ScanConfig, SynthConfig, make_synth
+    from jigsolve.vision import collect_inputs, extract_pieces
+
+    def make(rows: int, cols: int, seed: int, background: str):
+        synth = make_synth(SynthConfig(cut=CutConfig(rows, cols, similar=True), seed=seed,
+                                       scan=ScanConfig(px=150, per_sheet=30, picture="astronaut",
+                                                       background=background)))
+        synth.write(tmp_path, workers=2)
+        return synth, list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    return make

@@ -337,14 +337,11 @@ def test_similar_pieces_need_the_loop_closure(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_frame_cell_filled_by_elimination_keeps_a_frame_piece(tmp_path):
+def test_a_frame_cell_filled_by_elimination_keeps_a_frame_piece(similar_pictured, tmp_path):
     # 8 x 13 --similar astronaut on white, seed 1 (benchmarks/solve.py --part picture): the clusters laid in by
     # their flat sides left one frame cell empty, elimination put the edge piece left over there, and the swap
     # repair, which took that cell for an interior one, traded it with an interior piece: 8 cells wrong
-    synth = make_synth(SynthConfig(cut=CutConfig(8, 13, similar=True), seed=1,
-                                   scan=ScanConfig(px=150, per_sheet=30, picture="astronaut", background="white")))
-    synth.write(tmp_path, workers=2)
-    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    synth, pieces = similar_pictured(8, 13, 1, "white")
     asm = assemble(pieces, AssemblyConfig(), workers=2)
     assert asm.solution.stats["assembly"]["seeded"]["kept"] == "laid_in"
     kinds = {p.id: p.kind for p in asm.solution.pieces}

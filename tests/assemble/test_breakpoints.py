@@ -214,14 +214,11 @@ def test_matchability_memo_and_bound_leave_the_value(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_corner_read_as_an_edge_piece_is_mended_into_a_corner(tmp_path):
+def test_a_corner_read_as_an_edge_piece_is_mended_into_a_corner(similar_pictured):
     # --similar 6 x 8 astronaut on black, seed 1 (`benchmarks/solve.py --part picture`): a corner piece's print is
     # as dark as the board, its outline wobbles, and vision put one corner on a flat side, so it came out an edge
     # piece with a side that mates nothing; 3 corners, and the puzzle was assembled without a frame, wrong
-    synth = make_synth(SynthConfig(cut=CutConfig(6, 8, similar=True), seed=1,
-                                   scan=ScanConfig(px=150, per_sheet=30, picture="astronaut", background="black")))
-    synth.write(tmp_path, workers=2)
-    pieces = list(extract_pieces(collect_inputs([str(tmp_path)])[0], workers=2).solution.pieces)
+    _, pieces = similar_pictured(6, 8, 1, "black")
     assert sum(p.kind == "corner" for p in pieces) == 3
     cand = all_pairs(pieces)
     mended, log = repair_breakpoints(pieces, cand)
