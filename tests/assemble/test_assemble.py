@@ -6,7 +6,7 @@ import pytest
 from jigsolve.assemble import AssemblyConfig, assemble, solve_atsp_exact, solve_atsp_heuristic
 from jigsolve.assemble.frame import frame_sides, grid_from_counts, tour_cost
 from jigsolve.assemble.pose import fit_rigid
-from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation
+from jigsolve.assemble.solve import frame_cell_sequence, frame_orientation, frame_positions
 from jigsolve.assemble.interior import BeamConfig, count_big
 from jigsolve.assemble.sides import BIG
 from jigsolve.match import MatchConfig
@@ -345,7 +345,7 @@ def test_a_frame_cell_filled_by_elimination_keeps_a_frame_piece(similar_pictured
     asm = assemble(pieces, AssemblyConfig(), workers=2)
     assert asm.solution.stats["assembly"]["seeded"]["kept"] == "laid_in"
     kinds = {p.id: p.kind for p in asm.solution.pieces}
-    frame = {cell for cell, _ in frame_cell_sequence(8, 13)}
+    frame = frame_positions(8, 13)
     assert all((kinds[pid] != "interior") == (cell in frame) for cell, (pid, _) in asm.cells.items())
     assert score(asm.solution, synth.truth, truth_dir=tmp_path).perfect
 
@@ -939,7 +939,7 @@ def test_block_swaps_trade_frame_cells_only_with_frame_cells():
     from jigsolve.assemble.interior import block_swaps
 
     truth, true = _upright_grid(5, 6)
-    frame = {cell for cell, _ in frame_cell_sequence(5, 6)}
+    frame = frame_positions(5, 6)
     bad = dict(truth)
     for x, y in (((0, 2), (1, 4)), ((1, 2), (2, 4))):
         bad[x], bad[y] = truth[y], truth[x]
@@ -1007,7 +1007,7 @@ def test_elimination_puts_frame_pieces_in_frame_cells_while_it_can():
                        ((4, side[LEFT]), (0, side[RIGHT])): 0.5, ((4, side[RIGHT]), (2, side[LEFT])): 0.5,
                        ((4, side[LEFT]), (3, side[RIGHT])): 1.0, ((4, side[RIGHT]), (5, side[LEFT])): 1.0,
                        ((4, side[BOTTOM]), (7, side[TOP])): 1.0})
-    frame = {cell for cell, _ in frame_cell_sequence(3, 3)}
+    frame = frame_positions(3, 3)
 
     def placed(*kinds):
         cells = {cell: v for cell, v in grid.items() if cell not in ((0, 1), (1, 1))}
