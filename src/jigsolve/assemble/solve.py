@@ -20,8 +20,9 @@ from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, g
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
-from .interior import (BeamConfig, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior, grid_cost,
-                       neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
+from .greedy import greedy_cells, side_cost_matrix
+from .interior import (BeamConfig, CappedCost, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior,
+                       grid_cost, neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
 from .sides import BIG, BOTTOM, LEFT, RIGHT, TOP, PairCost, facing
 
@@ -87,6 +88,12 @@ class AssemblyConfig:
     seed_share : float
         ... and the clusters seed the grid only when they fix at least this share of its interior cells' count
         (with fewer, the fill is the row-by-row beam again, at its cost in time).
+    greedy_limit : int
+        When the grid so far holds a mating that cannot be, also grow it surest first, one piece at a time
+        (:mod:`.greedy`), for up to this many pieces (0: never; its cost matrix takes 64 (4 n)^2 bits), fill
+        what it leaves, and keep it when it is the cheaper with every mating capped at ``doubt`` median best
+        scores: vision misreads a few sides of a large real set, and a grid that avoids their true matings
+        (they look impossible) is scrambled.
     puzzles : int, optional
         How many puzzles are mixed in the pieces; None: one, unless more than four corners are found, when
         the frames found say (:mod:`.mixed`).
@@ -120,6 +127,7 @@ class AssemblyConfig:
     seeded: bool = True
     seed_min: int = 2
     seed_share: float = 0.25
+    greedy_limit: int = 2000
     puzzles: int | None = None
     grids: tuple = ()
     mixed: MixedConfig = field(default_factory=MixedConfig)
@@ -128,7 +136,7 @@ class AssemblyConfig:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, at_least_one=("seed_min",), whole=("swap_reach",),
+        check_numbers(self, at_least_one=("seed_min",), whole=("swap_reach", "greedy_limit"),
                       positive=("ambiguous_below", "doubt", "doubt_share", "dear_share", "seed_share",
                                 "mate_elsewhere"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
@@ -680,9 +688,10 @@ def laid_in_cells(grown: list, rows: int, cols: int, flats: dict, cost: PairCost
     return fixed
 
 
-def _filled_around(st: AssemblyState, fixed: dict, inside_only: bool, progress) -> dict:
+def _filled_around(st: AssemblyState, fixed: dict, inside_only: bool, progress, capped: bool = False) -> dict:
     """The grid filled by the beam around ``fixed`` cells (every other cell, or the interior's only), each
-    cell when most of its neighbours are decided, then mended by the swap repair."""
+    cell when most of its neighbours are decided, then mended by the swap repair (``capped``: judging each
+    mating at most ``cfg.doubt`` median best scores, see :func:`repair_cost`)."""
     R, C = st.rows, st.cols
     used = {pid for pid, _ in fixed.values()}
     free = [(r, c) for r in range(R) for c in range(C) if (r, c) not in fixed]
@@ -693,7 +702,16 @@ def _filled_around(st: AssemblyState, fixed: dict, inside_only: bool, progress) 
                            [p for p in st.interior if p not in used], st.flats)
     other, _ = beam_fill(fixed, constrained_order(set(fixed), free), allowed, st.cost, st.cand,
                          replace(st.beam_cfg, any_side=True), progress)
-    return repair_by_swaps(other, st.cost, frame_positions(R, C))[0] if st.cfg.repair else other
+    cost = repair_cost(st, capped)
+    return repair_by_swaps(other, cost, frame_positions(R, C))[0] if st.cfg.repair else other
+
+
+def repair_cost(st: AssemblyState, capped: bool) -> PairCost:
+    """The cost the swap repair judges by: ``st.cost``, or with ``capped`` each mating at most ``cfg.doubt``
+    median best scores, as the grid grown surest first was grown: there a mating that cannot be (often a
+    true one vision misread) is worth moving no more than a poor one, and uncapped the repair scrambles
+    the grid to be rid of it."""
+    return CappedCost.of(st.cost, st.cfg.doubt * st.cost.median_best) if capped else st.cost
 
 
 def _eliminated(cells: dict, st: AssemblyState) -> dict:
@@ -706,36 +724,97 @@ def _eliminated(cells: dict, st: AssemblyState) -> dict:
     return out
 
 
+def greedy_grid(st: AssemblyState) -> dict:
+    """The grid grown surest first (:mod:`.greedy`), turned onto the grid's shape: (row, col) -> (piece,
+    orientation); empty when there are more pieces than ``greedy_limit`` or it grows no grid of that shape."""
+    R, C = st.rows, st.cols
+    if not 0 < len(st.pieces) <= st.cfg.greedy_limit:
+        return {}
+    ids = [p.id for p in st.pieces]
+    m, flat = side_cost_matrix(ids, st.cost)
+    grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best)
+    cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
+    shape = (max(r for r, _ in cells) + 1, max(c for _, c in cells) + 1) if cells else (0, 0)
+    if shape == (R, C):
+        return cells
+    return quarter_turned(cells, shape[0]) if shape == (C, R) else {}
+
+
+def mutual_matings(cells: dict, cost: PairCost) -> int:
+    """How many placed matings are mutual best pairs (each side the other's best candidate): Pomeranz et al.'s
+    "best buddies" ("A fully automated greedy square jigsaw puzzle solver", CVPR 2011), which estimate how
+    much of a grid is right without its truth."""
+    return sum(cost.mutual_best(a) == b for a, b, _ in adjacent_matings(cells))
+
+
+def _seeded_tries(st: AssemblyState, grown: list) -> list[tuple]:
+    """The grids :func:`seeded_stage` fills around: (key, fixed cells, the interior only, what, how a grid is
+    judged: less is better, and how that reads, and the name of that measure in ``stats``)."""
+    R, C = st.rows, st.cols
+
+    def by_cost(cells: dict) -> tuple[float, str]:
+        value = grid_cost(_eliminated(cells, st), st.cost, st.beam_cfg)
+        return value, f"cost {value:.4f}"
+
+    def by_mutual(cells: dict) -> tuple[float, str]:
+        n = mutual_matings(_eliminated(cells, st), st.cost)
+        return -n, f"{n} mutual best matings"
+
+    tries = [("fixed", {} if st.gaps else seeded_cells(st, grown), True,
+              "the interior filled around {n} pieces of the surest clusters", by_cost, "cost"),
+             ("laid_in", laid_in_cells(grown, R, C, st.flats, st.cost), False,
+              "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,", by_cost,
+              "cost")]
+    if st.cfg.greedy_limit and count_big(_eliminated(st.cells, st), st.cost):
+        tries.append(("greedy", greedy_grid(st), False, "the grid grown surest first ({n} pieces) and filled",
+                      by_mutual, "mutual"))
+    return tries
+
+
+def _completed(cells: dict, st: AssemblyState) -> dict:
+    """A copy of ``cells`` with every empty cell filled by :func:`eliminate` from every piece left, frame pieces
+    in frame cells while it can (a grid grown surest first leaves cells that the beam's fill cannot take)."""
+    out = dict(cells)
+    placed = {pid for pid, _ in out.values()}
+    empty = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in out]
+    for _ in eliminate(out, empty, [p.id for p in st.pieces if p.id not in placed], st.cost,
+                       frame_positions(st.rows, st.cols), set(st.frame_ids)):
+        pass
+    return out
+
+
 def seeded_stage(st: AssemblyState, progress) -> None:
     """Fill the grid around the surest clusters too, and keep the cheapest grid: the clusters laid in where their
     frame pieces sit in the frame (:func:`seeded_cells`, the interior filled) and by their own flat sides
     (:func:`laid_in_cells`, the frame's cells filled too). With frame pieces missing the frame lays nothing in;
-    the clusters still lay themselves in when no piece is missing (frame pieces read as interior ones)."""
+    the clusters still lay themselves in when no piece is missing (frame pieces read as interior ones).
+
+    When the grid holds a mating that cannot be, also around the grid grown surest first (:func:`greedy_grid`),
+    kept when it holds more mutual best matings (:func:`mutual_matings`): a grid that avoids the matings that
+    cannot be can be scrambled and still the cheaper, as vision misreads a few sides of a large real set and
+    their true matings then look impossible."""
     R, C = st.rows, st.cols
     if not (st.cfg.seeded and st.frame_cells and st.interior) or (st.gaps and len(st.pieces) < R * C):
         return
     grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
     least = max(1.0, st.cfg.seed_share * (R - 2) * (C - 2))
-    mine = grid_cost(_eliminated(st.cells, st), st.cost, st.beam_cfg)
-    st.seeded = {"beam_cost": round(mine, 6), "kept": False}
-    tries = (("fixed", {} if st.gaps else seeded_cells(st, grown), True,
-              "the interior filled around {n} pieces of the surest clusters"),
-             ("laid_in", laid_in_cells(grown, R, C, st.flats, st.cost), False,
-              "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,"))
-    for key, fixed, inside_only, what in tries:
+    st.seeded = {"beam_cost": round(grid_cost(_eliminated(st.cells, st), st.cost, st.beam_cfg), 6), "kept": False}
+    for key, fixed, inside_only, what, judge, measure in _seeded_tries(st, grown):
         st.seeded[f"{key}_cells"] = len(fixed)
         if len(fixed) < least:
             continue
+        mine, mine_says = judge(st.cells)
+        filled = _filled_around(st, fixed, inside_only, progress, capped=key == "greedy")
         # turned onto itself, the grid agreeing most with the one it may replace: the same answer keeps its up
-        other = max(grid_symmetric(_filled_around(st, fixed, inside_only, progress), R, C),
+        other = max(grid_symmetric(_completed(filled, st) if key == "greedy" else filled, R, C),
                     key=lambda g: sum(st.cells.get(cell) == v for cell, v in g.items()))
         # grids compared with the cells their beams left empty filled by elimination, as they will be
-        theirs = grid_cost(_eliminated(other, st), st.cost, st.beam_cfg)
-        st.seeded[f"{key}_cost"] = round(theirs, 6)
-        if len(other) >= len(st.cells) and theirs < mine * (1.0 - 1e-6):
-            st.messages.append(f"{what.format(n=len(fixed))} cost {theirs:.4f} against {mine:.4f}: kept")
-            st.cells, mine, st.seeded["kept"] = other, theirs, key
-    if st.seeded["kept"] == "laid_in":
+        theirs, theirs_say = judge(other)
+        st.seeded[f"{key}_{measure}"] = round(abs(theirs), 6)
+        if len(other) >= len(st.cells) and theirs < mine - 1e-6 * abs(mine):
+            st.messages.append(f"{what.format(n=len(fixed))} {theirs_say} against {mine_says}: kept")
+            st.cells, st.seeded["kept"] = other, key
+    if st.seeded["kept"] in ("laid_in", "greedy"):
         _frame_from_cells(st)
 
 
@@ -779,8 +858,8 @@ def elimination_stage(st: AssemblyState) -> None:
     frame = frame_positions(st.rows, st.cols)
     eliminated = [pid for _, pid, _ in eliminate(cells, empty_cells, left, st.cost, frame, set(st.frame_ids))]
     if st.cfg.repair and (eliminated or st.cfg.swap_reach):
-        st.cells, swaps = repair_by_swaps(cells, st.cost, frame, reach=st.cfg.swap_reach,
-                                          doubt=st.cfg.doubt)
+        st.cells, swaps = repair_by_swaps(cells, repair_cost(st, bool(st.seeded and st.seeded["kept"] == "greedy")),
+                                          frame, reach=st.cfg.swap_reach, doubt=st.cfg.doubt)
         cells = st.cells
         if swaps:
             st.messages.append(f"on the whole grid, the swap repair made {swaps} move{'s' if swaps > 1 else ''} "
