@@ -21,7 +21,7 @@ import numpy as np
 
 from .sides import BIG, OPPOSITE, STEP, PairCost
 
-__all__ = ["side_cost_matrix", "greedy_cells"]
+__all__ = ["side_cost_matrix", "starts", "greedy_cells"]
 
 _TRIED = 3   # pieces tried per free cell, cheapest first, when the cheapest breaks a bound
 
@@ -74,13 +74,14 @@ def side_cost_matrix(ids: list[int], cost: PairCost) -> tuple[np.ndarray, np.nda
     return m, flat
 
 
-def _start(m: np.ndarray, flat: np.ndarray) -> int:
-    """The first piece: an interior one with the most sides that are their best candidate's best."""
+def starts(m: np.ndarray, flat: np.ndarray, k: int) -> list[int]:
+    """The ``k`` first pieces to grow from: interior ones with the most sides that are their best candidate's
+    best, in the matrix's order on a tie."""
     finite = np.isfinite(m).any(axis=1)
     best = np.where(finite, np.argmin(m, axis=1), -1)
     mutual = finite & (best >= 0) & (best[np.maximum(best, 0)] == np.arange(len(best)))
     score = mutual.reshape(-1, 4).sum(axis=1) - 5 * flat.any(axis=1)
-    return int(np.argmax(score))
+    return [int(i) for i in np.argsort(-score, kind="stable")[:k]]
 
 
 class _Growth:
@@ -193,7 +194,7 @@ def _surest(g: _Growth) -> tuple[tuple[int, int], int, int] | None:
     return None if best is None else best[1:]
 
 
-def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: float) -> dict:
+def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: float, start: int | None = None) -> dict:
     """The grid grown surest first from the matrix of :func:`side_cost_matrix`.
 
     Parameters
@@ -204,6 +205,8 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
         The grid (either way round: the pieces' flat sides tell which).
     cap : float
         A mating costs at most this (a mating that cannot be too), in the scores' units.
+    start : int, optional
+        The piece placed first (index into ``flat``); by default the first of :func:`starts`.
 
     Returns
     -------
@@ -214,7 +217,7 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
     g = _Growth(m, flat, rows, cols, cap)
     if not g.n:
         return {}
-    g.place((0, 0), _start(m, flat), 0)
+    g.place((0, 0), starts(m, flat, 1)[0] if start is None else start, 0)
     while g.free.any():
         step = _surest(g)
         if step is None:

@@ -20,7 +20,7 @@ from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, g
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
-from .greedy import greedy_cells, side_cost_matrix
+from .greedy import greedy_cells, side_cost_matrix, starts
 from .interior import (BeamConfig, CappedCost, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior,
                        grid_cost, neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
@@ -90,10 +90,14 @@ class AssemblyConfig:
         (with fewer, the fill is the row-by-row beam again, at its cost in time).
     greedy_limit : int
         When the grid so far holds a mating that cannot be, also grow it surest first, one piece at a time
-        (:mod:`.greedy`), for up to this many pieces (0: never; its cost matrix takes 64 (4 n)^2 bits), fill
-        what it leaves, and keep it when it is the cheaper with every mating capped at ``doubt`` median best
-        scores: vision misreads a few sides of a large real set, and a grid that avoids their true matings
-        (they look impossible) is scrambled.
+        (:mod:`.greedy`, each mating at most ``doubt`` median best scores), for up to this many pieces (0:
+        never; its cost matrix takes 32 (4 n)^2 bits), fill what it leaves, and keep it when it holds more
+        mutual best matings: vision misreads a few sides of a large real set, their true matings then look
+        impossible, and a grid that avoids them can be scrambled and still the cheaper.
+    greedy_starts : int
+        ... grown from each of this many first pieces (those with the most mutual best sides), the grid with
+        the most mutual best matings kept: a wrong piece early misleads the rest, and the first piece decides
+        much of it.
     puzzles : int, optional
         How many puzzles are mixed in the pieces; None: one, unless more than four corners are found, when
         the frames found say (:mod:`.mixed`).
@@ -128,6 +132,7 @@ class AssemblyConfig:
     seed_min: int = 2
     seed_share: float = 0.25
     greedy_limit: int = 2000
+    greedy_starts: int = 4
     puzzles: int | None = None
     grids: tuple = ()
     mixed: MixedConfig = field(default_factory=MixedConfig)
@@ -136,7 +141,7 @@ class AssemblyConfig:
         for name in ("loop_closure", "frame_free"):
             if getattr(self, name) not in ("auto", "on", "off"):
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
-        check_numbers(self, at_least_one=("seed_min",), whole=("swap_reach", "greedy_limit"),
+        check_numbers(self, at_least_one=("seed_min", "greedy_starts"), whole=("swap_reach", "greedy_limit"),
                       positive=("ambiguous_below", "doubt", "doubt_share", "dear_share", "seed_share",
                                 "mate_elsewhere"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
@@ -725,19 +730,23 @@ def _eliminated(cells: dict, st: AssemblyState) -> dict:
 
 
 def greedy_grid(st: AssemblyState) -> dict:
-    """The grid grown surest first (:mod:`.greedy`), turned onto the grid's shape: (row, col) -> (piece,
-    orientation); empty when there are more pieces than ``greedy_limit`` or it grows no grid of that shape."""
+    """The grid grown surest first (:mod:`.greedy`) from each of ``cfg.greedy_starts`` first pieces, turned onto
+    the grid's shape, the one with the most mutual best matings: (row, col) -> (piece, orientation); empty when
+    there are more pieces than ``cfg.greedy_limit`` or none grows a grid of that shape."""
     R, C = st.rows, st.cols
     if not 0 < len(st.pieces) <= st.cfg.greedy_limit:
         return {}
     ids = [p.id for p in st.pieces]
     m, flat = side_cost_matrix(ids, st.cost)
-    grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best)
-    cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
-    shape = (max(r for r, _ in cells) + 1, max(c for _, c in cells) + 1) if cells else (0, 0)
-    if shape == (R, C):
-        return cells
-    return quarter_turned(cells, shape[0]) if shape == (C, R) else {}
+    best: dict = {}
+    for first in starts(m, flat, st.cfg.greedy_starts):
+        grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best, first)
+        cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
+        shape = (max(r for r, _ in cells) + 1, max(c for _, c in cells) + 1)
+        cells = cells if shape == (R, C) else quarter_turned(cells, shape[0]) if shape == (C, R) else {}
+        if cells and (not best or mutual_matings(cells, st.cost) > mutual_matings(best, st.cost)):
+            best = cells
+    return best
 
 
 def mutual_matings(cells: dict, cost: PairCost) -> int:
