@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from jigsolve.assemble.greedy import greedy_cells, side_cost_matrix
+from jigsolve.assemble.greedy import greedy_cells, side_cost_matrix, starts
 from jigsolve.assemble.interior import adjacent_matings
 from jigsolve.assemble.sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 from jigsolve.assemble.solve import mutual_matings
@@ -120,3 +120,11 @@ def test_mutual_matings_counts_the_placed_mutual_best_pairs(synth_cost):
     assert mutual_matings(cells, cost) == 1
     cells[(0, 1)] = (b[0], (b[1] - LEFT + 1) % 4)
     assert mutual_matings(cells, cost) == 0
+
+
+def test_the_first_pieces_are_interior_ones_whose_sides_are_mutual_best():
+    m, flat, _ = _planted(4, 5, 5)
+    first = starts(m, flat, 3)
+    assert len(set(first)) == 3 and not flat[first].any()
+    # every side of the planted interior pieces is its mate's best: the first in the matrix's order lead
+    assert first == [i for i in range(20) if not flat[i].any()][:3]
