@@ -775,7 +775,7 @@ def _seeded_tries(st: AssemblyState, grown: list) -> list[tuple]:
               "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,", by_cost,
               "cost")]
     if st.cfg.greedy_limit and count_big(_eliminated(st.cells, st), st.cost):
-        tries.append(("greedy", greedy_grid(st), False, "the grid grown surest first ({n} pieces) and filled",
+        tries.append(("greedy", greedy_grid(st), False, "the grid grown surest first ({n} pieces) and filled has",
                       by_mutual, "mutual"))
     return tries
 
