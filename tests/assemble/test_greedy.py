@@ -128,3 +128,12 @@ def test_the_first_pieces_are_interior_ones_whose_sides_are_mutual_best():
     assert len(set(first)) == 3 and not flat[first].any()
     # every side of the planted interior pieces is its mate's best: the first in the matrix's order lead
     assert first == [i for i in range(20) if not flat[i].any()][:3]
+
+
+def test_the_parts_held_by_mutual_best_matings_are_kept_by_size():
+    from jigsolve.assemble.greedy import _segments
+    cells = {(0, c): (c, 0) for c in range(5)}
+    links = [((0, 0), (0, 1)), ((0, 1), (0, 2)), ((0, 3), (0, 4))]
+    assert set(_segments(cells, links, 3)) == {(0, 0), (0, 1), (0, 2)}
+    assert set(_segments(cells, links, 2)) == set(cells)
+    assert _segments(cells, [], 2) == {}

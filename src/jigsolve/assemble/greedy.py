@@ -18,8 +18,10 @@ apart as a side of the grid.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
-from .sides import BIG, OPPOSITE, STEP, PairCost
+from .sides import BIG, BOTTOM, OPPOSITE, RIGHT, STEP, PairCost
 
 __all__ = ["side_cost_matrix", "starts", "greedy_cells"]
 
@@ -194,8 +196,50 @@ def _surest(g: _Growth) -> tuple[tuple[int, int], int, int] | None:
     return None if best is None else best[1:]
 
 
-def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: float, start: int | None = None) -> dict:
+def _grown(g: _Growth) -> _Growth:
+    """``g`` grown one surest piece at a time until no free cell takes a piece."""
+    while g.free.any():
+        step = _surest(g)
+        if step is None:
+            break
+        g.place(*step)
+    return g
+
+
+def _mutual_links(cells: dict, best: np.ndarray) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """The placed matings whose two sides are each other's best candidate (``best``: each side's, -1 none)."""
+    out = []
+    for (r, c), (i, o) in cells.items():
+        for k in (RIGHT, BOTTOM):
+            nb = (r + STEP[k][0], c + STEP[k][1])
+            if nb in cells:
+                j, oj = cells[nb]
+                a, b = 4 * i + (o + k) % 4, 4 * j + (oj + OPPOSITE[k]) % 4
+                if best[a] == b and best[b] == a:
+                    out.append(((r, c), nb))
+    return out
+
+
+def _segments(cells: dict, links: list, least: int) -> dict:
+    """The cells of the parts that mutual best matings (``links``) hold together, those of ``least`` pieces or
+    more."""
+    index = {cell: k for k, cell in enumerate(cells)}
+    a = [index[x] for x, _ in links]
+    b = [index[y] for _, y in links]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(cells), len(cells)))
+    _, label = connected_components(graph, directed=False)
+    size = np.bincount(label, minlength=1)
+    return {cell: cells[cell] for cell, k in index.items() if size[label[k]] >= least}
+
+
+def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: float, start: int | None = None,
+                 regrow: int = 2, segment: int = 20) -> dict:
     """The grid grown surest first from the matrix of :func:`side_cost_matrix`.
+
+    The pieces placed last are placed where little is left to choose, and many are wrong.  So the grid is
+    grown again (``regrow`` times at most, while that gives more mutual best matings) from its parts that
+    mutual best matings hold together, of ``segment`` pieces or more, the rest placed again around them, as
+    in Paikin and Tal's placer.
 
     Parameters
     ----------
@@ -207,6 +251,8 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
         A mating costs at most this (a mating that cannot be too), in the scores' units.
     start : int, optional
         The piece placed first (index into ``flat``); by default the first of :func:`starts`.
+    regrow, segment : int
+        How often the grid is grown again at most, and the least part kept.
 
     Returns
     -------
@@ -218,10 +264,21 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
     if not g.n:
         return {}
     g.place((0, 0), starts(m, flat, 1)[0] if start is None else start, 0)
-    while g.free.any():
-        step = _surest(g)
-        if step is None:
+    g = _grown(g)
+    finite = np.isfinite(m).any(axis=1)
+    best = np.where(finite, np.argmin(m, axis=1), -1)
+    links = _mutual_links(g.cells, best)
+    for _ in range(regrow):
+        kept = _segments(g.cells, links, segment)
+        if not kept or len(kept) == len(g.cells):
             break
-        g.place(*step)
+        again = _Growth(m, flat, rows, cols, cap)
+        for cell, (i, o) in kept.items():
+            again.place(cell, i, o)
+        again = _grown(again)
+        more = _mutual_links(again.cells, best)
+        if len(more) <= len(links):
+            break
+        g, links = again, more
     r0, c0 = g.extent[0], g.extent[2]
     return {(r - r0, c - c0): v for (r, c), v in g.cells.items()}
