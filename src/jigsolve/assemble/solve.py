@@ -742,6 +742,8 @@ def greedy_grid(st: AssemblyState) -> dict:
     for first in starts(m, flat, st.cfg.greedy_starts):
         grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best, first)
         cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
+        if not cells:
+            continue
         shape = (max(r for r, _ in cells) + 1, max(c for _, c in cells) + 1)
         cells = cells if shape == (R, C) else quarter_turned(cells, shape[0]) if shape == (C, R) else {}
         if cells and (not best or mutual_matings(cells, st.cost) > mutual_matings(best, st.cost)):
