@@ -21,7 +21,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .sides import BIG, BOTTOM, OPPOSITE, RIGHT, STEP, PairCost
+from .interior import adjacent_matings
+from .sides import BIG, OPPOSITE, STEP, PairCost
 
 __all__ = ["side_cost_matrix", "starts", "greedy_cells"]
 
@@ -76,12 +77,16 @@ def side_cost_matrix(ids: list[int], cost: PairCost) -> tuple[np.ndarray, np.nda
     return m, flat
 
 
+def _best_sides(m: np.ndarray) -> np.ndarray:
+    """Each side's best candidate in the matrix (-1: it mates none)."""
+    return np.where(np.isfinite(m).any(axis=1), np.argmin(m, axis=1), -1)
+
+
 def starts(m: np.ndarray, flat: np.ndarray, k: int) -> list[int]:
     """The ``k`` first pieces to grow from: interior ones with the most sides that are their best candidate's
     best, in the matrix's order on a tie."""
-    finite = np.isfinite(m).any(axis=1)
-    best = np.where(finite, np.argmin(m, axis=1), -1)
-    mutual = finite & (best >= 0) & (best[np.maximum(best, 0)] == np.arange(len(best)))
+    best = _best_sides(m)
+    mutual = (best >= 0) & (best[np.maximum(best, 0)] == np.arange(len(best)))
     score = mutual.reshape(-1, 4).sum(axis=1) - 5 * flat.any(axis=1)
     return [int(i) for i in np.argsort(-score, kind="stable")[:k]]
 
@@ -207,17 +212,11 @@ def _grown(g: _Growth) -> _Growth:
 
 
 def _mutual_links(cells: dict, best: np.ndarray) -> list[tuple[tuple[int, int], tuple[int, int]]]:
-    """The placed matings whose two sides are each other's best candidate (``best``: each side's, -1 none)."""
-    out = []
-    for (r, c), (i, o) in cells.items():
-        for k in (RIGHT, BOTTOM):
-            nb = (r + STEP[k][0], c + STEP[k][1])
-            if nb in cells:
-                j, oj = cells[nb]
-                a, b = 4 * i + (o + k) % 4, 4 * j + (oj + OPPOSITE[k]) % 4
-                if best[a] == b and best[b] == a:
-                    out.append(((r, c), nb))
-    return out
+    """The placed matings whose two sides are each other's best candidate (``best``: each side's, -1 none), as
+    pairs of cells."""
+    where = {i: cell for cell, (i, _) in cells.items()}
+    return [(where[a[0]], where[b[0]]) for a, b, _ in adjacent_matings(cells)
+            if best[4 * a[0] + a[1]] == 4 * b[0] + b[1] and best[4 * b[0] + b[1]] == 4 * a[0] + a[1]]
 
 
 def _segments(cells: dict, links: list, least: int) -> dict:
@@ -265,8 +264,7 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
         return {}
     g.place((0, 0), starts(m, flat, 1)[0] if start is None else start, 0)
     g = _grown(g)
-    finite = np.isfinite(m).any(axis=1)
-    best = np.where(finite, np.argmin(m, axis=1), -1)
+    best = _best_sides(m)
     links = _mutual_links(g.cells, best)
     for _ in range(regrow):
         kept = _segments(g.cells, links, segment)

@@ -719,12 +719,17 @@ def repair_cost(st: AssemblyState, capped: bool) -> PairCost:
     return CappedCost.of(st.cost, st.cfg.doubt * st.cost.median_best) if capped else st.cost
 
 
-def _eliminated(cells: dict, st: AssemblyState) -> dict:
-    """A copy of ``cells`` with its empty interior cells filled by :func:`eliminate` from the interior pieces."""
+def _eliminated(cells: dict, st: AssemblyState, whole: bool = False) -> dict:
+    """A copy of ``cells`` with its empty interior cells filled by :func:`eliminate` from the interior pieces;
+    ``whole``: every empty cell from every piece left, frame pieces in frame cells while it can (a grid grown
+    surest first leaves cells that the beam's fill cannot take)."""
     out = dict(cells)
-    empty = [(r, c) for r in range(1, st.rows - 1) for c in range(1, st.cols - 1) if (r, c) not in out]
+    inner = 0 if whole else 1
+    empty = [(r, c) for r in range(inner, st.rows - inner) for c in range(inner, st.cols - inner) if (r, c) not in out]
     placed = {pid for pid, _ in out.values()}
-    for _ in eliminate(out, empty, [p for p in st.interior if p not in placed], st.cost):
+    left = [p.id for p in st.pieces] if whole else st.interior
+    frame = (frame_positions(st.rows, st.cols), set(st.frame_ids)) if whole else ()
+    for _ in eliminate(out, empty, [p for p in left if p not in placed], st.cost, *frame):
         pass
     return out
 
@@ -739,6 +744,7 @@ def greedy_grid(st: AssemblyState) -> dict:
     ids = [p.id for p in st.pieces]
     m, flat = side_cost_matrix(ids, st.cost)
     best: dict = {}
+    most = -1
     for first in starts(m, flat, st.cfg.greedy_starts):
         grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best, first)
         cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
@@ -746,8 +752,9 @@ def greedy_grid(st: AssemblyState) -> dict:
             continue
         shape = (max(r for r, _ in cells) + 1, max(c for _, c in cells) + 1)
         cells = cells if shape == (R, C) else quarter_turned(cells, shape[0]) if shape == (C, R) else {}
-        if cells and (not best or mutual_matings(cells, st.cost) > mutual_matings(best, st.cost)):
-            best = cells
+        n = mutual_matings(cells, st.cost) if cells else -1
+        if n > most:
+            best, most = cells, n
     return best
 
 
@@ -758,40 +765,31 @@ def mutual_matings(cells: dict, cost: PairCost) -> int:
     return sum(cost.mutual_best(a) == b for a, b, _ in adjacent_matings(cells))
 
 
+def _by_cost(cells: dict, st: AssemblyState) -> tuple[float, str]:
+    """A grid judged by :func:`grid_cost`, its empty interior cells filled by elimination: (value, as read)."""
+    value = grid_cost(_eliminated(cells, st), st.cost, st.beam_cfg)
+    return value, f"cost {value:.4f}"
+
+
+def _by_mutual(cells: dict, st: AssemblyState) -> tuple[float, str]:
+    """A grid judged by its mutual best matings (more is better, so their count negated): (value, as read)."""
+    n = mutual_matings(_eliminated(cells, st), st.cost)
+    return -n, f"{n} mutual best matings"
+
+
 def _seeded_tries(st: AssemblyState, grown: list) -> list[tuple]:
     """The grids :func:`seeded_stage` fills around: (key, fixed cells, the interior only, what, how a grid is
     judged: less is better, and how that reads, and the name of that measure in ``stats``)."""
     R, C = st.rows, st.cols
-
-    def by_cost(cells: dict) -> tuple[float, str]:
-        value = grid_cost(_eliminated(cells, st), st.cost, st.beam_cfg)
-        return value, f"cost {value:.4f}"
-
-    def by_mutual(cells: dict) -> tuple[float, str]:
-        n = mutual_matings(_eliminated(cells, st), st.cost)
-        return -n, f"{n} mutual best matings"
-
     tries = [("fixed", {} if st.gaps else seeded_cells(st, grown), True,
-              "the interior filled around {n} pieces of the surest clusters", by_cost, "cost"),
+              "the interior filled around {n} pieces of the surest clusters", _by_cost, "cost"),
              ("laid_in", laid_in_cells(grown, R, C, st.flats, st.cost), False,
-              "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,", by_cost,
+              "the grid filled around {n} pieces of the surest clusters, laid in by their flat sides,", _by_cost,
               "cost")]
     if st.cfg.greedy_limit and count_big(_eliminated(st.cells, st), st.cost):
         tries.append(("greedy", greedy_grid(st), False, "the grid grown surest first ({n} pieces) and filled has",
-                      by_mutual, "mutual"))
+                      _by_mutual, "mutual"))
     return tries
-
-
-def _completed(cells: dict, st: AssemblyState) -> dict:
-    """A copy of ``cells`` with every empty cell filled by :func:`eliminate` from every piece left, frame pieces
-    in frame cells while it can (a grid grown surest first leaves cells that the beam's fill cannot take)."""
-    out = dict(cells)
-    placed = {pid for pid, _ in out.values()}
-    empty = [(r, c) for r in range(st.rows) for c in range(st.cols) if (r, c) not in out]
-    for _ in eliminate(out, empty, [p.id for p in st.pieces if p.id not in placed], st.cost,
-                       frame_positions(st.rows, st.cols), set(st.frame_ids)):
-        pass
-    return out
 
 
 def seeded_stage(st: AssemblyState, progress) -> None:
@@ -809,22 +807,26 @@ def seeded_stage(st: AssemblyState, progress) -> None:
         return
     grown = grow_clusters([p.id for p in st.pieces], st.cost, st.cand, st.cfg.clusters)
     least = max(1.0, st.cfg.seed_share * (R - 2) * (C - 2))
-    st.seeded = {"beam_cost": round(grid_cost(_eliminated(st.cells, st), st.cost, st.beam_cfg), 6), "kept": False}
+    judged = {"cost": _by_cost(st.cells, st)}   # the grid so far by each measure, judged once
+    st.seeded = {"beam_cost": round(judged["cost"][0], 6), "kept": False}
     for key, fixed, inside_only, what, judge, measure in _seeded_tries(st, grown):
         st.seeded[f"{key}_cells"] = len(fixed)
         if len(fixed) < least:
             continue
-        mine, mine_says = judge(st.cells)
+        if measure not in judged:
+            judged[measure] = judge(st.cells, st)
+        mine, mine_says = judged[measure]
         filled = _filled_around(st, fixed, inside_only, progress, capped=key == "greedy")
         # turned onto itself, the grid agreeing most with the one it may replace: the same answer keeps its up
-        other = max(grid_symmetric(_completed(filled, st) if key == "greedy" else filled, R, C),
+        other = max(grid_symmetric(_eliminated(filled, st, whole=True) if key == "greedy" else filled, R, C),
                     key=lambda g: sum(st.cells.get(cell) == v for cell, v in g.items()))
         # grids compared with the cells their beams left empty filled by elimination, as they will be
-        theirs, theirs_say = judge(other)
+        theirs, theirs_say = judge(other, st)
         st.seeded[f"{key}_{measure}"] = round(abs(theirs), 6)
         if len(other) >= len(st.cells) and theirs < mine - 1e-6 * abs(mine):
             st.messages.append(f"{what.format(n=len(fixed))} {theirs_say} against {mine_says}: kept")
             st.cells, st.seeded["kept"] = other, key
+            judged = {measure: (theirs, theirs_say)}
     if st.seeded["kept"] in ("laid_in", "greedy"):
         _frame_from_cells(st)
 
