@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from jigsolve.assemble.greedy import greedy_cells, side_cost_matrix, starts
+from jigsolve.assemble.greedy import greedy_cells, median_best, rival_normalised, side_cost_matrix, starts
 from jigsolve.assemble.interior import adjacent_matings
 from jigsolve.assemble.sides import BIG, BOTTOM, LEFT, OPPOSITE, RIGHT, STEP, TOP, PairCost, facing
 from jigsolve.assemble.solve import mutual_matings
@@ -60,6 +60,23 @@ def test_a_true_mating_that_cannot_be_is_taken_at_the_cap():
         m[a, b] = m[b, a] = np.inf
     assert _matings(greedy_cells(m, flat, rows, cols, cap=0.3)) == true
     assert _matings(greedy_cells(m, flat, rows, cols, cap=np.inf)) != true
+
+
+def test_costs_over_their_rivals():
+    """Each mating over the geometric mean of its two sides' second best costs; a side with one candidate is
+    measured by it, one with none left as it is; the same whatever the scores' unit."""
+    inf = np.inf
+    m = np.array([[inf, 1.0, 2.0, 4.0],
+                  [1.0, inf, 8.0, inf],
+                  [2.0, 8.0, inf, inf],
+                  [4.0, inf, inf, inf]], np.float32)
+    second = np.array([2.0, 8.0, 8.0, 4.0])
+    expect = m / np.sqrt(np.outer(second, second))
+    assert np.allclose(rival_normalised(m), expect)
+    assert np.isinf(rival_normalised(m)[0, 0])
+    assert np.allclose(rival_normalised(10 * m), rival_normalised(m))
+    assert median_best(rival_normalised(m)) == pytest.approx(np.median(np.min(expect, axis=1)))
+    assert median_best(np.full((4, 4), inf, np.float32)) == 1.0
 
 
 def test_flat_sides_bound_the_grid():

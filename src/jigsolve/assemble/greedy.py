@@ -24,7 +24,7 @@ from scipy.sparse.csgraph import connected_components
 from .interior import adjacent_matings
 from .sides import BIG, OPPOSITE, STEP, PairCost
 
-__all__ = ["side_cost_matrix", "starts", "greedy_cells"]
+__all__ = ["side_cost_matrix", "rival_normalised", "starts", "greedy_cells"]
 
 _TRIED = 3   # pieces tried per free cell, cheapest first, when the cheapest breaks a bound
 
@@ -75,6 +75,40 @@ def side_cost_matrix(ids: list[int], cost: PairCost) -> tuple[np.ndarray, np.nda
                 value if value < BIG else np.inf
     flat = np.array([[k == "flat" for k in cost.kinds[pid]] for pid in ids], bool).reshape(len(ids), 4)
     return m, flat
+
+
+def rival_normalised(m: np.ndarray) -> np.ndarray:
+    """Each mating's cost over the geometric mean of its two sides' second best costs.
+
+    A mating is then cheap only where neither side has a close rival: Paikin and Tal's (CVPR 2015)
+    dissimilarity over the second best, made symmetric.  On a puzzle whose scores run higher in one region
+    than another (plain print against detailed), raw costs steer the placer to the easy region's matings;
+    over their rivals, the sure matings of every region compare alike.
+
+    Parameters
+    ----------
+    m : ndarray (4 n, 4 n)
+        As :func:`side_cost_matrix` returns it (inf: cannot mate).
+
+    Returns
+    -------
+    ndarray (4 n, 4 n) float32
+        ``m[a, b] / sqrt(s_a s_b)``, ``s`` each side's second best cost (its best where it has one candidate,
+        1 where none); inf where ``m`` is.
+    """
+    if m.shape[1] < 2:
+        return m.astype(np.float32)
+    two = np.partition(m, 1, axis=1)[:, :2]
+    second = np.where(np.isfinite(two[:, 1]), two[:, 1], np.where(np.isfinite(two[:, 0]), two[:, 0], 1.0))
+    scale = np.sqrt(np.maximum(second, 1e-12)).astype(np.float32)
+    return (m / scale[:, None] / scale[None, :]).astype(np.float32)
+
+
+def median_best(m: np.ndarray) -> float:
+    """The median of each side's best cost, over the sides that mate any (1.0 when none does)."""
+    best = m.min(axis=1) if m.size else np.zeros(0)
+    best = best[np.isfinite(best)]
+    return float(np.median(best)) if best.size else 1.0
 
 
 def _best_sides(m: np.ndarray) -> np.ndarray:

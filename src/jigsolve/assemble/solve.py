@@ -20,7 +20,7 @@ from .clusters import (Cluster, ClusterConfig, cluster_cells, grid_placements, g
 from .confidence import best_other, blocking_pair, placed_mates, puzzle_confidence
 from .frame import Frame, FrameConfig, assemble_frame, corner_runs, frame_grid, grid_from_counts, rectangular
 from .mixed import MixedConfig, PuzzleCountError, assign_interior, cluster_frames, frame_cover
-from .greedy import greedy_cells, side_cost_matrix, starts
+from .greedy import greedy_cells, median_best, rival_normalised, side_cost_matrix, starts
 from .interior import (BeamConfig, CappedCost, adjacent_matings, beam_fill, constrained_order, count_big, fill_interior,
                        grid_cost, neighbour_cost, placed_neighbours, repair_by_swaps, total_cost)
 from .pose import fit_poses, grid_pitch
@@ -90,7 +90,7 @@ class AssemblyConfig:
         (with fewer, the fill is the row-by-row beam again, at its cost in time).
     greedy_limit : int
         When the grid so far holds a mating that cannot be, also grow it surest first, one piece at a time
-        (:mod:`.greedy`, each mating at most ``doubt`` median best scores), for up to this many pieces (0:
+        (:mod:`.greedy`, each mating's cost over its sides' second best ones), for up to this many pieces (0:
         never; its cost matrix takes 32 (4 n)^2 bits), fill what it leaves, and keep it when it holds more
         mutual best matings: vision misreads a few sides of a large real set, their true matings then look
         impossible, and a grid that avoids them can be scrambled and still the cheaper.
@@ -133,6 +133,7 @@ class AssemblyConfig:
     seed_share: float = 0.25
     greedy_limit: int = 2000
     greedy_starts: int = 4
+    greedy_cap: float = 2.5
     puzzles: int | None = None
     grids: tuple = ()
     mixed: MixedConfig = field(default_factory=MixedConfig)
@@ -143,7 +144,7 @@ class AssemblyConfig:
                 raise ValueError(f"{name} must be 'auto', 'on' or 'off', got {getattr(self, name)!r}")
         check_numbers(self, at_least_one=("seed_min", "greedy_starts"), whole=("swap_reach", "greedy_limit"),
                       positive=("ambiguous_below", "doubt", "doubt_share", "dear_share", "seed_share",
-                                "mate_elsewhere"))
+                                "mate_elsewhere", "greedy_cap"))
         if any(not (isinstance(g, tuple) and len(g) == 2 and all(isinstance(v, int) and v >= 1 for v in g))
                for g in self.grids):
             raise ValueError(f"AssemblyConfig.grids must be (rows, cols) pairs of whole numbers, got {self.grids!r}")
@@ -743,10 +744,12 @@ def greedy_grid(st: AssemblyState) -> dict:
         return {}
     ids = [p.id for p in st.pieces]
     m, flat = side_cost_matrix(ids, st.cost)
+    m = rival_normalised(m)
+    cap = st.cfg.greedy_cap * median_best(m)
     best: dict = {}
     most = -1
     for first in starts(m, flat, st.cfg.greedy_starts):
-        grown = greedy_cells(m, flat, R, C, st.cfg.doubt * st.cost.median_best, first)
+        grown = greedy_cells(m, flat, R, C, cap, first)
         cells = {cell: (ids[i], o) for cell, (i, o) in grown.items()}
         if not cells:
             continue
