@@ -101,7 +101,9 @@ def rival_normalised(m: np.ndarray) -> np.ndarray:
     two = np.partition(m, 1, axis=1)[:, :2]
     second = np.where(np.isfinite(two[:, 1]), two[:, 1], np.where(np.isfinite(two[:, 0]), two[:, 0], 1.0))
     scale = np.sqrt(np.maximum(second, 1e-12)).astype(np.float32)
-    return (m / scale[:, None] / scale[None, :]).astype(np.float32)
+    out = m.astype(np.float32) / scale[:, None]   # one copy: the matrix takes 32 (4 n)^2 bits
+    out /= scale[None, :]
+    return out
 
 
 def median_best(m: np.ndarray) -> float:
