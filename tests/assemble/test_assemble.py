@@ -881,6 +881,27 @@ def test_swap_repair_swaps_frame_pieces_that_cost_no_more_than_alike_seams():
     assert swaps == 0 and kept == mixed
 
 
+def test_three_pieces_moved_round_across_the_frame():
+    """An edge piece read as interior sits inside, an interior piece read as an edge piece in a frame cell, and
+    the edge piece it pushed out in the next frame cell: no swap of two mends it (frame pieces swap among
+    themselves), three moved round do; a right grid with a true mating that cannot be (a misread side) is left
+    alone."""
+    from jigsolve.assemble.interior import CappedCost, cycle_moves, repair_by_swaps
+
+    truth, true = _upright_grid(4, 5)
+    frame = {cell for cell, _ in frame_cell_sequence(4, 5)}
+    cost = CappedCost.of(_TableCost(true, 50.0), 3.0)
+    bad = dict(truth)
+    bad[(1, 1)], bad[(0, 1)], bad[(0, 2)] = truth[(0, 2)], truth[(1, 1)], truth[(0, 1)]
+    assert repair_by_swaps(bad, cost, frame)[0] != truth
+    moved = dict(bad)
+    assert cycle_moves(moved, cost, 3.0) == 1 and moved == truth
+    assert repair_by_swaps(bad, cost, frame, reach=2)[0] == truth
+    misread = _TableCost(true - {next(iter(sorted(true)))}, 50.0)
+    right = dict(truth)
+    assert cycle_moves(right, CappedCost.of(misread, 3.0), 3.0) == 0 and right == truth
+
+
 def test_swap_repair_swaps_nearby_pieces_no_dear_mating_points_at():
     """Alike shapes: two interior pieces in each other's cells, their seams 1.5 times a true one, so no mating is
     a suspect.  Trying every pair of pieces two steps apart or nearer puts them back, side by side or one apart;

@@ -640,6 +640,65 @@ def _far_swaps(cells: dict, cost: PairCost, frame_cells: set, count: int, most: 
     return swaps
 
 
+def _local_cost(grid_get, cost: PairCost, cells: list) -> float:
+    """The cost of every mating with a piece of ``cells`` in it, each counted once."""
+    inside = set(cells)
+    total = 0.0
+    for cell in cells:
+        pid, o = grid_get(cell)
+        for direction, side in placed_neighbours(grid_get, cell):
+            dr, dc = STEP[direction]
+            other = (cell[0] + dr, cell[1] + dc)
+            if other not in inside or cell < other:
+                total += cost((pid, facing(o, direction)), side)
+    return total
+
+
+def _cycle_gain(cells: dict, cost: PairCost, ring: tuple) -> tuple[float, dict]:
+    """What moving the piece of each cell of ``ring`` to the next cell (the last to the first), each turned its
+    best way, saves of the total mating cost: (gain, the new cells of the ring)."""
+    moved = {ring[(k + 1) % len(ring)]: cells[cell] for k, cell in enumerate(ring)}
+
+    def trial(cell):
+        return moved.get(cell) or cells.get(cell)
+
+    for cell in ring:
+        pid = moved[cell][0]
+        nbrs = placed_neighbours(trial, cell)
+        moved[cell] = (pid, min(range(4), key=lambda o: cost_against(cost, nbrs, pid, o)))
+    return _local_cost(cells.get, cost, list(ring)) - _local_cost(trial, cost, list(ring)), moved
+
+
+def cycle_moves(cells: dict, cost: PairCost, cap: float, count: int = 16, most: int = 24) -> int:
+    """Move three pieces round among the ``count`` cells beside the dearest matings at ``cap`` or over, the best
+    gain first, while the total cost drops (at most ``most`` times), in place; returns the moves made.
+
+    A piece whose flat side vision missed reads as interior, one with a side misread as flat as an edge piece;
+    placed in each other's kind of cell, they push an edge piece out of its cell, and the swaps of two, which keep
+    frame cells' pieces among themselves, cannot put the three back.  A frame cell may take any piece here:
+    ``cost`` must cap a mating that cannot be (a flat side inside) at ``cap``, so that such a move can pay.
+    """
+    made = 0
+    while made < most:
+        edges = [(v, a[0], b[0]) for a, b, _ in adjacent_matings(cells) if (v := cost(a, b)) >= cap]
+        where = {pid: cell for cell, (pid, _) in cells.items()}
+        near: list = []
+        for _, x, y in sorted(edges, key=lambda e: -e[0]):   # the dearest first
+            near += [where[p] for p in (x, y) if where[p] not in near]
+        near = sorted(near[:count])
+        best = None
+        for trio in itertools.combinations(near, 3):
+            for ring in (trio, trio[::-1]):
+                gain, moved = _cycle_gain(cells, cost, ring)
+                if gain > 1e-9 and (best is None or gain > best[0]):
+                    best = (gain, moved)
+        if best is None:
+            break
+        cells.update(best[1])
+        made += 1
+    return made
+
+
 def _made(cells: dict, best) -> bool:
     """Make the swap ``best`` (of :func:`_best_swap`) in ``cells``, in place; False when there is none."""
     if best is None:
@@ -845,7 +904,8 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
     blocks of pieces near it are swapped (:func:`block_swaps`).  In these two
     passes a mating costs at most ``doubt`` median best scores.  Then pairs of the
     ``far_count`` interior pieces whose matings cost most are tried at any distance
-    (:func:`_far_swaps`).  Returns the new cells and the number of swaps made.
+    (:func:`_far_swaps`), and three pieces beside matings at that cap moved round (:func:`cycle_moves`).
+    Returns the new cells and the number of swaps made.
     """
     cells = dict(cells)
     swaps = 0
@@ -859,6 +919,7 @@ def repair_by_swaps(cells: dict, cost: PairCost, frame_cells: set, max_rounds: i
         near = _near_swaps(cells, capped, frame_cells, reach, max_rounds)
         near += block_swaps(cells, cost, reach, max_rounds, max_suspects, doubt, cap, frame_cells)
         near += _far_swaps(cells, capped, frame_cells, far_count, max_rounds)
+        near += cycle_moves(cells, capped, cap, most=max_rounds)
         swaps += near
         if not near:
             break
