@@ -677,6 +677,23 @@ def cycle_moves(cells: dict, cost: PairCost, cap: float, count: int = 16, most: 
     placed in each other's kind of cell, they push an edge piece out of its cell, and the swaps of two, which keep
     frame cells' pieces among themselves, cannot put the three back.  A frame cell may take any piece here:
     ``cost`` must cap a mating that cannot be (a flat side inside) at ``cap``, so that such a move can pay.
+
+    Parameters
+    ----------
+    cells : dict
+        (row, col) -> (piece, orientation), changed in place.
+    cost : PairCost
+        Capped at ``cap`` (:class:`CappedCost`).
+    cap : float
+        The matings costing this or more point at the cells tried, in the scores' units.
+    count, most : int
+        How many of those cells are tried (every ring of three of them, both ways), and how many moves made
+        at most.
+
+    Returns
+    -------
+    int
+        The moves made.
     """
     made = 0
     while made < most:
