@@ -130,9 +130,9 @@ def starts(m: np.ndarray, flat: np.ndarray, k: int) -> list[int]:
 class _Growth:
     """The growing grid: cells, the pieces left, the bounds the flat sides set, each free cell's costs."""
 
-    def __init__(self, m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: float):
+    def __init__(self, capped: np.ndarray, flat: np.ndarray, rows: int, cols: int):
         self.n = len(flat)
-        self.m = np.minimum(m, np.float32(cap))
+        self.m = capped                          # the matrix at the cap, shared by every growth of one call
         self.rows, self.cols = rows, cols
         # facing_flat[i, o, k]: piece i turned o shows a flat side towards direction k
         self.facing_flat = np.stack([np.roll(flat, -o, axis=1) for o in range(4)], axis=1)
@@ -295,7 +295,8 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
         (row, col) -> (index into ``flat``, orientation as :func:`jigsolve.assemble.sides.facing` takes it), the
         least row and column 0; the pieces no free cell took are left out.
     """
-    g = _Growth(m, flat, rows, cols, cap)
+    capped = np.minimum(m, np.float32(cap))
+    g = _Growth(capped, flat, rows, cols)
     if not g.n:
         return {}
     g.place((0, 0), starts(m, flat, 1)[0] if start is None else start, 0)
@@ -306,7 +307,7 @@ def greedy_cells(m: np.ndarray, flat: np.ndarray, rows: int, cols: int, cap: flo
         kept = _segments(g.cells, links, segment)
         if not kept or len(kept) == len(g.cells):
             break
-        again = _Growth(m, flat, rows, cols, cap)
+        again = _Growth(capped, flat, rows, cols)
         for cell, (i, o) in kept.items():
             again.place(cell, i, o)
         again = _grown(again)

@@ -640,20 +640,6 @@ def _far_swaps(cells: dict, cost: PairCost, frame_cells: set, count: int, most: 
     return swaps
 
 
-def _local_cost(grid_get, cost: PairCost, cells: list) -> float:
-    """The cost of every mating with a piece of ``cells`` in it, each counted once."""
-    inside = set(cells)
-    total = 0.0
-    for cell in cells:
-        pid, o = grid_get(cell)
-        for direction, side in placed_neighbours(grid_get, cell):
-            dr, dc = STEP[direction]
-            other = (cell[0] + dr, cell[1] + dc)
-            if other not in inside or cell < other:
-                total += cost((pid, facing(o, direction)), side)
-    return total
-
-
 def _cycle_gain(cells: dict, cost: PairCost, ring: tuple) -> tuple[float, dict]:
     """What moving the piece of each cell of ``ring`` to the next cell (the last to the first), each turned its
     best way, saves of the total mating cost: (gain, the new cells of the ring)."""
@@ -666,7 +652,7 @@ def _cycle_gain(cells: dict, cost: PairCost, ring: tuple) -> tuple[float, dict]:
         pid = moved[cell][0]
         nbrs = placed_neighbours(trial, cell)
         moved[cell] = (pid, min(range(4), key=lambda o: cost_against(cost, nbrs, pid, o)))
-    return _local_cost(cells.get, cost, list(ring)) - _local_cost(trial, cost, list(ring)), moved
+    return _seams_cost(cells.get, cost, set(ring)) - _seams_cost(trial, cost, set(ring)), moved
 
 
 def cycle_moves(cells: dict, cost: PairCost, cap: float, count: int = 16, most: int = 24) -> int:
