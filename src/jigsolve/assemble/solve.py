@@ -91,9 +91,9 @@ class AssemblyConfig:
     greedy_limit : int
         When the grid so far holds a mating that cannot be, also grow it surest first, one piece at a time
         (:mod:`.greedy`, each mating's cost over its sides' second best ones), for up to this many pieces (0:
-        never; its cost matrix takes 32 (4 n)^2 bits), fill what it leaves, and keep it when it holds more
-        mutual best matings: vision misreads a few sides of a large real set, their true matings then look
-        impossible, and a grid that avoids them can be scrambled and still the cheaper.
+        never; two cost matrices of 32 (4 n)^2 bits each are held at once), fill what it leaves, and keep it
+        when it holds more mutual best matings: vision misreads a few sides of a large real set, their true
+        matings then look impossible, and a grid that avoids them can be scrambled and still the cheaper.
     greedy_starts : int
         ... grown from each of this many first pieces (those with the most mutual best sides), the grid with
         the most mutual best matings kept: a wrong piece early misleads the rest, and the first piece decides
